@@ -1,0 +1,1 @@
+//! ballast-dynamics (being written).

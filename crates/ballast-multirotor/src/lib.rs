@@ -1,0 +1,1 @@
+//! ballast-multirotor (being written).

@@ -1,0 +1,1 @@
+//! ballast-riccati (being written).

@@ -1,0 +1,9 @@
+//! `ballast compare` (being written).
+use std::process::ExitCode;
+
+#[derive(clap::Args)]
+pub struct Args {}
+
+pub fn run(_args: Args) -> anyhow::Result<ExitCode> {
+    anyhow::bail!("`ballast compare` is not implemented yet")
+}

@@ -1,0 +1,9 @@
+//! `ballast repro` (being written).
+use std::process::ExitCode;
+
+#[derive(clap::Args)]
+pub struct Args {}
+
+pub fn run(_args: Args) -> anyhow::Result<ExitCode> {
+    anyhow::bail!("`ballast repro` is not implemented yet")
+}
