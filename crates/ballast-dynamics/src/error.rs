@@ -1,0 +1,211 @@
+//! The crate's error type.
+use thiserror::Error;
+
+/// Every error of `ballast-dynamics`. `Display` is `"<Variant>: <what, naming the joint/link>"`,
+/// so that a command-line front end can print `error: {err}` as one line.
+#[derive(Debug, Clone, PartialEq, Error)]
+#[non_exhaustive]
+pub enum DynamicsError {
+    /// The file could not be read.
+    #[error("Io: cannot read '{path}': {message}")]
+    Io { path: String, message: String },
+    /// The text is not well-formed XML (or nests deeper than the loader accepts).
+    #[error("MalformedXml: {message}")]
+    MalformedXml { message: String },
+    /// Well-formed XML that is not a valid URDF (missing attribute, bad number, wrong element).
+    #[error("MalformedUrdf: {what}: {message}")]
+    MalformedUrdf { what: String, message: String },
+    /// A joint names a parent or child link that does not exist.
+    #[error("MissingLink: joint '{joint}' refers to {role} link '{link}', which is not defined")]
+    MissingLink {
+        joint: String,
+        role: &'static str,
+        link: String,
+    },
+    /// Two links share a name.
+    #[error("DuplicateLink: link '{link}' is defined more than once")]
+    DuplicateLink { link: String },
+    /// Two joints share a name.
+    #[error("DuplicateJoint: joint '{joint}' is defined more than once")]
+    DuplicateJoint { joint: String },
+    /// A link is the child of more than one joint.
+    #[error("MultipleParents: link '{link}' is the child of joints '{first}' and '{second}'")]
+    MultipleParents {
+        link: String,
+        first: String,
+        second: String,
+    },
+    /// The joints form a closed loop.
+    #[error("Cycle: the kinematic graph has a cycle through link '{link}' (joint '{joint}')")]
+    Cycle { link: String, joint: String },
+    /// More than one link has no parent joint.
+    #[error("MultipleRoots: links {roots:?} have no parent joint (a URDF has exactly one root)")]
+    MultipleRoots { roots: Vec<String> },
+    /// No link at all, or every link has a parent.
+    #[error("NoRoot: {message}")]
+    NoRoot { message: String },
+    /// A joint type that URDF does not define.
+    #[error("UnknownJointType: joint '{joint}' has unknown type '{joint_type}'")]
+    UnknownJointType { joint: String, joint_type: String },
+    /// A URDF joint type this crate does not support (fixed base only).
+    #[error(
+        "UnsupportedJointType: joint '{joint}' is of type '{joint_type}'; only revolute, \
+         continuous, prismatic and fixed joints are supported (fixed base)"
+    )]
+    UnsupportedJointType { joint: String, joint_type: String },
+    /// A moving joint whose axis has zero length.
+    #[error("ZeroAxis: joint '{joint}' has a zero-length axis {axis:?}")]
+    ZeroAxis { joint: String, axis: [f64; 3] },
+    /// A negative link mass.
+    #[error("NegativeMass: link '{link}' has mass {mass}")]
+    NegativeMass { link: String, mass: f64 },
+    /// An inertia tensor that is not positive semi-definite.
+    #[error(
+        "InvalidInertia: link '{link}' has an inertia tensor with negative eigenvalue \
+         {min_eigenvalue:e}"
+    )]
+    InvalidInertia { link: String, min_eigenvalue: f64 },
+    /// Principal moments violating `I1 + I2 >= I3` (an error only in strict mode).
+    #[error(
+        "TriangleInequality: link '{link}' has principal moments {moments:?} violating \
+         I_a + I_b >= I_c"
+    )]
+    TriangleInequality { link: String, moments: [f64; 3] },
+    /// A NaN or infinite number in the model description.
+    #[error("NonFinite: {element} has a non-finite {field}")]
+    NonFinite { element: String, field: String },
+    /// A `<mimic>` of a joint that does not exist.
+    #[error("MimicMissingJoint: joint '{joint}' mimics joint '{mimicked}', which does not exist")]
+    MimicMissingJoint { joint: String, mimicked: String },
+    /// A mimic relation that cannot be enforced (chain of mimics, mimicked joint locked, ...).
+    #[error("InvalidMimic: joint '{joint}': {reason}")]
+    InvalidMimic { joint: String, reason: String },
+    /// A joint to lock that does not exist or does not move.
+    #[error("UnknownJoint: joint '{joint}' ({reason})")]
+    UnknownJoint { joint: String, reason: String },
+    /// A link named in an option (chain) that does not exist.
+    #[error("UnknownLink: link '{link}' is not in the model")]
+    UnknownLink { link: String },
+    /// The tip link of a chain is not below its base link.
+    #[error("NoChain: link '{tip}' is not a descendant of link '{base}'")]
+    NoChain { base: String, tip: String },
+    /// A frame name that is not in the model.
+    #[error("UnknownFrame: no link or joint frame named '{frame}'")]
+    UnknownFrame { frame: String },
+    /// A frame id from another model.
+    #[error("InvalidFrameId: frame id {id} is out of range (model has {count} frames)")]
+    InvalidFrameId { id: usize, count: usize },
+    /// The model is a tree: the tip frame must be chosen.
+    #[error("AmbiguousTip: the model is a tree; choose the tip frame among the leaves {leaves:?}")]
+    AmbiguousTip { leaves: Vec<String> },
+    /// An argument vector of the wrong length.
+    #[error("DimensionMismatch: {argument} has length {got}, expected {expected}")]
+    DimensionMismatch {
+        argument: &'static str,
+        expected: usize,
+        got: usize,
+    },
+    /// A NaN or infinite entry of an argument vector.
+    #[error("NonFiniteInput: {argument}[{index}] (joint '{joint}') is not finite")]
+    NonFiniteInput {
+        argument: &'static str,
+        index: usize,
+        joint: String,
+    },
+    /// The mass matrix is not positive definite (e.g. a moving body without mass).
+    #[error(
+        "SingularMassMatrix: the mass matrix is not positive definite at joint '{joint}' \
+         (pivot {pivot:e})"
+    )]
+    SingularMassMatrix { joint: String, pivot: f64 },
+    /// Inverse kinematics did not reach the target.
+    #[error(
+        "Unreachable: frame '{frame}' cannot reach the target within tolerance: \
+         remaining distance {distance:e} m after {iterations} iterations"
+    )]
+    Unreachable {
+        frame: String,
+        distance: f64,
+        iterations: usize,
+    },
+    /// An invalid option value.
+    #[error("InvalidOption: {option}: {reason}")]
+    InvalidOption {
+        option: &'static str,
+        reason: String,
+    },
+}
+
+impl DynamicsError {
+    /// The variant's name, e.g. `"MissingLink"` (the first word of `Display`).
+    pub fn variant_name(&self) -> &'static str {
+        use DynamicsError::*;
+        match self {
+            Io { .. } => "Io",
+            MalformedXml { .. } => "MalformedXml",
+            MalformedUrdf { .. } => "MalformedUrdf",
+            MissingLink { .. } => "MissingLink",
+            DuplicateLink { .. } => "DuplicateLink",
+            DuplicateJoint { .. } => "DuplicateJoint",
+            MultipleParents { .. } => "MultipleParents",
+            Cycle { .. } => "Cycle",
+            MultipleRoots { .. } => "MultipleRoots",
+            NoRoot { .. } => "NoRoot",
+            UnknownJointType { .. } => "UnknownJointType",
+            UnsupportedJointType { .. } => "UnsupportedJointType",
+            ZeroAxis { .. } => "ZeroAxis",
+            NegativeMass { .. } => "NegativeMass",
+            InvalidInertia { .. } => "InvalidInertia",
+            TriangleInequality { .. } => "TriangleInequality",
+            NonFinite { .. } => "NonFinite",
+            MimicMissingJoint { .. } => "MimicMissingJoint",
+            InvalidMimic { .. } => "InvalidMimic",
+            UnknownJoint { .. } => "UnknownJoint",
+            UnknownLink { .. } => "UnknownLink",
+            NoChain { .. } => "NoChain",
+            UnknownFrame { .. } => "UnknownFrame",
+            InvalidFrameId { .. } => "InvalidFrameId",
+            AmbiguousTip { .. } => "AmbiguousTip",
+            DimensionMismatch { .. } => "DimensionMismatch",
+            NonFiniteInput { .. } => "NonFiniteInput",
+            SingularMassMatrix { .. } => "SingularMassMatrix",
+            Unreachable { .. } => "Unreachable",
+            InvalidOption { .. } => "InvalidOption",
+        }
+    }
+}
+
+/// A non-fatal finding of the loader.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Warning {
+    /// A mimic joint kept as an independent coordinate.
+    MimicIndependent { joint: String, mimicked: String },
+    /// Principal moments violating the triangle inequality (physically impossible rigid body).
+    TriangleInequality { link: String, moments: [f64; 3] },
+    /// A moving joint that carries no mass at all (M would be singular).
+    MasslessSubtree { joint: String },
+    /// Anything else worth knowing.
+    Other(String),
+}
+
+impl std::fmt::Display for Warning {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Warning::MimicIndependent { joint, mimicked } => write!(
+                f,
+                "MimicIndependent: joint '{joint}' mimics '{mimicked}' but is treated as an \
+                 independent joint"
+            ),
+            Warning::TriangleInequality { link, moments } => write!(
+                f,
+                "TriangleInequality: link '{link}' has principal moments {moments:?} violating \
+                 I_a + I_b >= I_c (not a physical rigid body)"
+            ),
+            Warning::MasslessSubtree { joint } => write!(
+                f,
+                "MasslessSubtree: joint '{joint}' moves no mass; the mass matrix is singular"
+            ),
+            Warning::Other(s) => write!(f, "{s}"),
+        }
+    }
+}

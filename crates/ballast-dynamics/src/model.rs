@@ -1,0 +1,455 @@
+//! The immutable [`Model`], its programmatic [`ModelBuilder`] and the loading options.
+use std::collections::HashMap;
+
+use nalgebra::{DVector, Vector3};
+
+use crate::error::{DynamicsError, Warning};
+use crate::spatial::{axis_angle, Inertia, Pose, M3, V3};
+
+/// Options of the loader. `Default`: nothing locked, whole tree, not strict,
+/// gravity (0, 0, −9.81) m/s², mimic joints independent.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LoadOptions {
+    /// Joints to lock (treated as fixed) at the given coordinate (rad or m).
+    pub lock: Vec<(String, f64)>,
+    /// Keep only the chain `(base_link, tip_link)`: `base_link` is welded to the world, links
+    /// that are not below it are dropped, moving joints below it that are off the path to
+    /// `tip_link` are locked at 0 (or at their `lock` value) so their mass stays.
+    pub chain: Option<(String, String)>,
+    /// Turn physically questionable data (triangle inequality of the principal moments)
+    /// into errors instead of warnings.
+    pub strict: bool,
+    /// World gravity, m/s².
+    pub gravity: Vector3<f64>,
+    /// Enforce `<mimic>` couplings. Not supported yet: `true` gives `InvalidOption`.
+    pub enforce_mimic: bool,
+}
+
+impl Default for LoadOptions {
+    fn default() -> Self {
+        LoadOptions {
+            lock: Vec::new(),
+            chain: None,
+            strict: false,
+            gravity: Vector3::new(0.0, 0.0, -9.81),
+            enforce_mimic: false,
+        }
+    }
+}
+
+/// A loaded model and the loader's warnings.
+#[derive(Clone, Debug)]
+pub struct Loaded {
+    pub model: Model,
+    pub warnings: Vec<Warning>,
+}
+
+/// URDF joint types.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum JointType {
+    Revolute,
+    /// Revolute without limits; its coordinate is an angle (not a (cos, sin) pair).
+    Continuous,
+    Prismatic,
+    Fixed,
+    /// Rejected by the builder (fixed base only).
+    Floating,
+    /// Rejected by the builder.
+    Planar,
+    /// Rejected by the builder.
+    Spherical,
+}
+
+impl JointType {
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            JointType::Revolute => "revolute",
+            JointType::Continuous => "continuous",
+            JointType::Prismatic => "prismatic",
+            JointType::Fixed => "fixed",
+            JointType::Floating => "floating",
+            JointType::Planar => "planar",
+            JointType::Spherical => "spherical",
+        }
+    }
+}
+
+/// Inertial data of a link as in URDF `<inertial>`: mass (kg), CoM position and the
+/// orientation (rpy) of the frame in which `inertia` (about the CoM, kg m²) is written.
+#[derive(Clone, Debug, PartialEq)]
+pub struct InertialSpec {
+    pub mass: f64,
+    pub xyz: [f64; 3],
+    pub rpy: [f64; 3],
+    /// `[ixx, ixy, ixz, iyy, iyz, izz]`
+    pub inertia: [f64; 6],
+}
+
+/// A link for the [`ModelBuilder`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct LinkSpec {
+    pub name: String,
+    pub inertial: Option<InertialSpec>,
+}
+
+/// A joint for the [`ModelBuilder`], as in URDF `<joint>`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct JointSpec {
+    pub name: String,
+    pub joint_type: JointType,
+    pub parent: String,
+    pub child: String,
+    /// Origin of the joint (= child link) frame in the parent link frame.
+    pub xyz: [f64; 3],
+    pub rpy: [f64; 3],
+    /// Joint axis in the joint frame (normalised by the builder).
+    pub axis: [f64; 3],
+    pub lower: f64,
+    pub upper: f64,
+    pub effort: f64,
+    pub velocity: f64,
+    pub damping: f64,
+    pub friction: f64,
+    /// `(mimicked joint, multiplier, offset)`
+    pub mimic: Option<(String, f64, f64)>,
+}
+
+impl JointSpec {
+    /// A joint with zero origin, axis x, no limits and no damping.
+    pub fn new(name: &str, joint_type: JointType, parent: &str, child: &str) -> JointSpec {
+        JointSpec {
+            name: name.into(),
+            joint_type,
+            parent: parent.into(),
+            child: child.into(),
+            xyz: [0.0; 3],
+            rpy: [0.0; 3],
+            axis: [1.0, 0.0, 0.0],
+            lower: 0.0,
+            upper: 0.0,
+            effort: 0.0,
+            velocity: 0.0,
+            damping: 0.0,
+            friction: 0.0,
+            mimic: None,
+        }
+    }
+    pub fn origin(mut self, xyz: [f64; 3], rpy: [f64; 3]) -> Self {
+        self.xyz = xyz;
+        self.rpy = rpy;
+        self
+    }
+    pub fn axis(mut self, axis: [f64; 3]) -> Self {
+        self.axis = axis;
+        self
+    }
+    pub fn limits(mut self, lower: f64, upper: f64, effort: f64, velocity: f64) -> Self {
+        self.lower = lower;
+        self.upper = upper;
+        self.effort = effort;
+        self.velocity = velocity;
+        self
+    }
+    pub fn dynamics(mut self, damping: f64, friction: f64) -> Self {
+        self.damping = damping;
+        self.friction = friction;
+        self
+    }
+}
+
+/// Programmatic construction of a [`Model`] (the URDF loader goes through it too).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct ModelBuilder {
+    pub links: Vec<LinkSpec>,
+    pub joints: Vec<JointSpec>,
+}
+
+/// Index of a frame (link or joint) in a [`Model`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct FrameId(pub(crate) usize);
+
+impl FrameId {
+    pub fn index(&self) -> usize {
+        self.0
+    }
+}
+
+/// What a frame stands for.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum FrameKind {
+    Link,
+    Joint,
+}
+
+#[derive(Clone, Debug)]
+pub(crate) struct Frame {
+    pub name: String,
+    pub kind: FrameKind,
+    /// Body the frame is attached to; `None` = world (root link and what is welded to it).
+    pub body: Option<usize>,
+    pub placement: Pose,
+}
+
+/// Moving-joint kind after loading.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Kind {
+    Revolute,
+    Prismatic,
+}
+
+/// One moving body (= one moving joint and the links merged into its child).
+#[derive(Clone, Debug)]
+pub(crate) struct Body {
+    pub parent: Option<usize>,
+    pub kind: Kind,
+    pub axis: V3,
+    /// Placement of the joint frame in the parent body frame at q = 0.
+    pub tree: Pose,
+    /// Inertia of the body (all merged links) in the body (joint) frame.
+    pub inertia: Inertia,
+}
+
+/// Immutable multibody model (fixed base). Bodies are numbered in depth-first order of the
+/// kinematic tree (every joint after its parent), which is the order of all joint vectors.
+#[derive(Clone, Debug)]
+pub struct Model {
+    pub(crate) bodies: Vec<Body>,
+    /// One past the last body of the subtree rooted at each body (subtrees are contiguous).
+    pub(crate) subtree_end: Vec<usize>,
+    pub(crate) joint_names: Vec<String>,
+    pub(crate) joint_types: Vec<JointType>,
+    pub(crate) frames: Vec<Frame>,
+    pub(crate) frame_index: HashMap<String, usize>,
+    pub(crate) damping: DVector<f64>,
+    pub(crate) friction: DVector<f64>,
+    pub(crate) effort: DVector<f64>,
+    pub(crate) velocity: DVector<f64>,
+    pub(crate) lower: DVector<f64>,
+    pub(crate) upper: DVector<f64>,
+    pub(crate) gravity: V3,
+    /// Leaf links (no child links at all), for `default_tip_frame`.
+    pub(crate) leaves: Vec<String>,
+    pub(crate) mimic: Vec<Option<(String, f64, f64)>>,
+    pub(crate) name: String,
+    /// Pivot below which ABA / Cholesky report a singular mass matrix.
+    pub(crate) pivot_tol: f64,
+}
+
+impl Model {
+    /// Number of velocity (and position) coordinates.
+    pub fn nv(&self) -> usize {
+        self.bodies.len()
+    }
+    /// Same as `nv` (one coordinate per joint; continuous joints take an angle).
+    pub fn nq(&self) -> usize {
+        self.bodies.len()
+    }
+    /// `<robot name>` (or the builder's name).
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+    /// Names of the moving joints, in vector order (parents first).
+    pub fn joint_names(&self) -> &[String] {
+        &self.joint_names
+    }
+    /// URDF type of each moving joint (revolute, continuous or prismatic).
+    pub fn joint_types(&self) -> &[JointType] {
+        &self.joint_types
+    }
+    /// Index of the parent moving joint of each joint (`None` = world).
+    pub fn parents(&self) -> Vec<Option<usize>> {
+        self.bodies.iter().map(|b| b.parent).collect()
+    }
+    /// Viscous damping per joint from URDF `<dynamics damping>` (N m s/rad or N s/m).
+    /// Not used by the algorithms: the plant adds `D q̇` itself.
+    pub fn damping(&self) -> &DVector<f64> {
+        &self.damping
+    }
+    /// Coulomb friction per joint from URDF `<dynamics friction>`; not used by the algorithms.
+    pub fn friction(&self) -> &DVector<f64> {
+        &self.friction
+    }
+    /// Effort limit per joint, `|τ| <= limit`; `f64::INFINITY` where absent or 0.
+    pub fn effort_limits(&self) -> &DVector<f64> {
+        &self.effort
+    }
+    /// Velocity limit per joint; `f64::INFINITY` where absent or 0.
+    pub fn velocity_limits(&self) -> &DVector<f64> {
+        &self.velocity
+    }
+    /// Lower position limit per joint; `-inf` where none (continuous joints, or URDF
+    /// placeholders `lower >= upper`).
+    pub fn lower_limits(&self) -> &DVector<f64> {
+        &self.lower
+    }
+    /// Upper position limit per joint; `+inf` where none.
+    pub fn upper_limits(&self) -> &DVector<f64> {
+        &self.upper
+    }
+    /// World gravity vector (m/s²).
+    pub fn gravity_vector(&self) -> Vector3<f64> {
+        self.gravity
+    }
+    /// Mimic relation `(mimicked, multiplier, offset)` of each joint, informative only.
+    pub fn mimic(&self) -> &[Option<(String, f64, f64)>] {
+        &self.mimic
+    }
+    /// Total mass of the moving bodies (kg).
+    pub fn moving_mass(&self) -> f64 {
+        self.bodies.iter().map(|b| b.inertia.m).sum()
+    }
+    /// A frame by name: any link (also links merged through fixed or locked joints) or joint.
+    /// Link names take precedence over joint names.
+    pub fn frame_id(&self, name: &str) -> Option<FrameId> {
+        self.frame_index.get(name).map(|&i| FrameId(i))
+    }
+    /// Like [`Model::frame_id`], with an `UnknownFrame` error.
+    pub fn frame(&self, name: &str) -> Result<FrameId, DynamicsError> {
+        self.frame_id(name)
+            .ok_or_else(|| DynamicsError::UnknownFrame { frame: name.into() })
+    }
+    /// Names of all frames (links first, then joints).
+    pub fn frame_names(&self) -> Vec<&str> {
+        self.frames.iter().map(|f| f.name.as_str()).collect()
+    }
+    /// Name of a frame.
+    pub fn frame_name(&self, f: FrameId) -> Option<&str> {
+        self.frames.get(f.0).map(|fr| fr.name.as_str())
+    }
+    /// Kind of a frame.
+    pub fn frame_kind(&self, f: FrameId) -> Option<FrameKind> {
+        self.frames.get(f.0).map(|fr| fr.kind)
+    }
+    /// Leaf links of the kinematic tree.
+    pub fn leaf_links(&self) -> &[String] {
+        &self.leaves
+    }
+    /// The tip of a serial model: its only leaf link. A tree gives `AmbiguousTip` listing the
+    /// leaves.
+    pub fn default_tip_frame(&self) -> Result<FrameId, DynamicsError> {
+        if self.leaves.len() == 1 {
+            self.frame(&self.leaves[0])
+        } else {
+            Err(DynamicsError::AmbiguousTip {
+                leaves: self.leaves.clone(),
+            })
+        }
+    }
+
+    pub(crate) fn check_frame(&self, f: FrameId) -> Result<&Frame, DynamicsError> {
+        self.frames.get(f.0).ok_or(DynamicsError::InvalidFrameId {
+            id: f.0,
+            count: self.frames.len(),
+        })
+    }
+
+    /// Load from a URDF file.
+    pub fn from_urdf_file(
+        path: impl AsRef<std::path::Path>,
+        opts: &LoadOptions,
+    ) -> Result<Loaded, DynamicsError> {
+        let p = path.as_ref();
+        let text = std::fs::read_to_string(p).map_err(|e| DynamicsError::Io {
+            path: p.display().to_string(),
+            message: e.to_string(),
+        })?;
+        Self::from_urdf_str(&text, opts)
+    }
+
+    /// Load from URDF text.
+    pub fn from_urdf_str(xml: &str, opts: &LoadOptions) -> Result<Loaded, DynamicsError> {
+        let (name, builder) = crate::urdf::parse(xml)?;
+        builder.build_named(&name, opts)
+    }
+}
+
+/// Non-finite check helper.
+pub(crate) fn finite(
+    vals: &[f64],
+    element: impl Fn() -> String,
+    field: &str,
+) -> Result<(), DynamicsError> {
+    if vals.iter().all(|v| v.is_finite()) {
+        Ok(())
+    } else {
+        Err(DynamicsError::NonFinite {
+            element: element(),
+            field: field.into(),
+        })
+    }
+}
+
+/// Eigenvalues of a symmetric 3×3 matrix, ascending.
+pub(crate) fn sym_eigenvalues(m: &M3) -> [f64; 3] {
+    let e = nalgebra::SymmetricEigen::new(*m).eigenvalues;
+    let mut v = [e[0], e[1], e[2]];
+    v.sort_by(|a, b| a.total_cmp(b));
+    v
+}
+
+impl ModelBuilder {
+    pub fn new() -> Self {
+        Self::default()
+    }
+    /// Add a link (without inertial data: massless frame).
+    pub fn link(&mut self, name: &str) -> &mut Self {
+        self.links.push(LinkSpec {
+            name: name.into(),
+            inertial: None,
+        });
+        self
+    }
+    /// Add a link with mass, CoM and inertia about the CoM (link frame axes).
+    pub fn link_with_inertia(
+        &mut self,
+        name: &str,
+        mass: f64,
+        com: [f64; 3],
+        inertia: [f64; 6],
+    ) -> &mut Self {
+        self.links.push(LinkSpec {
+            name: name.into(),
+            inertial: Some(InertialSpec {
+                mass,
+                xyz: com,
+                rpy: [0.0; 3],
+                inertia,
+            }),
+        });
+        self
+    }
+    pub fn joint(&mut self, j: JointSpec) -> &mut Self {
+        self.joints.push(j);
+        self
+    }
+
+    /// Validate and build.
+    pub fn build(&self, opts: &LoadOptions) -> Result<Loaded, DynamicsError> {
+        self.build_named("model", opts)
+    }
+
+    pub(crate) fn build_named(
+        &self,
+        name: &str,
+        opts: &LoadOptions,
+    ) -> Result<Loaded, DynamicsError> {
+        crate::build::build(self, name, opts)
+    }
+}
+
+/// The joint's motion `X_J(q)` for a moving joint.
+#[inline(always)]
+pub(crate) fn joint_pose(kind: Kind, axis: &V3, q: f64) -> Pose {
+    match kind {
+        Kind::Revolute => Pose {
+            r: axis_angle(axis, q),
+            p: V3::zeros(),
+        },
+        Kind::Prismatic => Pose {
+            r: M3::identity(),
+            p: axis * q,
+        },
+    }
+}
+
+pub(crate) use finite as check_finite;

@@ -1,0 +1,342 @@
+//! Small fixed-size spatial-algebra types (Featherstone), used per body on the hot path.
+//!
+//! Conventions: a motion vector is (angular `w`, linear `v`) with the linear part taken at the
+//! origin of the frame it is expressed in; a force vector is (moment `n`, force `f`), the moment
+//! taken about that origin. A [`Pose`] `(r, p)` places a child frame in a parent frame:
+//! `x_parent = r x_child + p`.
+use nalgebra::{Matrix3, Vector3};
+
+pub(crate) type V3 = Vector3<f64>;
+pub(crate) type M3 = Matrix3<f64>;
+
+#[inline(always)]
+pub(crate) fn skew(a: &V3) -> M3 {
+    M3::new(0.0, -a.z, a.y, a.z, 0.0, -a.x, -a.y, a.x, 0.0)
+}
+
+/// Rigid placement of a child frame in a parent frame.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct Pose {
+    pub r: M3,
+    pub p: V3,
+}
+
+impl Pose {
+    pub const IDENTITY: Pose = Pose {
+        r: M3::new(1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0),
+        p: V3::new(0.0, 0.0, 0.0),
+    };
+
+    /// `self ∘ other`: the pose of `other`'s child in `self`'s parent.
+    #[inline(always)]
+    pub fn compose(&self, other: &Pose) -> Pose {
+        Pose {
+            r: self.r * other.r,
+            p: self.p + self.r * other.p,
+        }
+    }
+
+    /// URDF `<origin xyz rpy>`: R = Rz(yaw) Ry(pitch) Rx(roll).
+    pub fn from_xyz_rpy(xyz: [f64; 3], rpy: [f64; 3]) -> Pose {
+        Pose {
+            r: rpy_matrix(rpy),
+            p: V3::new(xyz[0], xyz[1], xyz[2]),
+        }
+    }
+
+    /// Motion from child to parent coordinates.
+    #[inline(always)]
+    pub fn act_motion(&self, m: &Motion) -> Motion {
+        let w = self.r * m.w;
+        Motion {
+            w,
+            v: self.r * m.v + self.p.cross(&w),
+        }
+    }
+
+    /// Motion from parent to child coordinates.
+    #[inline(always)]
+    pub fn inv_act_motion(&self, m: &Motion) -> Motion {
+        Motion {
+            w: self.r.tr_mul(&m.w),
+            v: self.r.tr_mul(&(m.v - self.p.cross(&m.w))),
+        }
+    }
+
+    /// Force from child to parent coordinates.
+    #[inline(always)]
+    pub fn act_force(&self, f: &Force) -> Force {
+        let ff = self.r * f.f;
+        Force {
+            f: ff,
+            n: self.r * f.n + self.p.cross(&ff),
+        }
+    }
+}
+
+/// R = Rz(yaw) Ry(pitch) Rx(roll), URDF's fixed-axis roll-pitch-yaw.
+pub(crate) fn rpy_matrix(rpy: [f64; 3]) -> M3 {
+    let (sr, cr) = rpy[0].sin_cos();
+    let (sp, cp) = rpy[1].sin_cos();
+    let (sy, cy) = rpy[2].sin_cos();
+    M3::new(
+        cy * cp,
+        cy * sp * sr - sy * cr,
+        cy * sp * cr + sy * sr,
+        sy * cp,
+        sy * sp * sr + cy * cr,
+        sy * sp * cr - cy * sr,
+        -sp,
+        cp * sr,
+        cp * cr,
+    )
+}
+
+/// Rotation by angle `q` about the unit axis `a` (Rodrigues).
+#[inline(always)]
+pub(crate) fn axis_angle(a: &V3, q: f64) -> M3 {
+    let (s, c) = q.sin_cos();
+    let t = 1.0 - c;
+    let (x, y, z) = (a.x, a.y, a.z);
+    M3::new(
+        c + t * x * x,
+        t * x * y - s * z,
+        t * x * z + s * y,
+        t * x * y + s * z,
+        c + t * y * y,
+        t * y * z - s * x,
+        t * x * z - s * y,
+        t * y * z + s * x,
+        c + t * z * z,
+    )
+}
+
+/// Spatial motion vector (angular, linear).
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub(crate) struct Motion {
+    pub w: V3,
+    pub v: V3,
+}
+
+impl Motion {
+    pub const ZERO: Motion = Motion {
+        w: V3::new(0.0, 0.0, 0.0),
+        v: V3::new(0.0, 0.0, 0.0),
+    };
+
+    #[inline(always)]
+    pub fn add(&self, o: &Motion) -> Motion {
+        Motion {
+            w: self.w + o.w,
+            v: self.v + o.v,
+        }
+    }
+    #[inline(always)]
+    pub fn scale(&self, s: f64) -> Motion {
+        Motion {
+            w: self.w * s,
+            v: self.v * s,
+        }
+    }
+    /// Motion cross product `self × m`.
+    #[inline(always)]
+    pub fn cross_motion(&self, m: &Motion) -> Motion {
+        Motion {
+            w: self.w.cross(&m.w),
+            v: self.w.cross(&m.v) + self.v.cross(&m.w),
+        }
+    }
+    /// Force cross product `self ×* f`.
+    #[inline(always)]
+    pub fn cross_force(&self, f: &Force) -> Force {
+        Force {
+            n: self.w.cross(&f.n) + self.v.cross(&f.f),
+            f: self.w.cross(&f.f),
+        }
+    }
+    /// Power pairing with a force.
+    #[inline(always)]
+    pub fn dot(&self, f: &Force) -> f64 {
+        self.w.dot(&f.n) + self.v.dot(&f.f)
+    }
+}
+
+/// Spatial force vector (moment, force).
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub(crate) struct Force {
+    pub n: V3,
+    pub f: V3,
+}
+
+impl Force {
+    pub const ZERO: Force = Force {
+        n: V3::new(0.0, 0.0, 0.0),
+        f: V3::new(0.0, 0.0, 0.0),
+    };
+    #[inline(always)]
+    pub fn add_assign(&mut self, o: &Force) {
+        self.n += o.n;
+        self.f += o.f;
+    }
+}
+
+/// Rigid-body spatial inertia about the frame origin: mass `m`, first moment `h = m c`,
+/// rotational inertia `i` about the origin (not the CoM).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct Inertia {
+    pub m: f64,
+    pub h: V3,
+    pub i: M3,
+}
+
+impl Inertia {
+    pub const ZERO: Inertia = Inertia {
+        m: 0.0,
+        h: V3::new(0.0, 0.0, 0.0),
+        i: M3::new(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0),
+    };
+
+    /// From mass, CoM `c` and inertia `ic` about the CoM (all in the same frame).
+    pub fn from_com(m: f64, c: V3, ic: M3) -> Inertia {
+        let cx = skew(&c);
+        Inertia {
+            m,
+            h: c * m,
+            i: ic - cx * cx * m,
+        }
+    }
+
+    /// `I · m` (momentum of a motion).
+    #[inline(always)]
+    pub fn mul_motion(&self, x: &Motion) -> Force {
+        Force {
+            f: x.v * self.m - self.h.cross(&x.w),
+            n: self.i * x.w + self.h.cross(&x.v),
+        }
+    }
+
+    /// The same inertia expressed in the parent frame of `pose`.
+    #[inline(always)]
+    pub fn transformed(&self, pose: &Pose) -> Inertia {
+        let hr = pose.r * self.h;
+        let p = pose.p;
+        let rir = pose.r * self.i * pose.r.transpose();
+        // I' = R I R^T - ([Rh][p] + [p][Rh]) - m [p]^2, with [a][b] + [b][a] = b a^T + a b^T - 2 a.b E
+        let sym = p * hr.transpose() + hr * p.transpose();
+        let d = 2.0 * hr.dot(&p) + self.m * p.norm_squared();
+        let mut i = rir - sym - (p * p.transpose()) * self.m;
+        i[(0, 0)] += d;
+        i[(1, 1)] += d;
+        i[(2, 2)] += d;
+        Inertia {
+            m: self.m,
+            h: hr + p * self.m,
+            i,
+        }
+    }
+
+    #[inline(always)]
+    pub fn add_assign(&mut self, o: &Inertia) {
+        self.m += o.m;
+        self.h += o.h;
+        self.i += o.i;
+    }
+}
+
+/// Symmetric 6×6 articulated inertia in blocks, motion (w, v) to force (n, f):
+/// `n = aa w + av v`, `f = av^T w + vv v`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct ArtInertia {
+    pub aa: M3,
+    pub av: M3,
+    pub vv: M3,
+}
+
+impl ArtInertia {
+    pub fn from_rigid(i: &Inertia) -> ArtInertia {
+        // n = I w + h x v  -> aa = I, av = [h];  f = m v - h x w = [h]^T w + m v
+        ArtInertia {
+            aa: i.i,
+            av: skew(&i.h),
+            vv: M3::identity() * i.m,
+        }
+    }
+
+    #[inline(always)]
+    pub fn mul_motion(&self, x: &Motion) -> Force {
+        Force {
+            n: self.aa * x.w + self.av * x.v,
+            f: self.av.tr_mul(&x.w) + self.vv * x.v,
+        }
+    }
+
+    /// Subtract `u u^T / d` where `u` is a force.
+    #[inline(always)]
+    pub fn sub_outer(&mut self, u: &Force, dinv: f64) {
+        let un = u.n * dinv;
+        let uf = u.f * dinv;
+        self.aa -= un * u.n.transpose();
+        self.av -= un * u.f.transpose();
+        self.vv -= uf * u.f.transpose();
+    }
+
+    /// The same inertia expressed in the parent frame of `pose` (`X^* I X^{-1}`).
+    #[inline(always)]
+    pub fn transformed(&self, pose: &Pose) -> ArtInertia {
+        let r = &pose.r;
+        let aa = r * self.aa * r.transpose();
+        let av = r * self.av * r.transpose();
+        let vv = r * self.vv * r.transpose();
+        // shift origin by p: w' = w, v_child = v - p x w = v + [p]^T... use P = [p]:
+        // n_p = n + p x f, v_c = v_p - P w.
+        let pm = skew(&pose.p);
+        // n_p = aa w + av (v - P w) + P (av^T w + vv (v - P w))
+        let av_p = av + pm * vv;
+        let aa_p = aa - av * pm + pm * av.transpose() - pm * vv * pm;
+        ArtInertia {
+            aa: aa_p,
+            av: av_p,
+            vv,
+        }
+    }
+
+    #[inline(always)]
+    pub fn add_assign(&mut self, o: &ArtInertia) {
+        self.aa += o.aa;
+        self.av += o.av;
+        self.vv += o.vv;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn rand_pose(k: f64) -> Pose {
+        Pose {
+            r: axis_angle(&V3::new(0.3, -0.5, 0.8).normalize(), k),
+            p: V3::new(0.1, -0.7 * k, 0.4),
+        }
+    }
+
+    #[test]
+    fn inertia_transform_matches_force_motion_duality() {
+        // I_parent m_parent = X* (I_child (X^-1 m_parent)); checked on a random motion.
+        let i = Inertia::from_com(
+            1.3,
+            V3::new(0.1, 0.2, -0.3),
+            M3::new(0.2, 0.01, 0.0, 0.01, 0.3, 0.02, 0.0, 0.02, 0.1),
+        );
+        let pose = rand_pose(0.7);
+        let m = Motion {
+            w: V3::new(0.3, -1.0, 2.0),
+            v: V3::new(-0.5, 0.25, 1.5),
+        };
+        let lhs = i.transformed(&pose).mul_motion(&m);
+        let rhs = pose.act_force(&i.mul_motion(&pose.inv_act_motion(&m)));
+        assert!((lhs.n - rhs.n).norm() < 1e-13 && (lhs.f - rhs.f).norm() < 1e-13);
+        let a = ArtInertia::from_rigid(&i);
+        let lhs2 = a.transformed(&pose).mul_motion(&m);
+        assert!((lhs2.n - rhs.n).norm() < 1e-13 && (lhs2.f - rhs.f).norm() < 1e-13);
+    }
+}

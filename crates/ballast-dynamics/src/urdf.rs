@@ -1,0 +1,171 @@
+//! URDF text to [`ModelBuilder`].
+//!
+//! Two passes: a streaming pre-scan with the XML parser that `urdf-rs` itself uses
+//! (RustyXML), which rejects malformed or too deeply nested XML and reports joint types and
+//! names with typed errors (urdf-rs would only give a generic deserialisation message), then
+//! `urdf_rs::read_from_string` for the data. The semantic checks (links, cycles, inertias,
+//! ...) happen in the builder.
+use crate::error::DynamicsError;
+use crate::model::{InertialSpec, JointSpec, JointType, LinkSpec, ModelBuilder};
+
+/// Deepest element nesting accepted (URDF needs 5; urdf-rs re-serialises recursively).
+const MAX_DEPTH: usize = 64;
+
+fn pre_scan(xml: &str) -> Result<(), DynamicsError> {
+    let mut p = xml::Parser::new();
+    p.feed_str(xml);
+    let mut depth = 0usize;
+    let mut saw_root = false;
+    for ev in p {
+        let ev = ev.map_err(|e| DynamicsError::MalformedXml {
+            message: e.to_string(),
+        })?;
+        match ev {
+            xml::Event::ElementStart(tag) => {
+                if depth == 0 {
+                    if saw_root {
+                        return Err(DynamicsError::MalformedXml {
+                            message: "more than one top-level element".into(),
+                        });
+                    }
+                    saw_root = true;
+                    if tag.name != "robot" {
+                        return Err(DynamicsError::MalformedUrdf {
+                            what: format!("element <{}>", tag.name),
+                            message: "the top-level element must be <robot>".into(),
+                        });
+                    }
+                }
+                if depth == 1 && tag.name == "joint" {
+                    let name = tag.attributes.get(&("name".to_string(), None)).cloned();
+                    let ty = tag.attributes.get(&("type".to_string(), None)).cloned();
+                    let Some(name) = name else {
+                        return Err(DynamicsError::MalformedUrdf {
+                            what: "a <joint>".into(),
+                            message: "missing attribute 'name'".into(),
+                        });
+                    };
+                    let Some(ty) = ty else {
+                        return Err(DynamicsError::MalformedUrdf {
+                            what: format!("joint '{name}'"),
+                            message: "missing attribute 'type'".into(),
+                        });
+                    };
+                    match ty.as_str() {
+                        "revolute" | "continuous" | "prismatic" | "fixed" => {}
+                        "floating" | "planar" | "spherical" => {
+                            return Err(DynamicsError::UnsupportedJointType {
+                                joint: name,
+                                joint_type: ty,
+                            })
+                        }
+                        _ => {
+                            return Err(DynamicsError::UnknownJointType {
+                                joint: name,
+                                joint_type: ty,
+                            })
+                        }
+                    }
+                }
+                if depth == 1
+                    && tag.name == "link"
+                    && !tag.attributes.contains_key(&("name".to_string(), None))
+                {
+                    return Err(DynamicsError::MalformedUrdf {
+                        what: "a <link>".into(),
+                        message: "missing attribute 'name'".into(),
+                    });
+                }
+                depth += 1;
+                if depth > MAX_DEPTH {
+                    return Err(DynamicsError::MalformedXml {
+                        message: format!("elements nest deeper than {MAX_DEPTH} levels"),
+                    });
+                }
+            }
+            xml::Event::ElementEnd(_) => depth = depth.saturating_sub(1),
+            _ => {}
+        }
+    }
+    if !saw_root {
+        return Err(DynamicsError::MalformedXml {
+            message: "no element found".into(),
+        });
+    }
+    if depth != 0 {
+        return Err(DynamicsError::MalformedXml {
+            message: "unexpected end of document".into(),
+        });
+    }
+    Ok(())
+}
+
+/// Parse URDF text into the robot name and a builder.
+pub(crate) fn parse(xml: &str) -> Result<(String, ModelBuilder), DynamicsError> {
+    pre_scan(xml)?;
+    let robot = urdf_rs::read_from_string(xml).map_err(|e| DynamicsError::MalformedUrdf {
+        what: "document".into(),
+        message: e.to_string().replace('\n', " "),
+    })?;
+    let mut b = ModelBuilder::new();
+    for l in &robot.links {
+        // urdf-rs gives a zero inertial for links without <inertial>
+        let i = &l.inertial;
+        let spec = InertialSpec {
+            mass: i.mass.value,
+            xyz: i.origin.xyz.0,
+            rpy: i.origin.rpy.0,
+            inertia: [
+                i.inertia.ixx,
+                i.inertia.ixy,
+                i.inertia.ixz,
+                i.inertia.iyy,
+                i.inertia.iyz,
+                i.inertia.izz,
+            ],
+        };
+        b.links.push(LinkSpec {
+            name: l.name.clone(),
+            inertial: Some(spec),
+        });
+    }
+    for j in &robot.joints {
+        let joint_type = match j.joint_type {
+            urdf_rs::JointType::Revolute => JointType::Revolute,
+            urdf_rs::JointType::Continuous => JointType::Continuous,
+            urdf_rs::JointType::Prismatic => JointType::Prismatic,
+            urdf_rs::JointType::Fixed => JointType::Fixed,
+            urdf_rs::JointType::Floating => JointType::Floating,
+            urdf_rs::JointType::Planar => JointType::Planar,
+            urdf_rs::JointType::Spherical => JointType::Spherical,
+        };
+        let (damping, friction) = j
+            .dynamics
+            .as_ref()
+            .map(|d| (d.damping, d.friction))
+            .unwrap_or((0.0, 0.0));
+        b.joints.push(JointSpec {
+            name: j.name.clone(),
+            joint_type,
+            parent: j.parent.link.clone(),
+            child: j.child.link.clone(),
+            xyz: j.origin.xyz.0,
+            rpy: j.origin.rpy.0,
+            axis: j.axis.xyz.0,
+            lower: j.limit.lower,
+            upper: j.limit.upper,
+            effort: j.limit.effort,
+            velocity: j.limit.velocity,
+            damping,
+            friction,
+            mimic: j.mimic.as_ref().map(|m| {
+                (
+                    m.joint.clone(),
+                    m.multiplier.unwrap_or(1.0),
+                    m.offset.unwrap_or(0.0),
+                )
+            }),
+        });
+    }
+    Ok((robot.name, b))
+}
