@@ -303,6 +303,14 @@ impl Model {
     pub fn frame_id(&self, name: &str) -> Option<FrameId> {
         self.frame_index.get(name).map(|&i| FrameId(i))
     }
+    /// A frame by name and kind (a link and a joint may share a name, as in SO-100's
+    /// `gripper`).
+    pub fn frame_id_of_kind(&self, name: &str, kind: FrameKind) -> Option<FrameId> {
+        self.frames
+            .iter()
+            .position(|f| f.kind == kind && f.name == name)
+            .map(FrameId)
+    }
     /// Like [`Model::frame_id`], with an `UnknownFrame` error.
     pub fn frame(&self, name: &str) -> Result<FrameId, DynamicsError> {
         self.frame_id(name)
