@@ -1,0 +1,431 @@
+//! The URDF loader on broken and hostile input: one structured mutation of a valid URDF per
+//! error class (typed error naming the joint or link), random mutations and random bytes
+//! (proptest, fixed seed), entity expansion, deep nesting and a 3000-joint chain. Every case
+//! must return `Ok` or `Err` quickly and never panic.
+use std::time::{Duration, Instant};
+
+use ballast_dynamics::*;
+use proptest::strategy::{Strategy, ValueTree};
+use proptest::test_runner::{Config, RngAlgorithm, TestRng, TestRunner};
+
+const ARM: &str = include_str!("../../../models/paper_arm.urdf");
+
+fn load(s: &str) -> Result<Loaded, DynamicsError> {
+    Model::from_urdf_str(s, &LoadOptions::default())
+}
+
+fn expect(s: &str, variant: &str, names: &[&str]) {
+    let t = Instant::now();
+    let e = match load(s) {
+        Ok(_) => panic!("expected {variant}, got a model"),
+        Err(e) => e,
+    };
+    assert!(t.elapsed() < Duration::from_secs(10));
+    assert_eq!(e.variant_name(), variant, "{e}");
+    let msg = e.to_string();
+    assert!(msg.starts_with(&format!("{variant}: ")), "{msg}");
+    assert!(!msg.contains('\n'), "one line: {msg}");
+    for n in names {
+        assert!(msg.contains(n), "{msg} should name {n}");
+    }
+}
+
+fn replace_once(s: &str, from: &str, to: &str) -> String {
+    assert!(s.contains(from), "mutation anchor {from:?} not found");
+    s.replacen(from, to, 1)
+}
+
+#[test]
+fn valid_file_loads() {
+    assert_eq!(load(ARM).unwrap().model.nv(), 3);
+}
+
+#[test]
+fn every_error_class_is_typed_and_named() {
+    // malformed XML
+    expect(&ARM[..ARM.len() / 2], "MalformedXml", &[]);
+    expect(
+        "<robot name='x'><link name='a'></robot>",
+        "MalformedXml",
+        &[],
+    );
+    expect("", "MalformedXml", &[]);
+    expect("<notarobot/>", "MalformedUrdf", &["notarobot"]);
+    // missing links
+    expect(
+        &replace_once(ARM, r#"<child link="link2"/>"#, r#"<child link="nolink"/>"#),
+        "MissingLink",
+        &["joint2", "nolink"],
+    );
+    expect(
+        &replace_once(
+            ARM,
+            r#"<parent link="link2"/>"#,
+            r#"<parent link="ghost"/>"#,
+        ),
+        "MissingLink",
+        &["joint3", "ghost"],
+    );
+    // cycle: joint1 hangs link1 from link3
+    expect(
+        &replace_once(
+            ARM,
+            r#"<parent link="base_link"/>"#,
+            r#"<parent link="link3"/>"#,
+        ),
+        "Cycle",
+        &["link"],
+    );
+    // a link with two parents
+    let two = replace_once(
+        ARM,
+        "</robot>",
+        r#"<joint name="extra" type="fixed"><parent link="base_link"/><child link="link3"/></joint></robot>"#,
+    );
+    expect(&two, "MultipleParents", &["link3", "joint3", "extra"]);
+    // several roots
+    expect(
+        &replace_once(ARM, "</robot>", r#"<link name="island"/></robot>"#),
+        "MultipleRoots",
+        &["island", "base_link"],
+    );
+    // duplicates
+    expect(
+        &replace_once(ARM, "</robot>", r#"<link name="link2"/></robot>"#),
+        "DuplicateLink",
+        &["link2"],
+    );
+    let dj = replace_once(
+        ARM,
+        "</robot>",
+        r#"<link name="x"/><joint name="joint3" type="fixed"><parent link="tip"/><child link="x"/></joint></robot>"#,
+    );
+    expect(&dj, "DuplicateJoint", &["joint3"]);
+    // unknown and unsupported joint types
+    expect(
+        &replace_once(
+            ARM,
+            r#"name="joint2" type="continuous""#,
+            r#"name="joint2" type="hinge""#,
+        ),
+        "UnknownJointType",
+        &["joint2", "hinge"],
+    );
+    expect(
+        &replace_once(
+            ARM,
+            r#"name="joint2" type="continuous""#,
+            r#"name="joint2" type="floating""#,
+        ),
+        "UnsupportedJointType",
+        &["joint2", "floating"],
+    );
+    expect(
+        &replace_once(
+            ARM,
+            r#"name="joint1" type="continuous""#,
+            r#"name="joint1" type="planar""#,
+        ),
+        "UnsupportedJointType",
+        &["joint1", "planar"],
+    );
+    // zero axis
+    expect(
+        &replace_once(ARM, r#"<axis xyz="0 0 1"/>"#, r#"<axis xyz="0 0 0"/>"#),
+        "ZeroAxis",
+        &["joint1"],
+    );
+    // negative mass
+    expect(
+        &replace_once(ARM, r#"<mass value="0.25"/>"#, r#"<mass value="-0.25"/>"#),
+        "NegativeMass",
+        &["payload"],
+    );
+    // inertia with a negative eigenvalue (diagonal, and indefinite through a product of inertia)
+    expect(
+        &replace_once(ARM, r#"ixx="0.0417""#, r#"ixx="-0.0417""#),
+        "InvalidInertia",
+        &["link2"],
+    );
+    expect(
+        &replace_once(ARM, r#"ixx="0.0267" ixy="0""#, r#"ixx="0.0267" ixy="0.5""#),
+        "InvalidInertia",
+        &["link3"],
+    );
+    // non-finite numbers
+    expect(
+        &replace_once(ARM, r#"<mass value="0.25"/>"#, r#"<mass value="nan"/>"#),
+        "NonFinite",
+        &["payload", "mass"],
+    );
+    expect(
+        &replace_once(
+            ARM,
+            r#"<origin xyz="0.5 0 0" rpy="0 0 0"/>"#,
+            r#"<origin xyz="inf 0 0" rpy="0 0 0"/>"#,
+        ),
+        "NonFinite",
+        &["joint3"],
+    );
+    expect(
+        &replace_once(ARM, r#"<axis xyz="0 0 1"/>"#, r#"<axis xyz="0 0 NaN"/>"#),
+        "NonFinite",
+        &["joint1", "axis"],
+    );
+    // mimic of a joint that does not exist
+    expect(
+        &replace_once(
+            ARM,
+            r#"<axis xyz="0 0 1"/>"#,
+            r#"<axis xyz="0 0 1"/><mimic joint="joint9"/>"#,
+        ),
+        "MimicMissingJoint",
+        &["joint1", "joint9"],
+    );
+    // wrong vector length in the file (q length is tested in identities.rs)
+    expect(
+        &replace_once(ARM, r#"<axis xyz="0 0 1"/>"#, r#"<axis xyz="0 1"/>"#),
+        "MalformedUrdf",
+        &[],
+    );
+    // missing attributes
+    expect(
+        &replace_once(
+            ARM,
+            r#"<joint name="joint2" type="continuous">"#,
+            r#"<joint type="continuous">"#,
+        ),
+        "MalformedUrdf",
+        &["name"],
+    );
+    expect(
+        &replace_once(
+            ARM,
+            r#"<joint name="joint2" type="continuous">"#,
+            r#"<joint name="joint2">"#,
+        ),
+        "MalformedUrdf",
+        &["joint2", "type"],
+    );
+    // no links
+    expect("<robot name='empty'/>", "NoRoot", &[]);
+}
+
+#[test]
+fn mimic_is_independent_with_a_warning() {
+    let s = replace_once(
+        ARM,
+        r#"<axis xyz="0 0 1"/>"#,
+        r#"<axis xyz="0 0 1"/><mimic joint="joint2" multiplier="2"/>"#,
+    );
+    let l = load(&s).unwrap();
+    assert_eq!(l.model.nv(), 3);
+    assert!(l
+        .warnings
+        .iter()
+        .any(|w| matches!(w, Warning::MimicIndependent { joint, .. } if joint == "joint1")));
+    let e = Model::from_urdf_str(
+        &s,
+        &LoadOptions {
+            enforce_mimic: true,
+            ..Default::default()
+        },
+    )
+    .unwrap_err();
+    assert_eq!(e.variant_name(), "InvalidOption");
+}
+
+#[test]
+fn legal_edge_cases_load() {
+    // massless tool frames, massless intermediate links with massive children, singular PSD
+    // inertia (a point mass: all zeros; a thin rod: one zero moment)
+    let s = replace_once(
+        ARM,
+        r#"<mass value="2"/>
+      <inertia ixx="0.0417" ixy="0" ixz="0" iyy="6.25e-4" iyz="0" izz="6.25e-4"/>"#,
+        r#"<mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>"#,
+    );
+    let l = load(&s).unwrap();
+    let mut d = Data::new(&l.model);
+    assert!(mass_matrix_inverse(&l.model, &mut d, &[0.1, 0.2, 0.3]).is_ok());
+    let rod = replace_once(
+        ARM,
+        r#"ixx="0.0267" ixy="0" ixz="0" iyy="6.25e-4" iyz="0" izz="6.25e-4""#,
+        r#"ixx="0" ixy="0" ixz="0" iyy="0.03" iyz="0" izz="0.03""#,
+    );
+    assert!(load(&rod).is_ok());
+}
+
+#[test]
+fn entity_expansion_is_rejected_quickly() {
+    let mut s = String::from("<?xml version=\"1.0\"?>\n<!DOCTYPE lolz [\n<!ENTITY lol \"lol\">\n");
+    for i in 1..10 {
+        s.push_str(&format!(
+            "<!ENTITY lol{i} \"{}\">\n",
+            format!("&lol{};", i - 1)
+                .repeat(10)
+                .replace("&lol0;", "&lol;")
+        ));
+    }
+    s.push_str("]>\n<robot name=\"&lol9;\"><link name=\"&lol9;\"/></robot>");
+    let t = Instant::now();
+    let r = load(&s);
+    assert!(t.elapsed() < Duration::from_secs(10));
+    assert!(r.is_err(), "entities must not be expanded");
+    // an external entity is not fetched either
+    let ext = "<?xml version=\"1.0\"?><!DOCTYPE r [<!ENTITY x SYSTEM \"file:///etc/passwd\">]><robot name=\"a\"><link name=\"&x;\"/></robot>";
+    assert!(load(ext).is_err());
+}
+
+#[test]
+fn deep_nesting_is_rejected_without_stack_overflow() {
+    let depth = 200_000;
+    let s = format!(
+        "<robot name=\"d\">{}{}</robot>",
+        "<a>".repeat(depth),
+        "</a>".repeat(depth)
+    );
+    let t = Instant::now();
+    assert_eq!(load(&s).unwrap_err().variant_name(), "MalformedXml");
+    assert!(t.elapsed() < Duration::from_secs(10));
+}
+
+fn chain_urdf(n: usize) -> String {
+    let mut s = String::from("<robot name=\"chain\"><link name=\"l0\"/>\n");
+    for i in 1..=n {
+        s.push_str(&format!(
+            "<link name=\"l{i}\"><inertial><origin xyz=\"0 0 0.05\"/><mass value=\"0.1\"/><inertia ixx=\"1e-4\" ixy=\"0\" ixz=\"0\" iyy=\"1e-4\" iyz=\"0\" izz=\"1e-5\"/></inertial></link>\n\
+             <joint name=\"j{i}\" type=\"revolute\"><parent link=\"l{}\"/><child link=\"l{i}\"/><origin xyz=\"0 0 0.1\"/><axis xyz=\"{}\"/><limit lower=\"-1\" upper=\"1\" effort=\"1\" velocity=\"1\"/></joint>\n",
+            i - 1,
+            if i % 2 == 0 { "0 1 0" } else { "1 0 0" }
+        ));
+    }
+    s.push_str("</robot>");
+    s
+}
+
+#[test]
+fn three_thousand_joint_chain_loads_fast() {
+    let s = chain_urdf(3000);
+    let t = Instant::now();
+    let m = load(&s).unwrap().model;
+    let dt = t.elapsed();
+    assert!(dt < Duration::from_secs(10), "took {dt:?}");
+    assert_eq!(m.nv(), 3000);
+    let mut d = Data::new(&m);
+    let q = vec![0.01; 3000];
+    let g = gravity(&m, &mut d, &q).unwrap();
+    assert!(g.iter().all(|v| v.is_finite()));
+    assert!(aba(&m, &mut d, &q, &q, &q)
+        .unwrap()
+        .iter()
+        .all(|v| v.is_finite()));
+    assert_eq!(m.default_tip_frame().unwrap(), m.frame("l3000").unwrap());
+}
+
+/// Structured random mutations of the valid file: the loader answers Ok or Err, never panics.
+#[test]
+fn random_mutations_never_panic() {
+    let cfg = Config {
+        cases: 400,
+        rng_algorithm: RngAlgorithm::ChaCha,
+        ..Config::default()
+    };
+    let mut runner = TestRunner::new_with_rng(
+        cfg.clone(),
+        TestRng::from_seed(RngAlgorithm::ChaCha, &[7u8; 32]),
+    );
+    let tokens = [
+        "",
+        "0",
+        "-1",
+        "nan",
+        "inf",
+        "-inf",
+        "1e308",
+        "1e-320",
+        "x",
+        "\"",
+        "<",
+        ">",
+        "&",
+        "&amp;",
+        "0 0",
+        "0 0 0 0",
+        "link1",
+        "joint1",
+        "base_link",
+        "fixed",
+        "floating",
+        "revolute",
+        "prismatic",
+        "<link name=\"z\"/>",
+        "</joint>",
+        "<joint>",
+        "<!--",
+        "]]>",
+    ];
+    let strat = proptest::collection::vec(
+        (0usize..ARM.len(), 0usize..40, 0usize..tokens.len(), 0u8..4),
+        1..6,
+    );
+    let bytes = ARM.as_bytes();
+    for _ in 0..cfg.cases {
+        let muts = strat.new_tree(&mut runner).unwrap().current();
+        let mut s: Vec<u8> = bytes.to_vec();
+        for (pos, len, tok, kind) in muts {
+            let pos = pos.min(s.len());
+            let end = (pos + len).min(s.len());
+            match kind {
+                0 => {
+                    s.splice(pos..end, tokens[tok].bytes());
+                }
+                1 => {
+                    let chunk: Vec<u8> = s[pos..end].to_vec();
+                    s.splice(pos..pos, chunk);
+                }
+                2 => {
+                    s.drain(pos..end);
+                }
+                _ => {
+                    // replace the attribute value under the cursor
+                    if let Some(q1) = s[pos..].iter().position(|&c| c == b'"') {
+                        let a = pos + q1 + 1;
+                        if let Some(q2) = s[a..].iter().position(|&c| c == b'"') {
+                            s.splice(a..a + q2, tokens[tok].bytes());
+                        }
+                    }
+                }
+            }
+        }
+        let text = String::from_utf8_lossy(&s);
+        let t = Instant::now();
+        let _ = load(&text);
+        assert!(t.elapsed() < Duration::from_secs(10));
+    }
+}
+
+#[test]
+fn random_bytes_never_panic() {
+    let cfg = Config {
+        cases: 300,
+        rng_algorithm: RngAlgorithm::ChaCha,
+        ..Config::default()
+    };
+    let mut runner = TestRunner::new_with_rng(
+        cfg.clone(),
+        TestRng::from_seed(RngAlgorithm::ChaCha, &[11u8; 32]),
+    );
+    let strat = proptest::collection::vec(proptest::num::u8::ANY, 0..400);
+    for i in 0..cfg.cases {
+        let mut b = strat.new_tree(&mut runner).unwrap().current();
+        if i % 2 == 0 {
+            // give half of them a URDF-looking prefix so they get past the first byte
+            let mut p = b"<robot name=\"r\"><link name=\"a\"/>".to_vec();
+            p.append(&mut b);
+            b = p;
+        }
+        let _ = load(&String::from_utf8_lossy(&b));
+    }
+}

@@ -1,0 +1,65 @@
+//! After `Data::new`, no algorithm allocates: a counting global allocator proves it.
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use ballast_dynamics::*;
+
+struct Counting;
+static ALLOCS: AtomicUsize = AtomicUsize::new(0);
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, l: Layout) -> *mut u8 {
+        ALLOCS.fetch_add(1, Ordering::SeqCst);
+        unsafe { System.alloc(l) }
+    }
+    unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
+        unsafe { System.dealloc(p, l) }
+    }
+    unsafe fn realloc(&self, p: *mut u8, l: Layout, n: usize) -> *mut u8 {
+        ALLOCS.fetch_add(1, Ordering::SeqCst);
+        unsafe { System.realloc(p, l, n) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+#[test]
+fn algorithms_do_not_allocate() {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    for f in ["tests/data/dynamics/panda.urdf", "models/paper_arm.urdf"] {
+        let m = Model::from_urdf_file(root.join(f), &LoadOptions::default())
+            .unwrap()
+            .model;
+        let mut d = Data::new(&m);
+        let n = m.nv();
+        let q: Vec<f64> = (0..n).map(|i| 0.1 * i as f64).collect();
+        let qd: Vec<f64> = (0..n).map(|i| 0.2 - 0.05 * i as f64).collect();
+        let tip = m.frame_id(m.leaf_links()[0].as_str()).unwrap();
+        let before = ALLOCS.load(Ordering::SeqCst);
+        for _ in 0..10 {
+            rnea(&m, &mut d, &q, &qd, &qd).unwrap();
+            crba(&m, &mut d, &q).unwrap();
+            gravity(&m, &mut d, &q).unwrap();
+            nonlinear_effects(&m, &mut d, &q, &qd).unwrap();
+            coriolis_matrix(&m, &mut d, &q, &qd).unwrap();
+            aba(&m, &mut d, &q, &qd, &qd).unwrap();
+            mass_matrix_inverse(&m, &mut d, &q).unwrap();
+            mass_matrix_solve(&m, &mut d, &q, &qd).unwrap();
+            frame_placement(&m, &mut d, &q, tip).unwrap();
+            frame_pose(&m, &mut d, &q, tip).unwrap();
+            frame_jacobian(&m, &mut d, &q, tip).unwrap();
+        }
+        let after = ALLOCS.load(Ordering::SeqCst);
+        assert_eq!(
+            after - before,
+            0,
+            "{f}: {} allocations in the hot path",
+            after - before
+        );
+        // the counter works: a Vec allocates
+        let v = vec![1.0f64; 4];
+        assert!(ALLOCS.load(Ordering::SeqCst) > after);
+        drop(v);
+    }
+}
