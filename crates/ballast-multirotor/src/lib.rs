@@ -6,8 +6,10 @@ mod error;
 pub mod geometry;
 pub mod kinematics;
 pub mod mixer;
+pub mod model;
 mod params;
 
 pub use error::MultirotorError;
 pub use mixer::{AllocationReport, AllocationStrategy, AllocationWeights, Mixer};
+pub use model::{ActuatedVehicle, AllocationStats, HoverModel, RigidBodyModel, State};
 pub use params::{rad_s_to_rpm, rpm_to_rad_s, Spin, VehicleParams};

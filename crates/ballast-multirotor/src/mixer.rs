@@ -86,7 +86,7 @@ pub struct AllocationReport {
     pub saturated_count: usize,
     /// Number of rotors with negative unconstrained ω².
     pub negative_count: usize,
-    /// Active-set iterations (0 for Clip).
+    /// Active-set iterations (0 for Clip and when the unconstrained solution is within bounds).
     pub iterations: usize,
     /// False only if the active-set method hit its iteration cap (result still within bounds).
     pub converged: bool,
@@ -363,15 +363,16 @@ impl Mixer {
         }
         rep.iterations = 0;
         rep.converged = true;
-        if strategy == AllocationStrategy::BoundedLeastSquares {
+        // Within the bounds at full column rank the unconstrained solution is the exact optimum of
+        // the bounded problem (zero error): take it as is, from the precomputed inverse.
+        let all_free = self.status.iter().all(|s| *s == Bound::Free);
+        if strategy == AllocationStrategy::BoundedLeastSquares && !(all_free && self.mu == 0.0) {
             self.solve_bls();
         }
         let rep = &mut self.report;
         rep.saturated_count = 0;
         rep.negative_count = 0;
         for i in 0..n {
-            // The clipped start marks u == bound as "at bound"; report saturation only when the
-            // commanded value really sits on a bound it would otherwise exceed or was held at.
             rep.at_lower[i] = self.status[i] == Bound::Lower;
             rep.at_upper[i] = self.status[i] == Bound::Upper;
             rep.saturated_count += usize::from(rep.at_lower[i] || rep.at_upper[i]);

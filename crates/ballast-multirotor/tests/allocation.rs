@@ -262,7 +262,7 @@ fn inside_the_band_both_strategies_are_exact() {
         let w = Vector6::from_iterator(w0.iter().copied());
         let r = bls.allocate(&w).unwrap();
         assert_eq!(r.saturated_count, 0);
-        assert_eq!(r.iterations, 1);
+        assert_eq!(r.iterations, 0);
         for i in 0..6 {
             // cond(M) · eps relative to ω² ≈ 1e-13.
             assert!((r.omega_sq[i] - y[i]).abs() < 1e-9 * hi);
