@@ -1,0 +1,231 @@
+//! The arm plant: any `ballast-dynamics` model as a [`Plant`].
+//!
+//! The adapter lives in this crate (not in `ballast-dynamics`) so that the dynamics crate stays
+//! free of control concepts: it knows M, C, g, ABA, nothing of SDC factorizations or plants. The
+//! control crate depends on dynamics only through this module.
+//!
+//! With x = [q; q̇] and M q̈ + C(q, q̇) q̇ + D q̇ + g(q) = τ (Pinocchio's sign convention, D the
+//! URDF joint damping):
+//!
+//! ```text
+//!   A(x) = [[0, I], [0, −M⁻¹(C + D)]],   B(x) = [[0], [M⁻¹]],   g(x) = g(q)  (input space)
+//!   ẋ = [q̇; aba(q, q̇, τ − D q̇)]          (true dynamics, gravity included)
+//! ```
+//!
+//! so that ẋ = A(x)x + B(x)τ − B(x)g(q) exactly (paper eq. 7 with g_r = −B g).
+
+use std::path::Path;
+use std::sync::Arc;
+
+use ballast_dynamics::{self as dynamics, Data, DynamicsError, LoadOptions, Model};
+use nalgebra::{DMatrix, DVector};
+
+use crate::error::ControlError;
+use crate::plant::Plant;
+
+/// A rigid-body arm as a plant (state [q; q̇], input τ). Holds its own `Data` workspace and
+/// buffers; no evaluation allocates (provided the dynamics algorithms do not).
+#[derive(Clone, Debug)]
+pub struct ArmPlant {
+    model: Arc<Model>,
+    data: Data,
+    nv: usize,
+    minv: DMatrix<f64>,
+    cd: DMatrix<f64>,
+    tau: DVector<f64>,
+    lo: DVector<f64>,
+    hi: DVector<f64>,
+    bounded: bool,
+    warnings: Vec<String>,
+}
+
+fn dyn_err(x: &DVector<f64>, source: DynamicsError) -> ControlError {
+    ControlError::Dynamics {
+        t: f64::NAN,
+        state: x.as_slice().to_vec(),
+        source,
+    }
+}
+
+impl ArmPlant {
+    /// Wrap a model. Input bounds are the URDF effort limits (±limit; none if all infinite).
+    pub fn new(model: Arc<Model>) -> Result<Self, ControlError> {
+        let nv = model.nv();
+        if nv == 0 {
+            return Err(crate::error::invalid("model", "has no moving joints"));
+        }
+        let data = Data::new(&model);
+        let eff = model.effort_limits().clone();
+        let bounded = eff.iter().any(|v| v.is_finite());
+        let hi = eff.map(|v| if v > 0.0 { v } else { f64::INFINITY });
+        let lo = -&hi;
+        Ok(ArmPlant {
+            model,
+            data,
+            nv,
+            minv: DMatrix::zeros(nv, nv),
+            cd: DMatrix::zeros(nv, nv),
+            tau: DVector::zeros(nv),
+            lo,
+            hi,
+            bounded,
+            warnings: Vec::new(),
+        })
+    }
+
+    /// Load a URDF and wrap it; loader warnings are kept in [`ArmPlant::warnings`].
+    pub fn from_urdf_file(
+        path: impl AsRef<Path>,
+        opts: &LoadOptions,
+    ) -> Result<Self, ControlError> {
+        let loaded =
+            Model::from_urdf_file(path, opts).map_err(|source| ControlError::Dynamics {
+                t: f64::NAN,
+                state: Vec::new(),
+                source,
+            })?;
+        let mut plant = ArmPlant::new(Arc::new(loaded.model))?;
+        plant.warnings = loaded.warnings.iter().map(|w| w.to_string()).collect();
+        Ok(plant)
+    }
+
+    /// The model.
+    pub fn model(&self) -> &Arc<Model> {
+        &self.model
+    }
+
+    /// The dynamics workspace (for extra queries such as forward kinematics).
+    pub fn data_mut(&mut self) -> &mut Data {
+        &mut self.data
+    }
+
+    /// Loader warnings (only for [`ArmPlant::from_urdf_file`]).
+    pub fn warnings(&self) -> &[String] {
+        &self.warnings
+    }
+
+    /// Number of joints N (n = 2N).
+    pub fn nv(&self) -> usize {
+        self.nv
+    }
+
+    /// Replace the input bounds (e.g. scale the URDF limits).
+    pub fn set_input_bounds(
+        &mut self,
+        lo: DVector<f64>,
+        hi: DVector<f64>,
+    ) -> Result<(), ControlError> {
+        crate::plant::check_vec("lo", &lo, self.nv)?;
+        crate::plant::check_vec("hi", &hi, self.nv)?;
+        self.lo = lo;
+        self.hi = hi;
+        self.bounded = true;
+        Ok(())
+    }
+
+    /// Remove the input bounds.
+    pub fn clear_input_bounds(&mut self) {
+        self.bounded = false;
+    }
+
+    fn split(&self, x: &DVector<f64>) -> Result<(), ControlError> {
+        crate::plant::check_vec("x", x, 2 * self.nv)
+    }
+}
+
+impl Plant for ArmPlant {
+    fn state_dim(&self) -> usize {
+        2 * self.nv
+    }
+    fn input_dim(&self) -> usize {
+        self.nv
+    }
+    fn dof(&self) -> usize {
+        self.nv
+    }
+    fn sdc(
+        &mut self,
+        x: &DVector<f64>,
+        a: &mut DMatrix<f64>,
+        b: &mut DMatrix<f64>,
+    ) -> Result<(), ControlError> {
+        self.split(x)?;
+        let nv = self.nv;
+        let (q, qd) = x.as_slice().split_at(nv);
+        let minv = dynamics::mass_matrix_inverse(&self.model, &mut self.data, q)
+            .map_err(|e| dyn_err(x, e))?;
+        self.minv.copy_from(minv);
+        let c = dynamics::coriolis_matrix(&self.model, &mut self.data, q, qd)
+            .map_err(|e| dyn_err(x, e))?;
+        self.cd.copy_from(c);
+        let damping = self.model.damping();
+        for i in 0..nv {
+            self.cd[(i, i)] += damping[i];
+        }
+        a.fill(0.0);
+        for i in 0..nv {
+            a[(i, nv + i)] = 1.0;
+        }
+        a.view_mut((nv, nv), (nv, nv))
+            .gemm(-1.0, &self.minv, &self.cd, 0.0);
+        b.fill(0.0);
+        b.view_mut((nv, 0), (nv, nv)).copy_from(&self.minv);
+        Ok(())
+    }
+    fn gravity(&mut self, x: &DVector<f64>, g: &mut DVector<f64>) -> Result<(), ControlError> {
+        self.split(x)?;
+        let q = &x.as_slice()[..self.nv];
+        let gv = dynamics::gravity(&self.model, &mut self.data, q).map_err(|e| dyn_err(x, e))?;
+        g.copy_from(gv);
+        Ok(())
+    }
+    fn dynamics(
+        &mut self,
+        x: &DVector<f64>,
+        u: &DVector<f64>,
+        xdot: &mut DVector<f64>,
+    ) -> Result<(), ControlError> {
+        self.split(x)?;
+        crate::plant::check_vec("u", u, self.nv)?;
+        let nv = self.nv;
+        let (q, qd) = x.as_slice().split_at(nv);
+        let damping = self.model.damping();
+        for i in 0..nv {
+            self.tau[i] = u[i] - damping[i] * qd[i];
+        }
+        let qdd = dynamics::aba(&self.model, &mut self.data, q, qd, self.tau.as_slice())
+            .map_err(|e| dyn_err(x, e))?;
+        for i in 0..nv {
+            xdot[i] = qd[i];
+            xdot[nv + i] = qdd[i];
+        }
+        Ok(())
+    }
+    fn input_bounds(&self) -> Option<(&DVector<f64>, &DVector<f64>)> {
+        if self.bounded {
+            Some((&self.lo, &self.hi))
+        } else {
+            None
+        }
+    }
+    fn mechanical(
+        &mut self,
+        x: &DVector<f64>,
+        m: &mut DMatrix<f64>,
+        bias: &mut DVector<f64>,
+    ) -> Result<bool, ControlError> {
+        self.split(x)?;
+        let nv = self.nv;
+        let (q, qd) = x.as_slice().split_at(nv);
+        let mm = dynamics::crba(&self.model, &mut self.data, q).map_err(|e| dyn_err(x, e))?;
+        m.copy_from(mm);
+        let h = dynamics::nonlinear_effects(&self.model, &mut self.data, q, qd)
+            .map_err(|e| dyn_err(x, e))?;
+        bias.copy_from(h);
+        let damping = self.model.damping();
+        for i in 0..nv {
+            bias[i] += damping[i] * qd[i];
+        }
+        Ok(true)
+    }
+}

@@ -1,0 +1,443 @@
+//! SDRE (infinite horizon, a CARE per step) and SDDRE (finite horizon, eq. 15).
+
+use ballast_riccati::{Care, FiniteHorizonCare};
+use nalgebra::{DMatrix, DVector};
+
+use crate::core::{check_weight, AfterHorizon, CommonOptions, Core, Diagnostics};
+use crate::error::{invalid, ControlError};
+use crate::linalg::{cholesky_in_place, cholesky_solve_in_place};
+use crate::lqr::{check_weights, riccati_err};
+use crate::plant::Plant;
+use crate::Controller;
+
+/// Configuration of [`Sdre`].
+#[derive(Clone, Debug)]
+pub struct SdreConfig {
+    /// State weight Q (n × n, constant).
+    pub q: DMatrix<f64>,
+    /// Input weight R (m × m, constant).
+    pub r: DMatrix<f64>,
+    /// Optional cross weight S (n × m).
+    pub s: Option<DMatrix<f64>>,
+    /// Target state.
+    pub x_des: DVector<f64>,
+    /// Add g(q) (eq. 10 / Remark 3). Default true.
+    pub gravity_compensation: bool,
+    /// Warm-start each CARE from the previous solution (default true). A warm result must meet
+    /// the same residual as a cold solve (the riccati crate guarantees it); if the warm solve
+    /// fails, a cold solve is tried before the failure policy applies.
+    pub warm_start: bool,
+    /// Saturation, failure policy, diagnostics.
+    pub common: CommonOptions,
+}
+
+impl SdreConfig {
+    /// Q, R, x_des with gravity compensation and warm start on, default options.
+    pub fn new(q: DMatrix<f64>, r: DMatrix<f64>, x_des: DVector<f64>) -> Self {
+        SdreConfig {
+            q,
+            r,
+            s: None,
+            x_des,
+            gravity_compensation: true,
+            warm_start: true,
+            common: CommonOptions::default(),
+        }
+    }
+}
+
+/// Infinite-horizon SDRE with gravity compensation (eq. 10 / Remark 3):
+/// u = −R⁻¹(B(x)ᵀK(x) + Sᵀ)(x − x_des) + g(q), K(x) the stabilizing solution of the CARE
+/// A(x)ᵀK + KA(x) − (KB(x) + S)R⁻¹(B(x)ᵀK + Sᵀ) + Q = 0 at the current state (eq. 15 with K̇ = 0).
+///
+/// Diagnostics: `riccati_residual` is the CARE's relative residual (riccati crate definition).
+pub struct Sdre {
+    core: Core,
+    care: Care,
+    q: DMatrix<f64>,
+    r: DMatrix<f64>,
+    s: Option<DMatrix<f64>>,
+    warm: bool,
+    /// Number of steps on which the warm solve failed and a cold solve was used.
+    pub cold_fallbacks: usize,
+}
+
+impl Sdre {
+    /// Build the controller (no solve yet).
+    pub fn new(cfg: SdreConfig, plant: &mut dyn Plant) -> Result<Self, ControlError> {
+        let core = Core::new(plant, &cfg.x_des, cfg.gravity_compensation, &cfg.common)?;
+        check_weights(&cfg.q, &cfg.r, cfg.s.as_ref(), core.n, core.m)?;
+        let care = Care::new(core.n, core.m);
+        Ok(Sdre {
+            core,
+            care,
+            q: cfg.q,
+            r: cfg.r,
+            s: cfg.s,
+            warm: cfg.warm_start,
+            cold_fallbacks: 0,
+        })
+    }
+
+    /// Change the target.
+    pub fn set_target(&mut self, x_des: &DVector<f64>) -> Result<(), ControlError> {
+        self.core.set_target(x_des)
+    }
+
+    fn solve(
+        &mut self,
+        t: f64,
+        x: &DVector<f64>,
+        plant: &mut dyn Plant,
+    ) -> Result<(), ControlError> {
+        self.core.sdc(t, x, plant)?;
+        let c = &mut self.core;
+        let warm_result = if self.warm && c.l_valid {
+            self.care
+                .solve_warm(&c.a, &c.b, &self.q, &self.r, self.s.as_ref(), &c.diag.gain)
+                .map(|sol| {
+                    c.diag.gain.copy_from(&sol.x);
+                    c.diag.feedback.copy_from(&sol.gain);
+                    c.diag.riccati_residual = sol.rel_residual;
+                })
+                .is_ok()
+        } else {
+            false
+        };
+        if !warm_result {
+            if self.warm && c.l_valid {
+                self.cold_fallbacks += 1;
+            }
+            match self
+                .care
+                .solve(&c.a, &c.b, &self.q, &self.r, self.s.as_ref())
+            {
+                Ok(sol) => {
+                    c.diag.gain.copy_from(&sol.x);
+                    c.diag.feedback.copy_from(&sol.gain);
+                    c.diag.riccati_residual = sol.rel_residual;
+                }
+                Err(e) => return Err(riccati_err(t, x, e)),
+            }
+        }
+        c.l_valid = true;
+        Ok(())
+    }
+}
+
+impl Controller for Sdre {
+    fn control(
+        &mut self,
+        t: f64,
+        x: &DVector<f64>,
+        plant: &mut dyn Plant,
+        u: &mut DVector<f64>,
+    ) -> Result<&Diagnostics, ControlError> {
+        self.core.begin(t, x, u)?;
+        if let Err(e) = self.solve(t, x, plant) {
+            self.core.on_failure(e)?;
+        }
+        let c = &mut self.core;
+        c.feedback(u);
+        c.add_gravity(t, x, plant, u)?;
+        c.saturate(t, x, u)?;
+        c.diag.v = c.lyapunov();
+        c.poles(None);
+        Ok(&c.diag)
+    }
+    fn name(&self) -> &str {
+        if self.core.gravity_compensation {
+            "sdre+gc"
+        } else {
+            "sdre"
+        }
+    }
+    fn reset(&mut self) {
+        self.core.reset();
+        self.cold_fallbacks = 0;
+    }
+    fn diagnostics(&self) -> &Diagnostics {
+        &self.core.diag
+    }
+}
+
+/// How the SDDRE gain K(x, t) is evaluated for the frozen SDC.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub enum SddreRoute {
+    /// Closed form of the finite-horizon Riccati solution for frozen A, B at time-to-go τ
+    /// (riccati crate, stable arrangement with decaying exponentials only). Default.
+    #[default]
+    ClosedForm,
+    /// Adaptive backward integration of eq. 15 from K(t_f) = F over τ, to relative tolerance.
+    Integration {
+        /// Relative tolerance of the integrator.
+        rtol: f64,
+    },
+}
+
+/// Configuration of [`Sddre`].
+#[derive(Clone, Debug)]
+pub struct SddreConfig {
+    /// State weight Q.
+    pub q: DMatrix<f64>,
+    /// Input weight R.
+    pub r: DMatrix<f64>,
+    /// Optional cross weight S.
+    pub s: Option<DMatrix<f64>>,
+    /// Terminal weight F (n × n, symmetric positive semidefinite), K(t_f) = F.
+    pub f: DMatrix<f64>,
+    /// Horizon t_f, s (> 0), measured from `t0`.
+    pub horizon: f64,
+    /// Start time of the horizon, s (default 0): time-to-go τ = t_f − (t − t0).
+    pub t0: f64,
+    /// Target state.
+    pub x_des: DVector<f64>,
+    /// Add g(q). Default true.
+    pub gravity_compensation: bool,
+    /// Closed form (default) or integration.
+    pub route: SddreRoute,
+    /// Behaviour once t > t0 + t_f (default: hold K = F).
+    pub after_horizon: AfterHorizon,
+    /// Also report the residual of the differential Riccati equation (eq. 15) by a central
+    /// difference in τ (two extra evaluations per step). Default false: `riccati_residual` = NaN.
+    pub dre_residual: bool,
+    /// Saturation, failure policy, diagnostics.
+    pub common: CommonOptions,
+}
+
+impl SddreConfig {
+    /// Q, R, F, t_f, x_des with defaults (closed form, gravity compensation, hold K = F after t_f).
+    pub fn new(
+        q: DMatrix<f64>,
+        r: DMatrix<f64>,
+        f: DMatrix<f64>,
+        horizon: f64,
+        x_des: DVector<f64>,
+    ) -> Self {
+        SddreConfig {
+            q,
+            r,
+            s: None,
+            f,
+            horizon,
+            t0: 0.0,
+            x_des,
+            gravity_compensation: true,
+            route: SddreRoute::ClosedForm,
+            after_horizon: AfterHorizon::HoldTerminal,
+            dre_residual: false,
+            common: CommonOptions::default(),
+        }
+    }
+}
+
+/// Finite-horizon SDDRE with gravity compensation (eq. 15, Theorem 1):
+/// u = −R⁻¹(B(x)ᵀK(x, t) + Sᵀ)(x − x_des) + g(q), where K(x, t) solves
+/// −K̇ = KA + AᵀK − (KB + S)R⁻¹(BᵀK + Sᵀ) + Q, K(t_f) = F, with A = A(x), B = B(x) frozen at the
+/// current state, evaluated at time-to-go τ = t_f − t.
+pub struct Sddre {
+    core: Core,
+    fh: FiniteHorizonCare,
+    q: DMatrix<f64>,
+    r: DMatrix<f64>,
+    s: Option<DMatrix<f64>>,
+    f: DMatrix<f64>,
+    r_chol: DMatrix<f64>,
+    horizon: f64,
+    t0: f64,
+    route: SddreRoute,
+    after: AfterHorizon,
+    dre_residual: bool,
+    bk: DMatrix<f64>,
+    kp: DMatrix<f64>,
+    km: DMatrix<f64>,
+    ric: DMatrix<f64>,
+}
+
+impl Sddre {
+    /// Build the controller.
+    pub fn new(cfg: SddreConfig, plant: &mut dyn Plant) -> Result<Self, ControlError> {
+        let core = Core::new(plant, &cfg.x_des, cfg.gravity_compensation, &cfg.common)?;
+        let (n, m) = (core.n, core.m);
+        check_weights(&cfg.q, &cfg.r, cfg.s.as_ref(), n, m)?;
+        check_weight("F", &cfg.f, n, false)?;
+        if !(cfg.horizon > 0.0) || !cfg.horizon.is_finite() {
+            return Err(invalid(
+                "horizon",
+                format!("must be finite and > 0, got {}", cfg.horizon),
+            ));
+        }
+        if !cfg.t0.is_finite() {
+            return Err(invalid("t0", "must be finite"));
+        }
+        if let SddreRoute::Integration { rtol } = cfg.route {
+            if !(rtol > 0.0 && rtol < 1.0) {
+                return Err(invalid(
+                    "route.rtol",
+                    format!("must be in (0, 1), got {rtol}"),
+                ));
+            }
+        }
+        let mut r_chol = cfg.r.clone();
+        if !cholesky_in_place(&mut r_chol) {
+            return Err(invalid("R", "Cholesky factorization failed"));
+        }
+        Ok(Sddre {
+            core,
+            fh: FiniteHorizonCare::new(n, m),
+            q: cfg.q,
+            r: cfg.r,
+            s: cfg.s,
+            f: cfg.f,
+            r_chol,
+            horizon: cfg.horizon,
+            t0: cfg.t0,
+            route: cfg.route,
+            after: cfg.after_horizon,
+            dre_residual: cfg.dre_residual,
+            bk: DMatrix::zeros(m, n),
+            kp: DMatrix::zeros(n, n),
+            km: DMatrix::zeros(n, n),
+            ric: DMatrix::zeros(n, n),
+        })
+    }
+
+    /// Time-to-go τ ≥ 0 used at time t (after the horizon: 0 or t_f, see [`AfterHorizon`]).
+    pub fn time_to_go(&self, t: f64) -> f64 {
+        let tau = self.horizon - (t - self.t0);
+        if tau >= 0.0 {
+            tau.min(self.horizon)
+        } else {
+            match self.after {
+                AfterHorizon::HoldTerminal => 0.0,
+                AfterHorizon::Receding => self.horizon,
+            }
+        }
+    }
+
+    /// Change the target.
+    pub fn set_target(&mut self, x_des: &DVector<f64>) -> Result<(), ControlError> {
+        self.core.set_target(x_des)
+    }
+
+    fn eval_k(&mut self, tau: f64, out: KOut) -> Result<(), ballast_riccati::RiccatiError> {
+        let c = &mut self.core;
+        let k = match self.route {
+            SddreRoute::ClosedForm => {
+                self.fh
+                    .closed_form(&c.a, &c.b, &self.q, &self.r, self.s.as_ref(), &self.f, tau)?
+            }
+            SddreRoute::Integration { rtol } => self.fh.integrate(
+                &c.a,
+                &c.b,
+                &self.q,
+                &self.r,
+                self.s.as_ref(),
+                &self.f,
+                tau,
+                rtol,
+            )?,
+        };
+        match out {
+            KOut::Gain => c.diag.gain.copy_from(k),
+            KOut::Plus => self.kp.copy_from(k),
+            KOut::Minus => self.km.copy_from(k),
+        }
+        Ok(())
+    }
+
+    fn solve(
+        &mut self,
+        t: f64,
+        x: &DVector<f64>,
+        plant: &mut dyn Plant,
+    ) -> Result<(), ControlError> {
+        self.core.sdc(t, x, plant)?;
+        let tau = self.time_to_go(t);
+        let mut residual = f64::NAN;
+        if self.dre_residual {
+            let d = 1e-5 * tau.max(1e-2);
+            let (tp, tm) = if tau >= d {
+                (tau + d, tau - d)
+            } else {
+                (tau + 2.0 * d, tau)
+            };
+            self.eval_k(tp, KOut::Plus)
+                .map_err(|e| riccati_err(t, x, e))?;
+            self.eval_k(tm, KOut::Minus)
+                .map_err(|e| riccati_err(t, x, e))?;
+            self.kp -= &self.km;
+            self.kp /= tp - tm; // dK/dτ ≈ Ric(K) = AᵀK + KA − (KB + S)R⁻¹(BᵀK + Sᵀ) + Q
+            residual = 0.0;
+        }
+        self.eval_k(tau, KOut::Gain)
+            .map_err(|e| riccati_err(t, x, e))?;
+        // L = R⁻¹(BᵀK + Sᵀ)
+        let c = &mut self.core;
+        self.bk.gemm_tr(1.0, &c.b, &c.diag.gain, 0.0);
+        if let Some(s) = &self.s {
+            for i in 0..self.bk.nrows() {
+                for j in 0..self.bk.ncols() {
+                    self.bk[(i, j)] += s[(j, i)];
+                }
+            }
+        }
+        c.diag.feedback.copy_from(&self.bk);
+        cholesky_solve_in_place(&self.r_chol, &mut c.diag.feedback);
+        if self.dre_residual {
+            // Ric(K) = AᵀK + KA + Q − (BᵀK + Sᵀ)ᵀ L
+            self.ric.gemm_tr(1.0, &c.a, &c.diag.gain, 0.0);
+            self.ric.gemm(1.0, &c.diag.gain, &c.a, 1.0);
+            self.ric += &self.q;
+            self.ric.gemm_tr(-1.0, &self.bk, &c.diag.feedback, 1.0);
+            let scale = self.ric.norm().max(self.kp.norm()).max(f64::MIN_POSITIVE);
+            self.kp -= &self.ric;
+            residual = self.kp.norm() / scale;
+        }
+        c.diag.riccati_residual = residual;
+        c.l_valid = true;
+        Ok(())
+    }
+}
+
+#[derive(Clone, Copy)]
+enum KOut {
+    Gain,
+    Plus,
+    Minus,
+}
+
+impl Controller for Sddre {
+    fn control(
+        &mut self,
+        t: f64,
+        x: &DVector<f64>,
+        plant: &mut dyn Plant,
+        u: &mut DVector<f64>,
+    ) -> Result<&Diagnostics, ControlError> {
+        self.core.begin(t, x, u)?;
+        if let Err(e) = self.solve(t, x, plant) {
+            self.core.on_failure(e)?;
+        }
+        let c = &mut self.core;
+        c.feedback(u);
+        c.add_gravity(t, x, plant, u)?;
+        c.saturate(t, x, u)?;
+        c.diag.v = c.lyapunov();
+        c.poles(None);
+        Ok(&c.diag)
+    }
+    fn name(&self) -> &str {
+        if self.core.gravity_compensation {
+            "sddre+gc"
+        } else {
+            "sddre"
+        }
+    }
+    fn reset(&mut self) {
+        self.core.reset();
+    }
+    fn diagnostics(&self) -> &Diagnostics {
+        &self.core.diag
+    }
+}
