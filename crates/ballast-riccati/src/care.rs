@@ -1,6 +1,38 @@
-//! Continuous-time algebraic Riccati equation.
+//! Continuous-time algebraic Riccati equation (CARE)
+//!
+//! `AᵀX + XA − (XB + S)R⁻¹(BᵀX + Sᵀ) + Q = 0`, `R = Rᵀ ≻ 0`, `Q = Qᵀ` (may be indefinite).
+//!
+//! The stabilizing solution (all eigenvalues of `A − B R⁻¹(BᵀX + Sᵀ)` in the open left half
+//! plane) exists and is unique iff the Hamiltonian
+//! `H = [[Ar, −G], [−Qr, −Arᵀ]]` (`G = B R⁻¹ Bᵀ`, `Ar = A − B R⁻¹ Sᵀ`, `Qr = Q − S R⁻¹ Sᵀ`)
+//! has no eigenvalue on the imaginary axis and its stable invariant subspace is complementary
+//! to `[0; I]` (e.g. `(A, B)` stabilizable and `Qr ⪰ 0` with no unobservable mode on the axis).
+//!
+//! Method: the cross term is folded into `(Ar, G, Qr)`; the problem is scaled (`X = αY`,
+//! `α = √(‖Qr‖/‖G‖)`), the Hamiltonian is Cayley transformed with a shift `γ > 0` chosen from
+//! the data and the structure-preserving doubling algorithm (SDA; Chu, Fan & Lin 2005; Huang,
+//! Li & Lin 2018, ch. 3) is run to quadratic convergence; then Newton–Kleinman steps
+//! (Kleinman 1968) in correction form `Aclᵀ Δ + Δ Acl = −Res(X)` with a Bartels–Stewart solver
+//! polish the solution until the residual stops decreasing. The result is accepted only if the
+//! closed loop is stable with margin `√eps ‖H‖` and the relative residual is at most
+//! [`CARE_RESIDUAL_THRESHOLD`].
+use crate::dense::{
+    chol_lsolve, chol_ltsolve, cholesky, fro, gemm, lu_factor, lu_solve, lu_solve_t, mm,
+    set_identity, symmetrize, transpose,
+};
+use crate::lyap::SchurLyap;
+use crate::validate::check_riccati_inputs;
 use crate::RiccatiError;
 use nalgebra::DMatrix;
+
+/// A solution with a relative residual above this value is an error
+/// ([`RiccatiError::ResidualTooLarge`]). The relative residual is a backward-error measure
+/// (independent of the conditioning of X); every reference case, including the hardest
+/// CAREX/DAREX examples, is solved to ≤ 1e-12 by a correct double-precision method.
+pub const CARE_RESIDUAL_THRESHOLD: f64 = 1e-8;
+
+const MAX_SDA: usize = 60;
+const MAX_NEWTON: usize = 10;
 
 /// Result of a CARE solve.
 #[derive(Debug, Clone)]
@@ -9,27 +41,91 @@ pub struct CareSolution {
     pub x: DMatrix<f64>,
     /// The gain `R⁻¹ (Bᵀ X + Sᵀ)` (m x n); the control is `u = −gain · x`.
     pub gain: DMatrix<f64>,
-    /// Relative residual (README formula).
+    /// Relative residual (README formula, Frobenius norms).
     pub rel_residual: f64,
-    /// Iterations (doubling + Newton).
+    /// Iterations (doubling steps + Newton steps).
     pub iterations: usize,
     /// max Re λ(A − B gain).
     pub closed_loop_max_real_part: f64,
 }
 
-/// CARE solver for a fixed shape (n states, m inputs) that keeps its buffers.
+/// CARE solver for a fixed shape (n states, m inputs) that keeps its buffers: repeated solves
+/// make no heap allocation (unless an error message is built).
 pub struct Care {
     n: usize,
     m: usize,
+    // data (copies, possibly sign-flipped for the anti-stabilizing solution)
+    a: Vec<f64>,
+    at: Vec<f64>,
+    b: Vec<f64>,
+    q: Vec<f64>,
+    s: Vec<f64>,
+    rl: Vec<f64>,
+    // folded
+    ar: Vec<f64>,
+    g: Vec<f64>,
+    qr: Vec<f64>,
+    mn: Vec<f64>,
+    mn2: Vec<f64>,
+    // SDA
+    e: Vec<f64>,
+    gk: Vec<f64>,
+    hk: Vec<f64>,
+    w: Vec<f64>,
+    rhs: Vec<f64>,
+    t1: Vec<f64>,
+    t2: Vec<f64>,
+    t3: Vec<f64>,
+    piv: Vec<usize>,
+    // Newton
+    res: Vec<f64>,
+    acl: Vec<f64>,
+    xbs: Vec<f64>,
+    dx: Vec<f64>,
+    xprev: Vec<f64>,
+    ws: SchurLyap,
+    hnorm: f64,
     sol: CareSolution,
+}
+
+struct ResidualInfo {
+    rel: f64,
 }
 
 impl Care {
     /// Solver for `n` states and `m` inputs.
     pub fn new(n: usize, m: usize) -> Care {
+        let z = |k: usize| vec![0.0; k];
         Care {
             n,
             m,
+            a: z(n * n),
+            at: z(n * n),
+            b: z(n * m),
+            q: z(n * n),
+            s: z(n * m),
+            rl: z(m * m),
+            ar: z(n * n),
+            g: z(n * n),
+            qr: z(n * n),
+            mn: z(m * n),
+            mn2: z(m * n),
+            e: z(n * n),
+            gk: z(n * n),
+            hk: z(n * n),
+            w: z(n * n),
+            rhs: z(2 * n * n),
+            t1: z(n * n),
+            t2: z(n * n),
+            t3: z(n * n),
+            piv: vec![0; n],
+            res: z(n * n),
+            acl: z(n * n),
+            xbs: z(n * m),
+            dx: z(n * n),
+            xprev: z(n * n),
+            ws: SchurLyap::new(n),
+            hnorm: 0.0,
             sol: CareSolution {
                 x: DMatrix::zeros(n, n),
                 gain: DMatrix::zeros(m, n),
@@ -38,6 +134,16 @@ impl Care {
                 closed_loop_max_real_part: 0.0,
             },
         }
+    }
+
+    /// Number of states.
+    pub fn n(&self) -> usize {
+        self.n
+    }
+
+    /// Number of inputs.
+    pub fn m(&self) -> usize {
+        self.m
     }
 
     /// Stabilizing solution of `AᵀX + XA − (XB + S)R⁻¹(BᵀX + Sᵀ) + Q = 0`.
@@ -49,15 +155,15 @@ impl Care {
         r: &DMatrix<f64>,
         s: Option<&DMatrix<f64>>,
     ) -> Result<&CareSolution, RiccatiError> {
-        let _ = (a, b, q, r, s, self.n, self.m);
-        Err(RiccatiError::NoConvergence {
-            iterations: 0,
-            reason: "not implemented yet".into(),
-        })
+        self.load(a, b, q, r, s, 1.0)?;
+        self.cold()?;
+        self.finish(false)?;
+        Ok(&self.sol)
     }
 
-    /// As [`Care::solve`], starting Newton from `x0` (falls back to a cold solve when `x0` does
-    /// not stabilize the closed loop). Same residual guarantee as a cold solve.
+    /// As [`Care::solve`], starting Newton–Kleinman from `x0` (e.g. the previous solution of an
+    /// SDRE loop). Falls back to a cold solve when `x0` does not stabilize the closed loop or
+    /// Newton does not reach the cold-solve residual. Same residual guarantee as a cold solve.
     pub fn solve_warm(
         &mut self,
         a: &DMatrix<f64>,
@@ -67,11 +173,31 @@ impl Care {
         s: Option<&DMatrix<f64>>,
         x0: &DMatrix<f64>,
     ) -> Result<&CareSolution, RiccatiError> {
-        let _ = x0;
-        self.solve(a, b, q, r, s)
+        self.load(a, b, q, r, s, 1.0)?;
+        let n = self.n;
+        if x0.nrows() == n && x0.ncols() == n && x0.iter().all(|v| v.is_finite()) {
+            self.sol.x.copy_from(x0);
+            symmetrize(n, self.sol.x.as_mut_slice());
+            self.residual();
+            let stable = self.ws.eigenvalues(&self.acl).is_ok()
+                && self.ws.max_real() < -self.stability_margin();
+            if stable {
+                self.sol.iterations = 0;
+                if self.newton().is_ok() && self.finish(false).is_ok() {
+                    return Ok(&self.sol);
+                }
+                // fall back: reload (finish may have flipped nothing, but be safe)
+                self.load(a, b, q, r, s, 1.0)?;
+            }
+        }
+        self.cold()?;
+        self.finish(false)?;
+        Ok(&self.sol)
     }
 
-    /// Anti-stabilizing solution (all eigenvalues of the closed loop in the open right half plane).
+    /// Anti-stabilizing solution (all eigenvalues of the closed loop `A − B gain` in the open
+    /// right half plane), computed as `X = −Y` with `Y` the stabilizing solution of the CARE with
+    /// data `(−A, B, Q, R, −S)`.
     pub fn solve_anti_stabilizing(
         &mut self,
         a: &DMatrix<f64>,
@@ -80,8 +206,431 @@ impl Care {
         r: &DMatrix<f64>,
         s: Option<&DMatrix<f64>>,
     ) -> Result<&CareSolution, RiccatiError> {
-        self.solve(a, b, q, r, s)
+        self.load(a, b, q, r, s, -1.0)?;
+        self.cold()?;
+        self.finish(true)?;
+        Ok(&self.sol)
     }
+
+    /// Validate and copy data; `sign = −1` flips A and S.
+    fn load(
+        &mut self,
+        a: &DMatrix<f64>,
+        b: &DMatrix<f64>,
+        q: &DMatrix<f64>,
+        r: &DMatrix<f64>,
+        s: Option<&DMatrix<f64>>,
+        sign: f64,
+    ) -> Result<(), RiccatiError> {
+        let (n, m) = (self.n, self.m);
+        check_riccati_inputs(n, m, a, b, q, r, s)?;
+        for (d, v) in self.a.iter_mut().zip(a.as_slice()) {
+            *d = sign * v;
+        }
+        transpose(n, n, &self.a, &mut self.at);
+        self.b.copy_from_slice(b.as_slice());
+        self.q.copy_from_slice(q.as_slice());
+        symmetrize(n, &mut self.q);
+        match s {
+            Some(s) => {
+                for (d, v) in self.s.iter_mut().zip(s.as_slice()) {
+                    *d = sign * v;
+                }
+            }
+            None => self.s.fill(0.0),
+        }
+        self.rl.copy_from_slice(r.as_slice());
+        symmetrize(m, &mut self.rl);
+        if !cholesky(m, &mut self.rl, 1e-14) {
+            return Err(RiccatiError::InvalidR {
+                reason: "R is not (numerically) positive definite; the CARE needs R = Rᵀ ≻ 0"
+                    .into(),
+            });
+        }
+        // mn = R⁻¹ Bᵀ, mn2 = R⁻¹ Sᵀ
+        transpose(n, m, &self.b, &mut self.mn);
+        chol_lsolve(m, &self.rl, &mut self.mn, n);
+        chol_ltsolve(m, &self.rl, &mut self.mn, n);
+        transpose(n, m, &self.s, &mut self.mn2);
+        chol_lsolve(m, &self.rl, &mut self.mn2, n);
+        chol_ltsolve(m, &self.rl, &mut self.mn2, n);
+        // Ar = A − B R⁻¹Sᵀ, G = B R⁻¹ Bᵀ, Qr = Q − S R⁻¹ Sᵀ
+        self.ar.copy_from_slice(&self.a);
+        gemm(
+            n,
+            n,
+            m,
+            -1.0,
+            &self.b,
+            n,
+            &self.mn2,
+            m,
+            1.0,
+            &mut self.ar,
+            n,
+        );
+        gemm(n, n, m, 1.0, &self.b, n, &self.mn, m, 0.0, &mut self.g, n);
+        symmetrize(n, &mut self.g);
+        self.qr.copy_from_slice(&self.q);
+        gemm(
+            n,
+            n,
+            m,
+            -1.0,
+            &self.s,
+            n,
+            &self.mn2,
+            m,
+            1.0,
+            &mut self.qr,
+            n,
+        );
+        symmetrize(n, &mut self.qr);
+        let (na, ng, nq) = (fro(&self.ar), fro(&self.g), fro(&self.qr));
+        self.hnorm = na + (ng * nq).sqrt();
+        self.sol.iterations = 0;
+        Ok(())
+    }
+
+    fn stability_margin(&self) -> f64 {
+        f64::EPSILON.sqrt() * self.hnorm
+    }
+
+    /// SDA initial solution + Newton refinement.
+    fn cold(&mut self) -> Result<(), RiccatiError> {
+        self.sda()?;
+        self.residual();
+        self.newton()
+    }
+
+    /// Structure-preserving doubling on the Cayley-transformed, scaled Hamiltonian.
+    fn sda(&mut self) -> Result<(), RiccatiError> {
+        let n = self.n;
+        let ng = fro(&self.g);
+        let nq = fro(&self.qr);
+        if nq == 0.0 {
+            // Q_r = 0: SDA keeps H = 0; X = 0 (closed-loop stability checked later)
+            self.sol.x.fill(0.0);
+            return Ok(());
+        }
+        let alpha = if ng > 0.0 { (nq / ng).sqrt() } else { 1.0 };
+        // scaled G, H in gk (=αG), hk (=Qr/α)
+        for i in 0..n * n {
+            self.gk[i] = alpha * self.g[i];
+            self.hk[i] = self.qr[i] / alpha;
+        }
+        // shift γ
+        let scale = fro(&self.ar) + (ng * nq).sqrt();
+        let mut gamma = (scale / (n as f64).sqrt()).max(f64::MIN_POSITIVE.sqrt());
+        let mut ok = false;
+        for _ in 0..12 {
+            if self.sda_init(gamma) {
+                ok = true;
+                break;
+            }
+            // restore scaled G, H and retry with a larger shift
+            for i in 0..n * n {
+                self.gk[i] = alpha * self.g[i];
+                self.hk[i] = self.qr[i] / alpha;
+            }
+            gamma *= 1.7;
+        }
+        if !ok {
+            return Err(RiccatiError::NoStabilizingSolution {
+                reason: "Cayley transform of the Hamiltonian is singular for every tried shift"
+                    .into(),
+            });
+        }
+        let iters = self.doubling()?;
+        self.sol.iterations += iters;
+        for (x, h) in self.sol.x.as_mut_slice().iter_mut().zip(&self.hk) {
+            *x = alpha * h;
+        }
+        symmetrize(n, self.sol.x.as_mut_slice());
+        Ok(())
+    }
+
+    /// Initial E0, G0, H0 from the shift γ; gk/hk hold the scaled G/H on entry.
+    fn sda_init(&mut self, gamma: f64) -> bool {
+        let n = self.n;
+        const RCOND: f64 = 1e-12;
+        // t1 = Aγ = Ar − γI, LU in t1
+        self.t1.copy_from_slice(&self.ar);
+        for i in 0..n {
+            self.t1[i + i * n] -= gamma;
+        }
+        if !(lu_factor(n, &mut self.t1, &mut self.piv) > RCOND) {
+            return false;
+        }
+        // Y = Aγ⁻¹ G  (t2)
+        self.t2.copy_from_slice(&self.gk);
+        lu_solve(n, &self.t1, &self.piv, &mut self.t2, n);
+        // Z1 = Aγ⁻ᵀ H  (t3), its transpose is H Aγ⁻¹
+        self.t3.copy_from_slice(&self.hk);
+        lu_solve_t(n, &self.t1, &self.piv, &mut self.t3, n);
+        // W = Aγᵀ + H Y  (w); Aγᵀ = Arᵀ − γ I
+        transpose(n, n, &self.ar, &mut self.w);
+        for i in 0..n {
+            self.w[i + i * n] -= gamma;
+        }
+        mm(n, 1.0, &self.hk, &self.t2, 1.0, &mut self.w);
+        if !(lu_factor(n, &mut self.w, &mut self.piv) > RCOND) {
+            return false;
+        }
+        // E0 = I + 2γ W⁻ᵀ
+        set_identity(n, &mut self.e);
+        lu_solve_t(n, &self.w, &self.piv, &mut self.e, n);
+        for v in self.e.iter_mut() {
+            *v *= 2.0 * gamma;
+        }
+        for i in 0..n {
+            self.e[i + i * n] += 1.0;
+        }
+        // H0 = 2γ W⁻¹ (H Aγ⁻¹) = 2γ W⁻¹ t3ᵀ
+        transpose(n, n, &self.t3, &mut self.hk);
+        lu_solve(n, &self.w, &self.piv, &mut self.hk, n);
+        // G0 = 2γ Y W⁻¹ = 2γ (W⁻ᵀ Yᵀ)ᵀ
+        transpose(n, n, &self.t2, &mut self.t3);
+        lu_solve_t(n, &self.w, &self.piv, &mut self.t3, n);
+        transpose(n, n, &self.t3, &mut self.gk);
+        for i in 0..n * n {
+            self.hk[i] *= 2.0 * gamma;
+            self.gk[i] *= 2.0 * gamma;
+        }
+        symmetrize(n, &mut self.hk);
+        symmetrize(n, &mut self.gk);
+        self.e
+            .iter()
+            .chain(&self.hk)
+            .chain(&self.gk)
+            .all(|v| v.is_finite())
+    }
+
+    /// The doubling iteration on (e, gk, hk); returns the number of steps.
+    fn doubling(&mut self) -> Result<usize, RiccatiError> {
+        doubling(
+            self.n,
+            &mut self.e,
+            &mut self.gk,
+            &mut self.hk,
+            &mut self.w,
+            &mut self.rhs,
+            &mut self.t1,
+            &mut self.t2,
+            &mut self.t3,
+            &mut self.piv,
+        )
+    }
+
+    /// Residual of the current `sol.x` with the loaded data into `res`; gain and Acl updated.
+    fn residual(&mut self) -> ResidualInfo {
+        let (n, m) = (self.n, self.m);
+        let x = self.sol.x.as_slice();
+        // t1 = Aᵀ X
+        mm(n, 1.0, &self.at, x, 0.0, &mut self.t1);
+        let nax = fro(&self.t1);
+        // xbs = X B + S
+        self.xbs.copy_from_slice(&self.s);
+        gemm(n, m, n, 1.0, x, n, &self.b, n, 1.0, &mut self.xbs, n);
+        // gain = R⁻¹ xbsᵀ
+        let gain = self.sol.gain.as_mut_slice();
+        transpose(n, m, &self.xbs, gain);
+        chol_lsolve(m, &self.rl, gain, n);
+        chol_ltsolve(m, &self.rl, gain, n);
+        // quad = xbs gain (t2)
+        gemm(n, n, m, 1.0, &self.xbs, n, gain, m, 0.0, &mut self.t2, n);
+        symmetrize(n, &mut self.t2);
+        let nquad = fro(&self.t2);
+        let nq = fro(&self.q);
+        for j in 0..n {
+            for i in 0..n {
+                self.res[i + j * n] = self.t1[i + j * n] + self.t1[j + i * n] - self.t2[i + j * n]
+                    + self.q[i + j * n];
+            }
+        }
+        symmetrize(n, &mut self.res);
+        let den = 2.0 * nax + nquad + nq;
+        let rel = if den > 0.0 { fro(&self.res) / den } else { 0.0 };
+        // Acl = A − B gain
+        self.acl.copy_from_slice(&self.a);
+        gemm(n, n, m, -1.0, &self.b, n, gain, m, 1.0, &mut self.acl, n);
+        self.sol.rel_residual = if rel.is_finite() { rel } else { f64::INFINITY };
+        ResidualInfo {
+            rel: self.sol.rel_residual,
+        }
+    }
+
+    /// Newton–Kleinman refinement from `sol.x` (residual already evaluated).
+    fn newton(&mut self) -> Result<(), RiccatiError> {
+        let n = self.n;
+        let mut rel = self.sol.rel_residual;
+        if !rel.is_finite() {
+            return Err(RiccatiError::NoStabilizingSolution {
+                reason: "initial solution is not finite".into(),
+            });
+        }
+        for _ in 0..MAX_NEWTON {
+            if rel <= f64::EPSILON {
+                break;
+            }
+            for v in self.res.iter_mut() {
+                *v = -*v;
+            }
+            self.ws.factor(&self.acl)?;
+            let ws = &mut self.ws;
+            if ws.solve_continuous(&self.res, &mut self.dx).is_err() {
+                return Err(RiccatiError::NoStabilizingSolution {
+                    reason: "closed-loop Lyapunov operator is singular (eigenvalues on the \
+                             imaginary axis)"
+                        .into(),
+                });
+            }
+            self.xprev.copy_from_slice(self.sol.x.as_slice());
+            for (x, d) in self.sol.x.as_mut_slice().iter_mut().zip(&self.dx) {
+                *x += d;
+            }
+            symmetrize(n, self.sol.x.as_mut_slice());
+            self.sol.iterations += 1;
+            let new = self.residual().rel;
+            if !(new < rel) {
+                // no progress: restore the previous iterate
+                self.sol.x.as_mut_slice().copy_from_slice(&self.xprev);
+                self.residual();
+                break;
+            }
+            let ratio = new / rel;
+            rel = new;
+            if ratio > 0.5 && rel < 1e-13 {
+                break;
+            }
+        }
+        Ok(())
+    }
+
+    /// Final checks; `anti` selects the anti-stabilizing variant (data were loaded flipped).
+    fn finish(&mut self, anti: bool) -> Result<(), RiccatiError> {
+        let n = self.n;
+        if anti {
+            // X = −Y; undo the flip of A and S for the reported residual / gain / closed loop
+            for v in self.sol.x.as_mut_slice().iter_mut() {
+                *v = -*v;
+            }
+            for v in self.a.iter_mut() {
+                *v = -*v;
+            }
+            transpose(n, n, &self.a, &mut self.at);
+            for v in self.s.iter_mut() {
+                *v = -*v;
+            }
+            self.residual();
+        }
+        if !self.sol.x.iter().all(|v| v.is_finite()) {
+            return Err(RiccatiError::NoStabilizingSolution {
+                reason: "iteration diverged (non-finite solution)".into(),
+            });
+        }
+        self.ws.eigenvalues(&self.acl)?;
+        let margin = self.stability_margin();
+        if anti {
+            let minre = self.ws.wr.iter().copied().fold(f64::INFINITY, f64::min);
+            self.sol.closed_loop_max_real_part = self.ws.max_real();
+            if !(minre > margin) {
+                return Err(RiccatiError::NoStabilizingSolution {
+                    reason: format!(
+                        "no anti-stabilizing solution: closed-loop eigenvalue with real part \
+                         {minre:e} (margin {margin:e})"
+                    ),
+                });
+            }
+        } else {
+            let maxre = self.ws.max_real();
+            self.sol.closed_loop_max_real_part = maxre;
+            if !(maxre < -margin) {
+                return Err(RiccatiError::NoStabilizingSolution {
+                    reason: format!(
+                        "closed-loop eigenvalue with real part {maxre:e} is not left of \
+                         -{margin:e} (Hamiltonian eigenvalues on or near the imaginary axis, or \
+                         an unstabilizable mode)"
+                    ),
+                });
+            }
+        }
+        if !(self.sol.rel_residual <= CARE_RESIDUAL_THRESHOLD) {
+            return Err(RiccatiError::ResidualTooLarge {
+                rel_residual: self.sol.rel_residual,
+                threshold: CARE_RESIDUAL_THRESHOLD,
+            });
+        }
+        Ok(())
+    }
+}
+
+/// Doubling iteration (SSF-1 form): with `W = I + G H`,
+/// `E ← E W⁻¹ E`, `G ← G + E W⁻¹ G Eᵀ`, `H ← H + Eᵀ H W⁻¹ E`; `H → X`.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn doubling(
+    n: usize,
+    e: &mut [f64],
+    gk: &mut [f64],
+    hk: &mut [f64],
+    w: &mut [f64],
+    rhs: &mut [f64],
+    t1: &mut [f64],
+    t2: &mut [f64],
+    et: &mut [f64],
+    piv: &mut [usize],
+) -> Result<usize, RiccatiError> {
+    let nn = n * n;
+    let mut prev_delta = f64::INFINITY;
+    for it in 1..=MAX_SDA {
+        // W = I + G H
+        mm(n, 1.0, gk, hk, 0.0, w);
+        for i in 0..n {
+            w[i + i * n] += 1.0;
+        }
+        if !(lu_factor(n, w, piv) > 0.0) {
+            return Err(RiccatiError::NoStabilizingSolution {
+                reason: "doubling: I + G H became singular".into(),
+            });
+        }
+        // [Y1 Y2] = W⁻¹ [E G]
+        rhs[..nn].copy_from_slice(e);
+        rhs[nn..2 * nn].copy_from_slice(gk);
+        lu_solve(n, w, piv, rhs, 2 * n);
+        let (y1, y2) = rhs.split_at(nn);
+        transpose(n, n, e, et);
+        // G += E Y2 Eᵀ
+        mm(n, 1.0, e, &y2[..nn], 0.0, t1);
+        mm(n, 1.0, t1, et, 1.0, gk);
+        // H += Eᵀ H Y1
+        mm(n, 1.0, hk, y1, 0.0, t1);
+        mm(n, 1.0, et, t1, 0.0, t2);
+        let delta = fro(t2);
+        for i in 0..nn {
+            hk[i] += t2[i];
+        }
+        // E = E Y1
+        mm(n, 1.0, e, y1, 0.0, t1);
+        e.copy_from_slice(&t1[..nn]);
+        symmetrize(n, gk);
+        symmetrize(n, hk);
+        let hn = fro(hk);
+        if !hn.is_finite() || !fro(gk).is_finite() {
+            return Err(RiccatiError::NoStabilizingSolution {
+                reason: "doubling diverged (no stabilizing solution: unstabilizable or \
+                         undetectable mode)"
+                    .into(),
+            });
+        }
+        if delta <= 1e-15 * hn || (delta <= 1e-9 * hn && delta >= 0.5 * prev_delta) {
+            return Ok(it);
+        }
+        prev_delta = delta;
+    }
+    Err(RiccatiError::NoConvergence {
+        iterations: MAX_SDA,
+        reason: "doubling did not converge (eigenvalues on or near the stability boundary)".into(),
+    })
 }
 
 /// Allocating convenience wrapper around [`Care`].

@@ -1,6 +1,34 @@
-//! Discrete-time algebraic Riccati equation.
+//! Discrete-time algebraic Riccati equation (DARE)
+//!
+//! `AᵀXA − X − (AᵀXB + S)(BᵀXB + R)⁻¹(BᵀXA + Sᵀ) + Q = 0`, `R = Rᵀ ⪰ 0` with `BᵀXB + R`
+//! nonsingular at the solution, `Q = Qᵀ` (may be indefinite).
+//!
+//! The stabilizing solution (spectral radius of `A − B(BᵀXB + R)⁻¹(BᵀXA + Sᵀ)` below one)
+//! exists iff the symplectic pencil has no eigenvalue on the unit circle and its stable deflating
+//! subspace is complementary to `[0; I]` (e.g. `(A, B)` stabilizable and the folded `Q ⪰ 0`
+//! with no unobservable mode on the circle).
+//!
+//! Method: with `R` positive definite, the cross term is folded (`Ar = A − B R⁻¹ Sᵀ`,
+//! `G = B R⁻¹ Bᵀ`, `Qr = Q − S R⁻¹ Sᵀ`) and the doubling algorithm (SDA, Chu, Fan, Lin & Wang
+//! 2004) runs on `E₀ = Ar`, `G₀ = αG`, `H₀ = Qr/α`. With `R` singular or ill conditioned
+//! (DAREX 1.1, 1.2), the equivalent DARE for `Y = X − cI` is solved instead: its data are
+//! `R̃ = R + c BᵀB ≻ 0`, `S̃ = S + c AᵀB`, `Q̃ = Q + c AᵀA − cI` (same closed loop, same gain),
+//! so `R` is never inverted. Newton (Hewer 1971) steps `Aclᵀ Δ Acl − Δ = −Res(X)` with a
+//! Bartels–Stewart Stein solver polish the result on the original data.
+use crate::care::doubling;
+use crate::dense::{
+    chol_lsolve, chol_ltsolve, cholesky, fro, gemm, lu_factor, lu_solve, mm, symmetrize, transpose,
+};
+use crate::lyap::SchurLyap;
+use crate::validate::check_riccati_inputs;
 use crate::RiccatiError;
 use nalgebra::DMatrix;
+
+/// A DARE solution with a relative residual above this value is an error
+/// ([`RiccatiError::ResidualTooLarge`]); see [`crate::CARE_RESIDUAL_THRESHOLD`].
+pub const DARE_RESIDUAL_THRESHOLD: f64 = 1e-8;
+
+const MAX_NEWTON: usize = 10;
 
 /// Result of a DARE solve.
 #[derive(Debug, Clone)]
@@ -9,7 +37,7 @@ pub struct DareSolution {
     pub x: DMatrix<f64>,
     /// The gain `(BᵀXB + R)⁻¹ (BᵀXA + Sᵀ)` (m x n); the control is `u_k = −gain · x_k`.
     pub gain: DMatrix<f64>,
-    /// Relative residual (README formula).
+    /// Relative residual (README formula, Frobenius norms).
     pub rel_residual: f64,
     /// Iterations (doubling + Newton).
     pub iterations: usize,
@@ -17,19 +45,90 @@ pub struct DareSolution {
     pub closed_loop_spectral_radius: f64,
 }
 
-/// DARE solver for a fixed shape that keeps its buffers.
+/// DARE solver for a fixed shape that keeps its buffers (no allocation per solve when `R` is
+/// positive definite; the singular-`R` path computes the eigenvalues of `R` and allocates).
 pub struct Dare {
     n: usize,
     m: usize,
+    a: Vec<f64>,
+    at: Vec<f64>,
+    b: Vec<f64>,
+    q: Vec<f64>,
+    r: Vec<f64>,
+    s: Vec<f64>,
+    rl: Vec<f64>,
+    // modified data (shift path)
+    sm: Vec<f64>,
+    qm: Vec<f64>,
+    shift: f64,
+    mn: Vec<f64>,
+    mn2: Vec<f64>,
+    ar: Vec<f64>,
+    g: Vec<f64>,
+    qr: Vec<f64>,
+    e: Vec<f64>,
+    gk: Vec<f64>,
+    hk: Vec<f64>,
+    w: Vec<f64>,
+    rhs: Vec<f64>,
+    t1: Vec<f64>,
+    t2: Vec<f64>,
+    t3: Vec<f64>,
+    piv: Vec<usize>,
+    res: Vec<f64>,
+    acl: Vec<f64>,
+    xb: Vec<f64>,
+    axbs: Vec<f64>,
+    wm: Vec<f64>,
+    pivm: Vec<usize>,
+    wm_rcond: f64,
+    dx: Vec<f64>,
+    xprev: Vec<f64>,
+    ws: SchurLyap,
     sol: DareSolution,
 }
 
 impl Dare {
     /// Solver for `n` states and `m` inputs.
     pub fn new(n: usize, m: usize) -> Dare {
+        let z = |k: usize| vec![0.0; k];
         Dare {
             n,
             m,
+            a: z(n * n),
+            at: z(n * n),
+            b: z(n * m),
+            q: z(n * n),
+            r: z(m * m),
+            s: z(n * m),
+            rl: z(m * m),
+            sm: z(n * m),
+            qm: z(n * n),
+            shift: 0.0,
+            mn: z(m * n),
+            mn2: z(m * n),
+            ar: z(n * n),
+            g: z(n * n),
+            qr: z(n * n),
+            e: z(n * n),
+            gk: z(n * n),
+            hk: z(n * n),
+            w: z(n * n),
+            rhs: z(2 * n * n),
+            t1: z(n * n),
+            t2: z(n * n),
+            t3: z(n * n),
+            piv: vec![0; n],
+            res: z(n * n),
+            acl: z(n * n),
+            xb: z(n * m),
+            axbs: z(n * m),
+            wm: z(m * m),
+            pivm: vec![0; m],
+            wm_rcond: 0.0,
+            dx: z(n * n),
+            xprev: z(n * n),
+            ws: SchurLyap::new(n),
             sol: DareSolution {
                 x: DMatrix::zeros(n, n),
                 gain: DMatrix::zeros(m, n),
@@ -49,14 +148,14 @@ impl Dare {
         r: &DMatrix<f64>,
         s: Option<&DMatrix<f64>>,
     ) -> Result<&DareSolution, RiccatiError> {
-        let _ = (a, b, q, r, s, self.n, self.m);
-        Err(RiccatiError::NoConvergence {
-            iterations: 0,
-            reason: "not implemented yet".into(),
-        })
+        self.load(a, b, q, r, s)?;
+        self.cold()?;
+        self.finish()?;
+        Ok(&self.sol)
     }
 
-    /// As [`Dare::solve`], starting Newton from `x0` (cold fallback when not stabilizing).
+    /// As [`Dare::solve`], starting Newton (Hewer) from `x0`; cold fallback when `x0` does not
+    /// stabilize the closed loop or Newton fails. Same residual guarantee as a cold solve.
     pub fn solve_warm(
         &mut self,
         a: &DMatrix<f64>,
@@ -66,9 +165,326 @@ impl Dare {
         s: Option<&DMatrix<f64>>,
         x0: &DMatrix<f64>,
     ) -> Result<&DareSolution, RiccatiError> {
-        let _ = x0;
-        self.solve(a, b, q, r, s)
+        self.load(a, b, q, r, s)?;
+        let n = self.n;
+        if x0.nrows() == n && x0.ncols() == n && x0.iter().all(|v| v.is_finite()) {
+            self.sol.x.copy_from(x0);
+            symmetrize(n, self.sol.x.as_mut_slice());
+            self.residual();
+            let stable = self.wm_rcond > 1e-14
+                && self.ws.eigenvalues(&self.acl).is_ok()
+                && self.ws.spectral_radius() < 1.0 - margin();
+            if stable {
+                self.sol.iterations = 0;
+                if self.newton().is_ok() && self.finish().is_ok() {
+                    return Ok(&self.sol);
+                }
+            }
+        }
+        self.cold()?;
+        self.finish()?;
+        Ok(&self.sol)
     }
+
+    fn load(
+        &mut self,
+        a: &DMatrix<f64>,
+        b: &DMatrix<f64>,
+        q: &DMatrix<f64>,
+        r: &DMatrix<f64>,
+        s: Option<&DMatrix<f64>>,
+    ) -> Result<(), RiccatiError> {
+        let (n, m) = (self.n, self.m);
+        check_riccati_inputs(n, m, a, b, q, r, s)?;
+        self.a.copy_from_slice(a.as_slice());
+        transpose(n, n, &self.a, &mut self.at);
+        self.b.copy_from_slice(b.as_slice());
+        self.q.copy_from_slice(q.as_slice());
+        symmetrize(n, &mut self.q);
+        self.r.copy_from_slice(r.as_slice());
+        symmetrize(m, &mut self.r);
+        match s {
+            Some(s) => self.s.copy_from_slice(s.as_slice()),
+            None => self.s.fill(0.0),
+        }
+        self.sol.iterations = 0;
+        self.rl.copy_from_slice(&self.r);
+        self.shift = 0.0;
+        self.sm.copy_from_slice(&self.s);
+        self.qm.copy_from_slice(&self.q);
+        if !cholesky(m, &mut self.rl, 1e-10) {
+            // R singular / ill conditioned / indefinite
+            let rm = DMatrix::from_column_slice(m, m, &self.r);
+            let eig = rm.symmetric_eigenvalues();
+            let rnorm = fro(&self.r);
+            let minev = eig.iter().copied().fold(f64::INFINITY, f64::min);
+            if minev < -1e-12 * rnorm.max(f64::MIN_POSITIVE) {
+                return Err(RiccatiError::InvalidR {
+                    reason: format!(
+                        "R is indefinite (eigenvalue {minev:e}); the DARE needs R = Rᵀ ⪰ 0"
+                    ),
+                });
+            }
+            // Y = X − cI: R̃ = R + c BᵀB, S̃ = S + c AᵀB, Q̃ = Q + c AᵀA − cI
+            let btb_norm = {
+                let bt = &mut self.mn;
+                transpose(n, m, &self.b, bt);
+                gemm(m, m, n, 1.0, bt, m, &self.b, n, 0.0, &mut self.wm, m);
+                fro(&self.wm)
+            };
+            if btb_norm == 0.0 {
+                return Err(RiccatiError::InvalidR {
+                    reason: "R is singular and B = 0".into(),
+                });
+            }
+            let c = (rnorm + fro(&self.q)).max(1.0) / btb_norm;
+            self.shift = c;
+            for i in 0..m * m {
+                self.rl[i] = self.r[i] + c * self.wm[i];
+            }
+            // S̃ = S + c Aᵀ B
+            gemm(n, m, n, c, &self.at, n, &self.b, n, 1.0, &mut self.sm, n);
+            // Q̃ = Q + c AᵀA − cI
+            gemm(n, n, n, c, &self.at, n, &self.a, n, 1.0, &mut self.qm, n);
+            for i in 0..n {
+                self.qm[i + i * n] -= c;
+            }
+            symmetrize(n, &mut self.qm);
+            symmetrize(m, &mut self.rl);
+            if !cholesky(m, &mut self.rl, 1e-12) {
+                return Err(RiccatiError::InvalidR {
+                    reason: "R is singular and BᵀB does not make R + BᵀXB nonsingular (B has \
+                             dependent columns in the null space of R)"
+                        .into(),
+                });
+            }
+        }
+        // fold: mn = R̃⁻¹Bᵀ, mn2 = R̃⁻¹S̃ᵀ
+        transpose(n, m, &self.b, &mut self.mn);
+        chol_lsolve(m, &self.rl, &mut self.mn, n);
+        chol_ltsolve(m, &self.rl, &mut self.mn, n);
+        transpose(n, m, &self.sm, &mut self.mn2);
+        chol_lsolve(m, &self.rl, &mut self.mn2, n);
+        chol_ltsolve(m, &self.rl, &mut self.mn2, n);
+        self.ar.copy_from_slice(&self.a);
+        gemm(
+            n,
+            n,
+            m,
+            -1.0,
+            &self.b,
+            n,
+            &self.mn2,
+            m,
+            1.0,
+            &mut self.ar,
+            n,
+        );
+        gemm(n, n, m, 1.0, &self.b, n, &self.mn, m, 0.0, &mut self.g, n);
+        symmetrize(n, &mut self.g);
+        self.qr.copy_from_slice(&self.qm);
+        gemm(
+            n,
+            n,
+            m,
+            -1.0,
+            &self.sm,
+            n,
+            &self.mn2,
+            m,
+            1.0,
+            &mut self.qr,
+            n,
+        );
+        symmetrize(n, &mut self.qr);
+        Ok(())
+    }
+
+    fn cold(&mut self) -> Result<(), RiccatiError> {
+        let n = self.n;
+        let ng = fro(&self.g);
+        let nq = fro(&self.qr);
+        if nq == 0.0 {
+            self.sol.x.fill(0.0);
+        } else {
+            let alpha = if ng > 0.0 { (nq / ng).sqrt() } else { 1.0 };
+            self.e.copy_from_slice(&self.ar);
+            for i in 0..n * n {
+                self.gk[i] = alpha * self.g[i];
+                self.hk[i] = self.qr[i] / alpha;
+            }
+            let it = doubling(
+                n,
+                &mut self.e,
+                &mut self.gk,
+                &mut self.hk,
+                &mut self.w,
+                &mut self.rhs,
+                &mut self.t1,
+                &mut self.t2,
+                &mut self.t3,
+                &mut self.piv,
+            )?;
+            self.sol.iterations += it;
+            for (x, h) in self.sol.x.as_mut_slice().iter_mut().zip(&self.hk) {
+                *x = alpha * h;
+            }
+        }
+        if self.shift != 0.0 {
+            for i in 0..n {
+                self.sol.x[(i, i)] += self.shift;
+            }
+        }
+        symmetrize(n, self.sol.x.as_mut_slice());
+        self.residual();
+        self.newton()
+    }
+
+    /// Residual of `sol.x` on the original data into `res`; gain and Acl updated.
+    fn residual(&mut self) -> f64 {
+        let (n, m) = (self.n, self.m);
+        let x = self.sol.x.as_slice();
+        // t1 = X A, t2 = Aᵀ X A
+        mm(n, 1.0, x, &self.a, 0.0, &mut self.t1);
+        mm(n, 1.0, &self.at, &self.t1, 0.0, &mut self.t2);
+        symmetrize(n, &mut self.t2);
+        let naxa = fro(&self.t2);
+        // xb = X B; wm = Bᵀ xb + R; axbs = Aᵀ xb + S
+        gemm(n, m, n, 1.0, x, n, &self.b, n, 0.0, &mut self.xb, n);
+        transpose(n, m, &self.b, &mut self.mn2);
+        self.wm.copy_from_slice(&self.r);
+        gemm(
+            m,
+            m,
+            n,
+            1.0,
+            &self.mn2,
+            m,
+            &self.xb,
+            n,
+            1.0,
+            &mut self.wm,
+            m,
+        );
+        symmetrize(m, &mut self.wm);
+        self.axbs.copy_from_slice(&self.s);
+        gemm(
+            n,
+            m,
+            n,
+            1.0,
+            &self.at,
+            n,
+            &self.xb,
+            n,
+            1.0,
+            &mut self.axbs,
+            n,
+        );
+        self.wm_rcond = lu_factor(m, &mut self.wm, &mut self.pivm);
+        let gain = self.sol.gain.as_mut_slice();
+        transpose(n, m, &self.axbs, gain);
+        if self.wm_rcond > 0.0 {
+            lu_solve(m, &self.wm, &self.pivm, gain, n);
+        } else {
+            gain.fill(f64::NAN);
+        }
+        // quad = axbs gain (t3)
+        gemm(n, n, m, 1.0, &self.axbs, n, gain, m, 0.0, &mut self.t3, n);
+        symmetrize(n, &mut self.t3);
+        let nquad = fro(&self.t3);
+        let nx = fro(x);
+        let nq = fro(&self.q);
+        for i in 0..n * n {
+            self.res[i] = self.t2[i] - x[i] - self.t3[i] + self.q[i];
+        }
+        let den = naxa + nx + nquad + nq;
+        let rel = if den > 0.0 { fro(&self.res) / den } else { 0.0 };
+        self.acl.copy_from_slice(&self.a);
+        gemm(n, n, m, -1.0, &self.b, n, gain, m, 1.0, &mut self.acl, n);
+        self.sol.rel_residual = if rel.is_finite() { rel } else { f64::INFINITY };
+        self.sol.rel_residual
+    }
+
+    fn newton(&mut self) -> Result<(), RiccatiError> {
+        let n = self.n;
+        let mut rel = self.sol.rel_residual;
+        if !rel.is_finite() {
+            return Err(RiccatiError::NoStabilizingSolution {
+                reason: "initial solution is not finite (BᵀXB + R singular?)".into(),
+            });
+        }
+        for _ in 0..MAX_NEWTON {
+            if rel <= f64::EPSILON {
+                break;
+            }
+            for v in self.res.iter_mut() {
+                *v = -*v;
+            }
+            self.ws.factor(&self.acl)?;
+            if self.ws.solve_discrete(&self.res, &mut self.dx).is_err() {
+                return Err(RiccatiError::NoStabilizingSolution {
+                    reason: "closed-loop Stein operator is singular (eigenvalues on the unit \
+                             circle)"
+                        .into(),
+                });
+            }
+            self.xprev.copy_from_slice(self.sol.x.as_slice());
+            for (x, d) in self.sol.x.as_mut_slice().iter_mut().zip(&self.dx) {
+                *x += d;
+            }
+            symmetrize(n, self.sol.x.as_mut_slice());
+            self.sol.iterations += 1;
+            let new = self.residual();
+            if !(new < rel) {
+                self.sol.x.as_mut_slice().copy_from_slice(&self.xprev);
+                self.residual();
+                break;
+            }
+            let ratio = new / rel;
+            rel = new;
+            if ratio > 0.5 && rel < 1e-13 {
+                break;
+            }
+        }
+        Ok(())
+    }
+
+    fn finish(&mut self) -> Result<(), RiccatiError> {
+        if !self.sol.x.iter().all(|v| v.is_finite()) {
+            return Err(RiccatiError::NoStabilizingSolution {
+                reason: "iteration diverged (non-finite solution)".into(),
+            });
+        }
+        if !(self.wm_rcond > 1e-14) {
+            return Err(RiccatiError::InvalidR {
+                reason: "BᵀXB + R is singular at the solution".into(),
+            });
+        }
+        self.ws.eigenvalues(&self.acl)?;
+        let rho = self.ws.spectral_radius();
+        self.sol.closed_loop_spectral_radius = rho;
+        if !(rho < 1.0 - margin()) {
+            return Err(RiccatiError::NoStabilizingSolution {
+                reason: format!(
+                    "closed-loop spectral radius {rho} is not below 1 − {:e} (symplectic \
+                     eigenvalues on or near the unit circle, or an unstabilizable mode)",
+                    margin()
+                ),
+            });
+        }
+        if !(self.sol.rel_residual <= DARE_RESIDUAL_THRESHOLD) {
+            return Err(RiccatiError::ResidualTooLarge {
+                rel_residual: self.sol.rel_residual,
+                threshold: DARE_RESIDUAL_THRESHOLD,
+            });
+        }
+        Ok(())
+    }
+}
+
+fn margin() -> f64 {
+    f64::EPSILON.sqrt()
 }
 
 /// Allocating convenience wrapper around [`Dare`].

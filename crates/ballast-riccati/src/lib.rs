@@ -7,16 +7,18 @@
 mod care;
 mod control;
 mod dare;
+mod dense;
 mod discrete;
 mod error;
 mod expm;
 mod finite;
 mod lyap;
 mod residual;
+mod validate;
 
-pub use care::{care, Care, CareSolution};
+pub use care::{care, Care, CareSolution, CARE_RESIDUAL_THRESHOLD};
 pub use control::is_controllable;
-pub use dare::{dare, Dare, DareSolution};
+pub use dare::{dare, Dare, DareSolution, DARE_RESIDUAL_THRESHOLD};
 pub use discrete::{dre_d, DiscreteRiccatiSweep};
 pub use error::RiccatiError;
 pub use expm::{expm, zoh, Expm, Zoh};

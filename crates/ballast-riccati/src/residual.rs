@@ -1,7 +1,27 @@
-//! Relative residuals (formulas of `tests/data/riccati/README.md`).
+//! Relative residuals (formulas of `tests/data/riccati/README.md`, Frobenius norms).
+//!
+//! These allocate; they are diagnostics. Shapes that do not agree give `f64::NAN`.
 use nalgebra::DMatrix;
 
-/// CARE relative residual.
+fn shapes_ok(
+    a: &DMatrix<f64>,
+    b: &DMatrix<f64>,
+    q: &DMatrix<f64>,
+    r: &DMatrix<f64>,
+    s: Option<&DMatrix<f64>>,
+    x: &DMatrix<f64>,
+) -> bool {
+    let (n, m) = (a.nrows(), b.ncols());
+    a.is_square()
+        && b.nrows() == n
+        && q.shape() == (n, n)
+        && r.shape() == (m, m)
+        && x.shape() == (n, n)
+        && s.is_none_or(|s| s.shape() == (n, m))
+}
+
+/// CARE: `‖Res‖ / (‖AᵀX‖ + ‖XA‖ + ‖(XB + S)R⁻¹(BᵀX + Sᵀ)‖ + ‖Q‖)` with
+/// `Res = AᵀX + XA − (XB + S)R⁻¹(BᵀX + Sᵀ) + Q`. `NAN` if shapes disagree or R is singular.
 pub fn care_rel_residual(
     a: &DMatrix<f64>,
     b: &DMatrix<f64>,
@@ -10,11 +30,31 @@ pub fn care_rel_residual(
     s: Option<&DMatrix<f64>>,
     x: &DMatrix<f64>,
 ) -> f64 {
-    let _ = (a, b, q, r, s, x);
-    f64::NAN
+    if !shapes_ok(a, b, q, r, s, x) {
+        return f64::NAN;
+    }
+    let mut xbs = x * b;
+    if let Some(s) = s {
+        xbs += s;
+    }
+    let Some(lu) = r.clone().lu().try_inverse() else {
+        return f64::NAN;
+    };
+    let quad = &xbs * lu * xbs.transpose();
+    let atx = a.transpose() * x;
+    let xa = x * a;
+    let res = &atx + &xa - &quad + q;
+    let den = atx.norm() + xa.norm() + quad.norm() + q.norm();
+    if den == 0.0 {
+        res.norm()
+    } else {
+        res.norm() / den
+    }
 }
 
-/// DARE relative residual.
+/// DARE: `‖Res‖ / (‖AᵀXA‖ + ‖X‖ + ‖(AᵀXB + S)(BᵀXB + R)⁻¹(BᵀXA + Sᵀ)‖ + ‖Q‖)` with
+/// `Res = AᵀXA − X − (AᵀXB + S)(BᵀXB + R)⁻¹(BᵀXA + Sᵀ) + Q`. `NAN` if shapes disagree or
+/// `BᵀXB + R` is singular.
 pub fn dare_rel_residual(
     a: &DMatrix<f64>,
     b: &DMatrix<f64>,
@@ -23,6 +63,24 @@ pub fn dare_rel_residual(
     s: Option<&DMatrix<f64>>,
     x: &DMatrix<f64>,
 ) -> f64 {
-    let _ = (a, b, q, r, s, x);
-    f64::NAN
+    if !shapes_ok(a, b, q, r, s, x) {
+        return f64::NAN;
+    }
+    let mut axbs = a.transpose() * x * b;
+    if let Some(s) = s {
+        axbs += s;
+    }
+    let w = b.transpose() * x * b + r;
+    let Some(wi) = w.lu().try_inverse() else {
+        return f64::NAN;
+    };
+    let quad = &axbs * wi * axbs.transpose();
+    let axa = a.transpose() * x * a;
+    let res = &axa - x - &quad + q;
+    let den = axa.norm() + x.norm() + quad.norm() + q.norm();
+    if den == 0.0 {
+        res.norm()
+    } else {
+        res.norm() / den
+    }
 }
