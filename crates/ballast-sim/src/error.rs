@@ -1,0 +1,121 @@
+//! The crate's error type.
+
+use std::path::PathBuf;
+
+/// Everything that can go wrong in a simulation, a scenario file, or writing its results.
+/// `Display` is `"<Variant>: <what, naming the key, state or time at fault>"`.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum SimError {
+    /// A state component became non-finite or exceeded the blow-up limit.
+    #[error(
+        "Diverged: at t = {time:.6} s state x[{index}] ({name}) = {value:e} ({reason}); \
+         the closed loop is unstable or the step/control period is too coarse for its fastest pole"
+    )]
+    Diverged {
+        /// Simulation time, s.
+        time: f64,
+        /// State index.
+        index: usize,
+        /// State name (`q0`, `qd3`, `x`, ...).
+        name: String,
+        /// The offending value.
+        value: f64,
+        /// `"non-finite"` or `"exceeds limit L"`.
+        reason: String,
+    },
+    /// The adaptive integrator could not meet its tolerance.
+    #[error("StepSizeTooSmall: at t = {time:.6} s the adaptive step fell to {step:e} s")]
+    StepSizeTooSmall {
+        /// Simulation time, s.
+        time: f64,
+        /// Step size, s.
+        step: f64,
+    },
+    /// The controller failed (and the failure policy was `stop`).
+    #[error("Control: at t = {time:.6} s: {source}")]
+    Control {
+        /// Simulation time, s.
+        time: f64,
+        /// The controller's error.
+        #[source]
+        source: ballast_control::ControlError,
+    },
+    /// The plant model failed to load or evaluate.
+    #[error("Dynamics: {0}")]
+    Dynamics(#[from] ballast_dynamics::DynamicsError),
+    /// The vehicle model or its allocation failed.
+    #[error("Multirotor: {0}")]
+    Multirotor(String),
+    /// A scenario file is malformed: the key at fault and why.
+    #[error("Scenario: {file}: `{key}`: {reason}")]
+    Scenario {
+        /// The scenario file.
+        file: String,
+        /// Dotted key, e.g. `controller.Q`.
+        key: String,
+        /// What is wrong.
+        reason: String,
+    },
+    /// The simulation settings are inconsistent.
+    #[error("InvalidSettings: `{key}`: {reason}")]
+    InvalidSettings {
+        /// The setting at fault.
+        key: &'static str,
+        /// What is wrong.
+        reason: String,
+    },
+    /// File I/O.
+    #[error("Io: {path}: {source}")]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The cause.
+        #[source]
+        source: std::io::Error,
+    },
+    /// Writing CSV.
+    #[error("Csv: {path}: {reason}")]
+    Csv {
+        /// The file.
+        path: PathBuf,
+        /// The cause.
+        reason: String,
+    },
+    /// Drawing a figure.
+    #[error("Plot: {path}: {reason}")]
+    Plot {
+        /// The figure file.
+        path: PathBuf,
+        /// The cause.
+        reason: String,
+    },
+}
+
+impl SimError {
+    /// The variant's name (stable, for JSON `failure` fields and tests).
+    pub fn variant_name(&self) -> &'static str {
+        match self {
+            SimError::Diverged { .. } => "Diverged",
+            SimError::StepSizeTooSmall { .. } => "StepSizeTooSmall",
+            SimError::Control { .. } => "Control",
+            SimError::Dynamics(_) => "Dynamics",
+            SimError::Multirotor(_) => "Multirotor",
+            SimError::Scenario { .. } => "Scenario",
+            SimError::InvalidSettings { .. } => "InvalidSettings",
+            SimError::Io { .. } => "Io",
+            SimError::Csv { .. } => "Csv",
+            SimError::Plot { .. } => "Plot",
+        }
+    }
+
+    /// Simulation time of the failure, where there is one.
+    pub fn time(&self) -> Option<f64> {
+        match self {
+            SimError::Diverged { time, .. }
+            | SimError::StepSizeTooSmall { time, .. }
+            | SimError::Control { time, .. } => Some(*time),
+            _ => None,
+        }
+    }
+}

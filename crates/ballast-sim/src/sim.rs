@@ -1,0 +1,440 @@
+//! The closed-loop simulation: controller → actuator (saturation, mixer, held commands) → plant,
+//! integrated with RK4 or Dormand–Prince, recorded at a chosen rate.
+//!
+//! Timing model:
+//! - **sampled control** (period `Ts > 0`, or the controller's own `sample_time()`): at
+//!   `t_k = k Ts` the law is evaluated at `x(t_k)`, the actuator latches its command (zero-order
+//!   hold: arm torques, or the hexacopter's rotor speeds), and the plant is integrated over
+//!   `[t_k, t_{k+1}]` with that command held; RK4 steps are shortened so that they land on every
+//!   sample instant;
+//! - **continuous control** (`control_period = 0`): the law is evaluated and latched at every
+//!   integrator stage, so the closed loop `ẋ = f(x, κ(t, x))` is integrated as one ODE.
+//!
+//! After every accepted step the state is checked: a non-finite component, or one beyond
+//! `divergence_limit`, ends the run with [`SimError::Diverged`] at that time. The outcome keeps
+//! what was recorded up to the failure.
+
+use crate::ode::{Dopri5, Dopri5Options, OdeSystem, Rk4};
+use crate::record::Recorder;
+use crate::scenario::IntegratorKind;
+use crate::SimError;
+use ballast_control::{Controller, Diagnostics, Plant};
+use nalgebra::DVector;
+
+/// Between the controller's output `u` and the plant: input saturation, a mixer, anything held
+/// over a control period. `latch` is called when the controller output changes; `dynamics` then
+/// integrates with the latched command.
+pub trait Actuator {
+    /// Latch the command for controller output `u` at `(t, x)`; returns how many actuator channels
+    /// are at a bound (0: none saturated).
+    fn latch(&mut self, t: f64, x: &DVector<f64>, u: &DVector<f64>) -> Result<usize, SimError>;
+    /// `ẋ = f(x, latched command)`.
+    fn dynamics(
+        &mut self,
+        plant: &mut dyn Plant,
+        x: &DVector<f64>,
+        xdot: &mut DVector<f64>,
+    ) -> Result<(), SimError>;
+    /// The applied input in controller coordinates after saturation/allocation (for recording).
+    fn applied(&self) -> &DVector<f64>;
+    /// Names of extra recorded channels (e.g. rotor speeds in rpm).
+    fn extra_names(&self) -> Vec<String> {
+        Vec::new()
+    }
+    /// Values of the extra channels for the latched command (`out.len() == extra_names().len()`).
+    fn extras(&self, _out: &mut [f64]) {}
+}
+
+/// Clamps the controller output to per-input bounds and applies it to `Plant::dynamics` (arms and
+/// any plant without a mixer).
+#[derive(Debug, Clone)]
+pub struct Saturation {
+    lo: DVector<f64>,
+    hi: DVector<f64>,
+    u: DVector<f64>,
+}
+
+impl Saturation {
+    /// Bounds `lo ≤ u ≤ hi` (use ±∞ for none).
+    pub fn new(lo: DVector<f64>, hi: DVector<f64>) -> Self {
+        let u = DVector::zeros(lo.len());
+        Saturation { lo, hi, u }
+    }
+
+    /// No bounds for `m` inputs.
+    pub fn unbounded(m: usize) -> Self {
+        Self::new(
+            DVector::from_element(m, f64::NEG_INFINITY),
+            DVector::from_element(m, f64::INFINITY),
+        )
+    }
+}
+
+impl Actuator for Saturation {
+    fn latch(&mut self, _t: f64, _x: &DVector<f64>, u: &DVector<f64>) -> Result<usize, SimError> {
+        let mut n = 0;
+        for i in 0..u.len() {
+            let v = u[i].clamp(self.lo[i], self.hi[i]);
+            if v != u[i] {
+                n += 1;
+            }
+            self.u[i] = v;
+        }
+        Ok(n)
+    }
+
+    fn dynamics(
+        &mut self,
+        plant: &mut dyn Plant,
+        x: &DVector<f64>,
+        xdot: &mut DVector<f64>,
+    ) -> Result<(), SimError> {
+        plant
+            .dynamics(x, &self.u, xdot)
+            .map_err(|e| SimError::Control {
+                time: f64::NAN,
+                source: e.into(),
+            })
+    }
+
+    fn applied(&self) -> &DVector<f64> {
+        &self.u
+    }
+}
+
+/// Settings of one run.
+#[derive(Debug, Clone, Copy)]
+pub struct SimSettings {
+    /// End time, s.
+    pub duration: f64,
+    /// Integrator.
+    pub integrator: IntegratorKind,
+    /// RK4 step, or dopri5 first trial step and max step, s.
+    pub step: f64,
+    /// Control period, s; 0 = evaluate at every stage. Ignored for controllers with a
+    /// `sample_time()`.
+    pub control_period: f64,
+    /// Recording period, s.
+    pub record_period: f64,
+    /// dopri5 tolerances.
+    pub rtol: f64,
+    /// dopri5 absolute tolerance.
+    pub atol: f64,
+    /// Divergence threshold on |x_i|.
+    pub divergence_limit: f64,
+}
+
+impl Default for SimSettings {
+    fn default() -> Self {
+        SimSettings {
+            duration: 10.0,
+            integrator: IntegratorKind::Rk4,
+            step: 1e-3,
+            control_period: 1e-3,
+            record_period: 0.01,
+            rtol: 1e-8,
+            atol: 1e-10,
+            divergence_limit: 1e6,
+        }
+    }
+}
+
+/// What a run produced (also when it failed part-way).
+#[derive(Debug)]
+pub struct SimOutcome {
+    /// Recorded samples: `t`, states, applied inputs, `u_cmd_*` commanded inputs, `V`,
+    /// `riccati_residual`, `saturated`, `fastest_pole`, then the actuator's extras.
+    pub record: Recorder,
+    /// State at the end (or at the failure).
+    pub final_x: DVector<f64>,
+    /// Time reached, s.
+    pub final_t: f64,
+    /// Applied input at the end.
+    pub final_u: DVector<f64>,
+    /// Control updates performed.
+    pub control_steps: usize,
+    /// Control updates with at least one actuator channel at a bound.
+    pub saturated_steps: usize,
+    /// max over the run of |u_i| (applied), per input.
+    pub peak_input: DVector<f64>,
+    /// Largest `fastest_closed_loop_pole` reported by the controller, rad/s.
+    pub fastest_pole: f64,
+    /// Controller updates where the gain was held after a failed solve.
+    pub held_gain_steps: usize,
+    /// The failure that ended the run early, if any.
+    pub failure: Option<SimError>,
+}
+
+/// State names for recording: `q0.. qd0..` for mechanical plants or `x0..`.
+pub fn default_state_names(n: usize) -> Vec<String> {
+    (0..n).map(|i| format!("x{i}")).collect()
+}
+
+struct Loop<'a> {
+    plant: &'a mut dyn Plant,
+    ctrl: &'a mut dyn Controller,
+    act: &'a mut dyn Actuator,
+    u: DVector<f64>,
+    continuous: bool,
+    // last diagnostics (copied scalars)
+    v: f64,
+    residual: f64,
+    pole: f64,
+    held: bool,
+    sat: usize,
+}
+
+impl Loop<'_> {
+    fn update(&mut self, t: f64, x: &DVector<f64>) -> Result<(), SimError> {
+        let d: &Diagnostics = self
+            .ctrl
+            .control(t, x, self.plant, &mut self.u)
+            .map_err(|e| SimError::Control {
+                time: t,
+                source: e.into(),
+            })?;
+        self.v = d.v;
+        self.residual = d.riccati_residual;
+        self.pole = d.fastest_closed_loop_pole;
+        self.held = d.held_gain;
+        self.sat = self.act.latch(t, x, &self.u)?;
+        Ok(())
+    }
+}
+
+impl OdeSystem for Loop<'_> {
+    fn rhs(&mut self, t: f64, x: &DVector<f64>, xdot: &mut DVector<f64>) -> Result<(), SimError> {
+        if self.continuous {
+            self.update(t, x)?;
+        }
+        self.act.dynamics(self.plant, x, xdot).map_err(|e| match e {
+            SimError::Control { time, source } if time.is_nan() => {
+                SimError::Control { time: t, source }
+            }
+            other => other,
+        })
+    }
+}
+
+fn check_state(t: f64, x: &DVector<f64>, limit: f64, names: &[String]) -> Result<(), SimError> {
+    for (i, v) in x.iter().enumerate() {
+        if !v.is_finite() || v.abs() > limit {
+            return Err(SimError::Diverged {
+                time: t,
+                index: i,
+                name: names.get(i).cloned().unwrap_or_else(|| format!("x{i}")),
+                value: *v,
+                reason: if v.is_finite() {
+                    format!("exceeds divergence_limit {limit:e}")
+                } else {
+                    "non-finite".into()
+                },
+            });
+        }
+    }
+    Ok(())
+}
+
+/// Runs the closed loop from `x0` over `[0, settings.duration]`.
+///
+/// `state_names` label the state columns (and divergence errors); the inputs are `u0..`.
+/// Errors in the settings are returned as `Err`; failures during the run end it and are
+/// reported in [`SimOutcome::failure`] with everything recorded up to then.
+pub fn simulate(
+    plant: &mut dyn Plant,
+    ctrl: &mut dyn Controller,
+    act: &mut dyn Actuator,
+    x0: &DVector<f64>,
+    state_names: &[String],
+    settings: &SimSettings,
+) -> Result<SimOutcome, SimError> {
+    let n = plant.state_dim();
+    let m = plant.input_dim();
+    if x0.len() != n {
+        return Err(SimError::InvalidSettings {
+            key: "x0",
+            reason: format!("expected {n} states, got {}", x0.len()),
+        });
+    }
+    let s = settings;
+    if !(s.duration > 0.0 && s.step > 0.0 && s.record_period > 0.0) || s.control_period < 0.0 {
+        return Err(SimError::InvalidSettings {
+            key: "sim",
+            reason: format!(
+                "need duration, step, record_period > 0 and control_period >= 0, got {s:?}"
+            ),
+        });
+    }
+    let period = ctrl.sample_time().unwrap_or(s.control_period);
+    let continuous = period == 0.0;
+    let extras = act.extra_names();
+    let mut names = vec!["t".to_string()];
+    names.extend(state_names.iter().cloned());
+    names.extend((0..m).map(|i| format!("u{i}")));
+    names.extend((0..m).map(|i| format!("u_cmd{i}")));
+    for k in ["V", "riccati_residual", "saturated", "fastest_pole"] {
+        names.push(k.into());
+    }
+    names.extend(extras.iter().cloned());
+    let rows = (s.duration / s.record_period).ceil() as usize + 2;
+    let mut rec = Recorder::new(names, rows);
+    let mut row = vec![0.0; rec.width()];
+
+    ctrl.reset();
+    let mut lp = Loop {
+        plant,
+        ctrl,
+        act,
+        u: DVector::zeros(m),
+        continuous,
+        v: f64::NAN,
+        residual: f64::NAN,
+        pole: f64::NAN,
+        held: false,
+        sat: 0,
+    };
+    let mut x = x0.clone();
+    let mut t = 0.0;
+    let mut rk4 = Rk4::new(n);
+    let mut dp = Dopri5::new(
+        n,
+        Dopri5Options {
+            rtol: s.rtol,
+            atol: s.atol,
+            h_max: s.step.max(1e-9) * 100.0,
+            ..Default::default()
+        },
+    );
+    let mut peak = DVector::zeros(m);
+    let mut fastest = 0.0f64;
+    let (mut control_steps, mut saturated_steps, mut held_steps) = (0usize, 0usize, 0usize);
+    let mut next_record = 0.0;
+    let mut record_k = 0usize;
+    let eps = 1e-9 * s.step.min(if continuous { s.step } else { period });
+    // Segment boundaries: sample instants (sampled control) or record instants (continuous).
+    let seg = if continuous {
+        s.record_period.min(s.duration)
+    } else {
+        period
+    };
+    let mut k = 0usize;
+
+    let record = |lp: &Loop, t: f64, x: &DVector<f64>, rec: &mut Recorder, row: &mut [f64]| {
+        row[0] = t;
+        let mut j = 1;
+        for v in x.iter() {
+            row[j] = *v;
+            j += 1;
+        }
+        for v in lp.act.applied().iter() {
+            row[j] = *v;
+            j += 1;
+        }
+        for v in lp.u.iter() {
+            row[j] = *v;
+            j += 1;
+        }
+        row[j] = lp.v;
+        row[j + 1] = lp.residual;
+        row[j + 2] = lp.sat as f64;
+        row[j + 3] = lp.pole;
+        j += 4;
+        lp.act.extras(&mut row[j..]);
+        rec.push_row(row);
+    };
+
+    let failure = 'run: {
+        loop {
+            // Control update at the start of every segment (also in continuous mode, so the
+            // recorded diagnostics belong to (t, x)).
+            if let Err(e) = lp.update(t, &x) {
+                break 'run Some(e);
+            }
+            if !continuous || k == 0 {
+                control_steps += 1;
+                if lp.sat > 0 {
+                    saturated_steps += 1;
+                }
+            }
+            if lp.held {
+                held_steps += 1;
+            }
+            if lp.pole.is_finite() {
+                fastest = fastest.max(lp.pole);
+            }
+            for (p, v) in peak.iter_mut().zip(lp.act.applied().iter()) {
+                *p = f64::max(*p, v.abs());
+            }
+            if t + eps >= next_record {
+                record(&lp, t, &x, &mut rec, &mut row);
+                record_k += 1;
+                next_record = record_k as f64 * s.record_period;
+            }
+            if t >= s.duration - eps {
+                break 'run None;
+            }
+            let t_end = (((k + 1) as f64) * seg).min(s.duration);
+            let t_end = if s.duration - t_end < eps {
+                s.duration
+            } else {
+                t_end
+            };
+            let res = match s.integrator {
+                IntegratorKind::Rk4 => {
+                    let span = t_end - t;
+                    let nsteps = ((span / s.step) - 1e-9).ceil().max(1.0) as usize;
+                    let h = span / nsteps as f64;
+                    let mut r = Ok(());
+                    for i in 0..nsteps {
+                        let ti = t + i as f64 * h;
+                        r = rk4.step(&mut lp, ti, &mut x, h);
+                        if r.is_err() {
+                            break;
+                        }
+                        if continuous {
+                            // saturation counting per step in continuous mode
+                            control_steps += 1;
+                            if lp.sat > 0 {
+                                saturated_steps += 1;
+                            }
+                        }
+                        if let Err(e) = check_state(ti + h, &x, s.divergence_limit, state_names) {
+                            r = Err(e);
+                            break;
+                        }
+                    }
+                    r
+                }
+                IntegratorKind::Dopri5 => dp
+                    .advance(&mut lp, t, t_end, &mut x, s.step)
+                    .and_then(|_| check_state(t_end, &x, s.divergence_limit, state_names)),
+            };
+            if let Err(e) = res {
+                if let SimError::Diverged { time, .. } = &e {
+                    t = *time;
+                }
+                break 'run Some(e);
+            }
+            t = t_end;
+            k += 1;
+        }
+    };
+    // Record the final state when the last row is not it.
+    if rec.last().map(|r| (r[0] - t).abs() > eps).unwrap_or(true) && x.iter().all(|v| v.is_finite())
+    {
+        record(&lp, t, &x, &mut rec, &mut row);
+    }
+    let final_u = lp.act.applied().clone();
+    Ok(SimOutcome {
+        record: rec,
+        final_x: x,
+        final_t: t,
+        final_u,
+        control_steps,
+        saturated_steps,
+        peak_input: peak,
+        fastest_pole: fastest,
+        held_gain_steps: held_steps,
+        failure,
+    })
+}
