@@ -136,6 +136,33 @@ impl Care {
         }
     }
 
+    /// `G = B R⁻¹ Bᵀ` of the last loaded data (column-major n x n).
+    pub(crate) fn g_slice(&self) -> &[f64] {
+        &self.g
+    }
+
+    /// `Ar = A − B R⁻¹ Sᵀ` and `Qr = Q − S R⁻¹ Sᵀ` of the last loaded data.
+    pub(crate) fn folded(&self) -> (&[f64], &[f64]) {
+        (&self.ar, &self.qr)
+    }
+
+    /// Closed loop `A − B gain` at the last solution (column-major n x n).
+    pub(crate) fn acl_slice(&self) -> &[f64] {
+        &self.acl
+    }
+
+    /// Validate and fold data without solving (for the Riccati differential equation).
+    pub(crate) fn load_only(
+        &mut self,
+        a: &DMatrix<f64>,
+        b: &DMatrix<f64>,
+        q: &DMatrix<f64>,
+        r: &DMatrix<f64>,
+        s: Option<&DMatrix<f64>>,
+    ) -> Result<(), RiccatiError> {
+        self.load(a, b, q, r, s, 1.0)
+    }
+
     /// Number of states.
     pub fn n(&self) -> usize {
         self.n
@@ -293,7 +320,7 @@ impl Care {
     }
 
     fn stability_margin(&self) -> f64 {
-        f64::EPSILON.sqrt() * self.hnorm
+        8.0 * f64::EPSILON.sqrt() * self.hnorm
     }
 
     /// SDA initial solution + Newton refinement.
@@ -530,30 +557,29 @@ impl Care {
             });
         }
         self.ws.eigenvalues(&self.acl)?;
-        let margin = self.stability_margin();
-        if anti {
-            let minre = self.ws.wr.iter().copied().fold(f64::INFINITY, f64::min);
-            self.sol.closed_loop_max_real_part = self.ws.max_real();
-            if !(minre > margin) {
-                return Err(RiccatiError::NoStabilizingSolution {
-                    reason: format!(
-                        "no anti-stabilizing solution: closed-loop eigenvalue with real part \
-                         {minre:e} (margin {margin:e})"
-                    ),
-                });
+        // each closed-loop eigenvalue must lie off the imaginary axis by more than its
+        // numerical uncertainty: 8 √eps |λ| (a defective pair on the axis is perturbed by
+        // O(√eps |λ|)) plus eps ‖H‖ (absolute rounding level)
+        let floor = f64::EPSILON * self.hnorm;
+        let tol = 8.0 * f64::EPSILON.sqrt();
+        let mut worst: Option<(f64, f64)> = None;
+        for (&re, &im) in self.ws.wr.iter().zip(&self.ws.wi) {
+            let margin = tol * re.hypot(im) + floor;
+            let ok = if anti { re > margin } else { re < -margin };
+            if !ok {
+                worst = Some((re, margin));
             }
-        } else {
-            let maxre = self.ws.max_real();
-            self.sol.closed_loop_max_real_part = maxre;
-            if !(maxre < -margin) {
-                return Err(RiccatiError::NoStabilizingSolution {
-                    reason: format!(
-                        "closed-loop eigenvalue with real part {maxre:e} is not left of \
-                         -{margin:e} (Hamiltonian eigenvalues on or near the imaginary axis, or \
-                         an unstabilizable mode)"
-                    ),
-                });
-            }
+        }
+        self.sol.closed_loop_max_real_part = self.ws.max_real();
+        if let Some((re, margin)) = worst {
+            return Err(RiccatiError::NoStabilizingSolution {
+                reason: format!(
+                    "closed-loop eigenvalue with real part {re:e} is within {margin:e} of the \
+                     imaginary axis or on the wrong side ({} solution requested): Hamiltonian \
+                     eigenvalues on or near the imaginary axis, or an unstabilizable mode",
+                    if anti { "anti-stabilizing" } else { "stabilizing" }
+                ),
+            });
         }
         if !(self.sol.rel_residual <= CARE_RESIDUAL_THRESHOLD) {
             return Err(RiccatiError::ResidualTooLarge {

@@ -42,6 +42,7 @@ pub struct Expm {
     v: Vec<f64>,
     t: Vec<f64>,
     piv: Vec<usize>,
+    d: Vec<f64>,
     out: DMatrix<f64>,
 }
 
@@ -60,8 +61,14 @@ impl Expm {
             v: z(),
             t: z(),
             piv: vec![0; n],
+            d: vec![1.0; n],
             out: DMatrix::zeros(n, n),
         }
+    }
+
+    /// The last result.
+    pub(crate) fn output(&self) -> &DMatrix<f64> {
+        &self.out
     }
 
     /// `exp(A)`.
@@ -76,6 +83,7 @@ impl Expm {
     /// `exp(A)` of the column-major data in `self.a` into `self.out`.
     fn run(&mut self) -> Result<(), RiccatiError> {
         let n = self.n;
+        let balanced = self.balance();
         let norm1 = (0..n)
             .map(|j| {
                 self.a[j * n..j * n + n]
@@ -177,7 +185,87 @@ impl Expm {
             });
         }
         self.out.as_mut_slice().copy_from_slice(v);
+        if balanced {
+            // exp(A) = D exp(D⁻¹ A D) D⁻¹
+            for j in 0..n {
+                for i in 0..n {
+                    self.out[(i, j)] *= self.d[i] / self.d[j];
+                }
+            }
+        }
         Ok(())
+    }
+
+    /// Diagonal balancing `A ← D⁻¹ A D` with powers of two (Parlett & Reinsch 1969, without
+    /// permutations); kept only if it reduces `‖A‖₁`. Exact in floating point.
+    fn balance(&mut self) -> bool {
+        let n = self.n;
+        let a = &mut self.a;
+        let norm1 = |a: &[f64]| {
+            (0..n)
+                .map(|j| a[j * n..j * n + n].iter().map(|v| v.abs()).sum::<f64>())
+                .fold(0.0, f64::max)
+        };
+        let before = norm1(a);
+        self.d.fill(1.0);
+        let mut changed = true;
+        let mut sweeps = 0;
+        while changed && sweeps < 100 {
+            changed = false;
+            sweeps += 1;
+            for i in 0..n {
+                let mut c = 0.0;
+                let mut r = 0.0;
+                for j in 0..n {
+                    if j != i {
+                        c += a[j + i * n].abs();
+                        r += a[i + j * n].abs();
+                    }
+                }
+                if c == 0.0 || r == 0.0 {
+                    continue;
+                }
+                let s = c + r;
+                let mut f = 1.0;
+                let (mut cc, mut rr) = (c, r);
+                while cc < rr / 2.0 {
+                    cc *= 2.0;
+                    rr /= 2.0;
+                    f *= 2.0;
+                }
+                while cc >= rr * 2.0 {
+                    cc /= 2.0;
+                    rr *= 2.0;
+                    f /= 2.0;
+                }
+                if (cc + rr) < 0.95 * s {
+                    changed = true;
+                    self.d[i] *= f;
+                    // column i *= f, row i /= f
+                    for j in 0..n {
+                        a[j + i * n] *= f;
+                        a[i + j * n] /= f;
+                    }
+                }
+            }
+        }
+        if self.d.iter().all(|&v| v == 1.0) {
+            return false;
+        }
+        if norm1(a) < before {
+            true
+        } else {
+            // undo
+            for i in 0..n {
+                let f = self.d[i];
+                for j in 0..n {
+                    a[j + i * n] /= f;
+                    a[i + j * n] *= f;
+                }
+            }
+            self.d.fill(1.0);
+            false
+        }
     }
 }
 

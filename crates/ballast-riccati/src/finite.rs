@@ -1,31 +1,156 @@
-//! Continuous-time finite-horizon Riccati differential equation.
+//! Continuous-time finite-horizon Riccati differential equation
+//!
+//! `−dK/dt = AᵀK + KA − (KB + S)R⁻¹(BᵀK + Sᵀ) + Q`, `K(tf) = F`, on `t ∈ [t0, tf]`; in the
+//! time-to-go `τ = tf − t`, with the cross term folded (`Ar = A − B R⁻¹Sᵀ`, `G = B R⁻¹Bᵀ`,
+//! `Qr = Q − S R⁻¹Sᵀ`): `dK/dτ = ArᵀK + KAr − KGK + Qr`, `K(0) = F`.
+//!
+//! Route (a), closed form for frozen A, B, using only decaying exponentials. With `Kss` the
+//! stabilizing CARE solution and `Acl = Ar − G Kss`, `P(τ) = K − Kss` obeys
+//! `dP/dτ = AclᵀP + PAcl − PGP`, `P(0) = F − Kss`. For invertible `P`, `Z = P⁻¹` obeys the linear
+//! `dZ/dτ = −Acl Z − Z Aclᵀ + G`, so `Z(τ) = e^{−Acl τ}(Z0 + W(τ))e^{−Aclᵀ τ}` with
+//! `W(τ) = ∫₀^τ e^{Acl s} G e^{Aclᵀ s} ds = W∞ − e^{Acl τ} W∞ e^{Aclᵀ τ}`,
+//! `Acl W∞ + W∞ Aclᵀ + G = 0`. Inverting,
+//! `P(τ) = e^{Aclᵀ τ} (I + P0 W(τ))⁻¹ P0 e^{Acl τ}`,
+//! which needs neither `P0⁻¹` (it holds for singular `P0` by continuity) nor the growing
+//! `e^{−Acl τ}` of the textbook form. `I + P0 W(τ)` is nonsingular wherever `K` exists.
+//!
+//! Route (b): Dormand–Prince 5(4) with adaptive steps (Dormand & Prince 1980; Hairer, Nørsett &
+//! Wanner, vol. I, II.4), mixed error test `|err_ij| ≤ rtol (|K_ij| + ‖K‖_max)` (normwise
+//! relative), integrating in `τ` and stopping exactly at each requested instant.
+use crate::care::Care;
+use crate::dense::{
+    cholesky, chol_lsolve, chol_ltsolve, gemm, lu_factor, lu_solve, mm, set_identity, symmetrize,
+    transpose,
+};
+use crate::expm::Expm;
+use crate::lyap::SchurLyap;
+use crate::validate::{check_finite, check_shape, check_symmetric};
 use crate::RiccatiError;
 use nalgebra::DMatrix;
 
 /// Which route [`dre_c`] takes.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum DreRoute {
-    /// Closed form for frozen A, B (stable arrangement).
+    /// Closed form for frozen A, B (stable arrangement; needs the stabilizing CARE solution).
     ClosedForm,
-    /// Adaptive backward integration.
+    /// Adaptive backward integration (Dormand–Prince 5(4), rtol 1e-12).
     Integration,
 }
 
-/// Finite-horizon CARE workspace for a fixed shape.
+/// Default relative tolerance of the integration route in [`dre_c`].
+pub const DRE_DEFAULT_RTOL: f64 = 1e-12;
+
+const MAX_STEPS: usize = 2_000_000;
+
+/// Finite-horizon CARE workspace for a fixed shape (no allocation per evaluation).
 pub struct FiniteHorizonCare {
+    n: usize,
+    care: Care,
+    lw: SchurLyap,
+    ex: Expm,
+    kss: Vec<f64>,
+    p0: Vec<f64>,
+    winf: Vec<f64>,
+    acl_tau: DMatrix<f64>,
+    t1: Vec<f64>,
+    t2: Vec<f64>,
+    t3: Vec<f64>,
+    piv: Vec<usize>,
+    ode: Ode,
     k: DMatrix<f64>,
 }
 
 impl FiniteHorizonCare {
     /// Workspace for n states, m inputs.
     pub fn new(n: usize, m: usize) -> Self {
-        let _ = m;
+        let z = || vec![0.0; n * n];
         FiniteHorizonCare {
+            n,
+            care: Care::new(n, m),
+            lw: SchurLyap::new(n),
+            ex: Expm::new(n),
+            kss: z(),
+            p0: z(),
+            winf: z(),
+            acl_tau: DMatrix::zeros(n, n),
+            t1: z(),
+            t2: z(),
+            t3: z(),
+            piv: vec![0; n],
+            ode: Ode::new(n),
             k: DMatrix::zeros(n, n),
         }
     }
 
-    /// K at time-to-go `tau = tf − t ≥ 0`, closed form.
+    /// Solve the CARE, W∞ and P0 for the data (route a preparation).
+    #[allow(clippy::too_many_arguments)]
+    fn prepare(
+        &mut self,
+        a: &DMatrix<f64>,
+        b: &DMatrix<f64>,
+        q: &DMatrix<f64>,
+        r: &DMatrix<f64>,
+        s: Option<&DMatrix<f64>>,
+        f: &DMatrix<f64>,
+    ) -> Result<(), RiccatiError> {
+        let n = self.n;
+        check_terminal(n, f)?;
+        let sol = self.care.solve(a, b, q, r, s)?;
+        self.kss.copy_from_slice(sol.x.as_slice());
+        for i in 0..n * n {
+            self.p0[i] = f.as_slice()[i] - self.kss[i];
+        }
+        symmetrize(n, &mut self.p0);
+        // Acl W + W Aclᵀ + G = 0: Mᵀ X + X M = C with M = Aclᵀ, C = −G
+        transpose(n, n, self.care.acl_slice(), &mut self.t1);
+        self.lw.factor(&self.t1)?;
+        for (d, g) in self.t2.iter_mut().zip(self.care.g_slice()) {
+            *d = -g;
+        }
+        self.lw.solve_continuous(&self.t2, &mut self.winf)?;
+        symmetrize(n, &mut self.winf);
+        Ok(())
+    }
+
+    /// K at time-to-go `tau` from the prepared data into `self.k`.
+    fn eval(&mut self, tau: f64) -> Result<(), RiccatiError> {
+        let n = self.n;
+        // E = exp(Acl τ)
+        for (d, v) in self.acl_tau.as_mut_slice().iter_mut().zip(self.care.acl_slice()) {
+            *d = v * tau;
+        }
+        let e = self.ex.compute(&self.acl_tau)?.as_slice();
+        // W(τ) = W∞ − E W∞ Eᵀ   (t2)
+        mm(n, 1.0, e, &self.winf, 0.0, &mut self.t1);
+        transpose(n, n, e, &mut self.t3);
+        self.t2.copy_from_slice(&self.winf);
+        mm(n, -1.0, &self.t1, &self.t3, 1.0, &mut self.t2);
+        symmetrize(n, &mut self.t2);
+        // N = I + P0 W  (t1); Y = N⁻¹ P0  (t3)
+        set_identity(n, &mut self.t1);
+        mm(n, 1.0, &self.p0, &self.t2, 1.0, &mut self.t1);
+        if !(lu_factor(n, &mut self.t1, &mut self.piv) > 1e-14) {
+            return Err(RiccatiError::SingularOperator {
+                operator: "finite-horizon closed form",
+                reason: format!("I + P0 W(τ) is singular at τ = {tau} (K(t) escapes to infinity)"),
+            });
+        }
+        self.t3.copy_from_slice(&self.p0);
+        lu_solve(n, &self.t1, &self.piv, &mut self.t3, n);
+        // P = Eᵀ Y E ; K = Kss + P
+        let e = self.ex.output().as_slice();
+        mm(n, 1.0, &self.t3, e, 0.0, &mut self.t2);
+        transpose(n, n, e, &mut self.t1);
+        let k = self.k.as_mut_slice();
+        k.copy_from_slice(&self.kss);
+        gemm(n, n, n, 1.0, &self.t1, n, &self.t2, n, 1.0, k, n);
+        symmetrize(n, k);
+        Ok(())
+    }
+
+    /// K at time-to-go `tau = tf − t ≥ 0` for frozen A, B: closed form (route a), stable
+    /// arrangement (only `e^{Acl τ}`, no inverse of `F − Kss`); needs the stabilizing CARE
+    /// solution to exist.
     #[allow(clippy::too_many_arguments)]
     pub fn closed_form(
         &mut self,
@@ -37,15 +162,14 @@ impl FiniteHorizonCare {
         f: &DMatrix<f64>,
         tau: f64,
     ) -> Result<&DMatrix<f64>, RiccatiError> {
-        let _ = (a, b, q, r, s, f, tau);
-        Err(RiccatiError::NoConvergence {
-            iterations: 0,
-            reason: "not implemented yet".into(),
-        })?;
+        check_tau(tau)?;
+        self.prepare(a, b, q, r, s, f)?;
+        self.eval(tau)?;
         Ok(&self.k)
     }
 
-    /// K at time-to-go `tau` by adaptive integration to relative tolerance `rtol`.
+    /// The same K by adaptive backward integration (route b, frozen A, B) to relative
+    /// tolerance `rtol` (normwise).
     #[allow(clippy::too_many_arguments)]
     pub fn integrate(
         &mut self,
@@ -58,16 +182,249 @@ impl FiniteHorizonCare {
         tau: f64,
         rtol: f64,
     ) -> Result<&DMatrix<f64>, RiccatiError> {
-        let _ = (a, b, q, r, s, f, tau, rtol);
-        Err(RiccatiError::NoConvergence {
-            iterations: 0,
-            reason: "not implemented yet".into(),
+        check_tau(tau)?;
+        check_rtol(rtol)?;
+        let n = self.n;
+        check_terminal(n, f)?;
+        self.care.load_only(a, b, q, r, s)?;
+        let (ar, qr) = self.care.folded();
+        let g = self.care.g_slice();
+        self.ode.k.copy_from_slice(f.as_slice());
+        symmetrize(n, &mut self.ode.k);
+        let mut h = 0.0;
+        self.ode.integrate(0.0, tau, rtol, &mut h, &mut |_, k, dk, t1, t2| {
+            riccati_rhs(n, ar, g, qr, k, dk, t1, t2)
         })?;
+        self.k.as_mut_slice().copy_from_slice(&self.ode.k);
         Ok(&self.k)
     }
 }
 
-/// K(t) at each of `times` (in [0, tf]) for frozen A, B.
+/// `dK = ArᵀK + KAr − KGK + Qr` (K symmetric).
+#[allow(clippy::too_many_arguments)]
+fn riccati_rhs(
+    n: usize,
+    ar: &[f64],
+    g: &[f64],
+    qr: &[f64],
+    k: &[f64],
+    dk: &mut [f64],
+    t1: &mut [f64],
+    t2: &mut [f64],
+) {
+    mm(n, 1.0, k, ar, 0.0, t1); // K Ar
+    mm(n, 1.0, k, g, 0.0, t2); // K G
+    for j in 0..n {
+        for i in 0..n {
+            dk[i + j * n] = t1[i + j * n] + t1[j + i * n] + qr[i + j * n];
+        }
+    }
+    mm(n, -1.0, t2, k, 1.0, dk);
+    symmetrize(n, dk);
+}
+
+fn check_tau(tau: f64) -> Result<(), RiccatiError> {
+    if !tau.is_finite() || tau < 0.0 {
+        return Err(RiccatiError::InvalidInput {
+            matrix: "tau",
+            reason: format!("time-to-go must be finite and ≥ 0, got {tau}"),
+        });
+    }
+    Ok(())
+}
+
+fn check_rtol(rtol: f64) -> Result<(), RiccatiError> {
+    if !(rtol > 0.0 && rtol < 1.0) {
+        return Err(RiccatiError::InvalidInput {
+            matrix: "rtol",
+            reason: format!("relative tolerance must be in (0, 1), got {rtol}"),
+        });
+    }
+    Ok(())
+}
+
+fn check_terminal(n: usize, f: &DMatrix<f64>) -> Result<(), RiccatiError> {
+    check_shape("F", f, n, n)?;
+    check_finite("F", f)?;
+    check_symmetric("F", f)
+}
+
+/// Dormand–Prince 5(4) state for an n x n symmetric matrix ODE.
+struct Ode {
+    n: usize,
+    k: Vec<f64>,
+    stages: [Vec<f64>; 7],
+    y: Vec<f64>,
+    ynew: Vec<f64>,
+    t1: Vec<f64>,
+    t2: Vec<f64>,
+}
+
+const C: [f64; 7] = [0.0, 1.0 / 5.0, 3.0 / 10.0, 4.0 / 5.0, 8.0 / 9.0, 1.0, 1.0];
+const AC: [[f64; 6]; 7] = [
+    [0.0; 6],
+    [1.0 / 5.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+    [3.0 / 40.0, 9.0 / 40.0, 0.0, 0.0, 0.0, 0.0],
+    [44.0 / 45.0, -56.0 / 15.0, 32.0 / 9.0, 0.0, 0.0, 0.0],
+    [19372.0 / 6561.0, -25360.0 / 2187.0, 64448.0 / 6561.0, -212.0 / 729.0, 0.0, 0.0],
+    [9017.0 / 3168.0, -355.0 / 33.0, 46732.0 / 5247.0, 49.0 / 176.0, -5103.0 / 18656.0, 0.0],
+    [35.0 / 384.0, 0.0, 500.0 / 1113.0, 125.0 / 192.0, -2187.0 / 6784.0, 11.0 / 84.0],
+];
+// 5th-order weights are AC[6] (FSAL); error = b5 − b4
+const E: [f64; 7] = [
+    35.0 / 384.0 - 5179.0 / 57600.0,
+    0.0,
+    500.0 / 1113.0 - 7571.0 / 16695.0,
+    125.0 / 192.0 - 393.0 / 640.0,
+    -2187.0 / 6784.0 + 92097.0 / 339200.0,
+    11.0 / 84.0 - 187.0 / 2100.0,
+    -1.0 / 40.0,
+];
+
+type Rhs<'a> = dyn FnMut(f64, &[f64], &mut [f64], &mut [f64], &mut [f64]) + 'a;
+
+impl Ode {
+    fn new(n: usize) -> Self {
+        let z = || vec![0.0; n * n];
+        Ode {
+            n,
+            k: z(),
+            stages: [z(), z(), z(), z(), z(), z(), z()],
+            y: z(),
+            ynew: z(),
+            t1: z(),
+            t2: z(),
+        }
+    }
+
+    /// Integrate `self.k` from `t0` to `t1` (t1 ≥ t0); `h` carries the step size between calls
+    /// (0 = choose).
+    fn integrate(
+        &mut self,
+        t0: f64,
+        tend: f64,
+        rtol: f64,
+        h: &mut f64,
+        rhs: &mut Rhs<'_>,
+    ) -> Result<(), RiccatiError> {
+        let nn = self.n * self.n;
+        let span = tend - t0;
+        if span <= 0.0 {
+            return Ok(());
+        }
+        let mut t = t0;
+        self.y.copy_from_slice(&self.k[..nn]);
+        rhs(t, &self.y, &mut self.stages[0], &mut self.t1, &mut self.t2);
+        if *h <= 0.0 {
+            // initial step from ‖f‖ / ‖y‖ (Hairer's heuristic, simplified)
+            let ny = self.y.iter().fold(0.0f64, |a, v| a.max(v.abs())).max(1e-300);
+            let nf = self.stages[0].iter().fold(0.0f64, |a, v| a.max(v.abs()));
+            let h0 = if nf > 0.0 { 0.01 * ny / nf } else { span };
+            *h = h0.min(span).max(1e-12 * span);
+        }
+        let mut steps = 0;
+        while t < tend {
+            if steps > MAX_STEPS {
+                return Err(RiccatiError::NoConvergence {
+                    iterations: steps,
+                    reason: "Riccati ODE integration: step limit reached".into(),
+                });
+            }
+            steps += 1;
+            let mut last = false;
+            if t + *h >= tend || t + 1.01 * *h >= tend {
+                *h = tend - t;
+                last = true;
+            }
+            let hh = *h;
+            for st in 1..7 {
+                self.ynew.copy_from_slice(&self.y);
+                for (j, &a) in AC[st].iter().enumerate().take(st) {
+                    if a != 0.0 {
+                        let kj = &self.stages[j];
+                        for i in 0..nn {
+                            self.ynew[i] += hh * a * kj[i];
+                        }
+                    }
+                }
+                let (before, after) = self.stages.split_at_mut(st);
+                let _ = before;
+                rhs(t + C[st] * hh, &self.ynew, &mut after[0], &mut self.t1, &mut self.t2);
+            }
+            // ynew holds the 5th-order solution (stage 7 argument); error estimate
+            let ymax = self.y.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+            let ynmax = self.ynew.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+            let scale_norm = ymax.max(ynmax);
+            let mut err = 0.0f64;
+            for i in 0..nn {
+                let mut e = 0.0;
+                for (j, &ej) in E.iter().enumerate() {
+                    e += ej * self.stages[j][i];
+                }
+                let sc = rtol * (scale_norm + self.y[i].abs().max(self.ynew[i].abs()))
+                    + f64::MIN_POSITIVE;
+                err = err.max((hh * e).abs() / sc);
+            }
+            if !err.is_finite() {
+                return Err(RiccatiError::NoStabilizingSolution {
+                    reason: "Riccati ODE solution escaped to infinity".into(),
+                });
+            }
+            if err <= 1.0 {
+                t = if last { tend } else { t + hh };
+                std::mem::swap(&mut self.y, &mut self.ynew);
+                // FSAL: derivative at the new point is stage 7
+                let (first, rest) = self.stages.split_at_mut(1);
+                first[0].copy_from_slice(&rest[5]);
+                let fac = if err == 0.0 { 5.0 } else { (0.9 * err.powf(-0.2)).clamp(0.2, 5.0) };
+                if !last {
+                    *h = hh * fac;
+                }
+            } else {
+                *h = hh * (0.9 * err.powf(-0.2)).clamp(0.1, 0.9);
+                if *h < 1e-14 * span.max(t.abs()) {
+                    return Err(RiccatiError::NoConvergence {
+                        iterations: steps,
+                        reason: "Riccati ODE integration: step size underflow".into(),
+                    });
+                }
+            }
+        }
+        self.k[..nn].copy_from_slice(&self.y);
+        symmetrize(self.n, &mut self.k);
+        Ok(())
+    }
+}
+
+/// Validated time-to-go values for `times` in ascending order within [0, tf].
+fn check_times(tf: f64, times: &[f64]) -> Result<(), RiccatiError> {
+    if !tf.is_finite() || tf < 0.0 {
+        return Err(RiccatiError::InvalidInput {
+            matrix: "tf",
+            reason: format!("final time must be finite and ≥ 0, got {tf}"),
+        });
+    }
+    for w in times.windows(2) {
+        if !(w[1] >= w[0]) {
+            return Err(RiccatiError::InvalidInput {
+                matrix: "times",
+                reason: "times must be ascending".into(),
+            });
+        }
+    }
+    for &t in times {
+        if !t.is_finite() || t > tf || t < f64::NEG_INFINITY {
+            return Err(RiccatiError::InvalidInput {
+                matrix: "times",
+                reason: format!("time {t} is not finite or lies after tf = {tf}"),
+            });
+        }
+    }
+    Ok(())
+}
+
+/// K(t) at each of `times` (ascending, ≤ tf) for frozen A, B, by the chosen route
+/// (integration at rtol [`DRE_DEFAULT_RTOL`]). Allocates the result.
 #[allow(clippy::too_many_arguments)]
 pub fn dre_c(
     a: &DMatrix<f64>,
@@ -80,17 +437,45 @@ pub fn dre_c(
     times: &[f64],
     route: DreRoute,
 ) -> Result<Vec<DMatrix<f64>>, RiccatiError> {
-    let _ = (a, b, q, r, s, f, tf, times, route);
-    Err(RiccatiError::NoConvergence {
-        iterations: 0,
-        reason: "not implemented yet".into(),
-    })
+    check_times(tf, times)?;
+    let n = a.nrows();
+    let mut fh = FiniteHorizonCare::new(n, b.ncols());
+    match route {
+        DreRoute::ClosedForm => {
+            fh.prepare(a, b, q, r, s, f)?;
+            let mut out = Vec::with_capacity(times.len());
+            for &t in times {
+                fh.eval(tf - t)?;
+                out.push(fh.k.clone());
+            }
+            Ok(out)
+        }
+        DreRoute::Integration => {
+            let bb = b.clone();
+            let aa = a.clone();
+            dre_c_time_varying(
+                move |_, am, bm| {
+                    am.copy_from(&aa);
+                    bm.copy_from(&bb);
+                },
+                q,
+                r,
+                s,
+                f,
+                tf,
+                times,
+                DRE_DEFAULT_RTOL,
+            )
+        }
+    }
 }
 
-/// K(t) at each of `times` for time-varying `A(t)`, `B(t)` given by `ab(t, A, B)`.
+/// K(t) at each of `times` (ascending, ≤ tf) for time-varying `A(t)`, `B(t)` written by
+/// `ab(t, A, B)` into n x n and n x m buffers (n from `Q`, m from `R`), by adaptive backward
+/// integration to relative tolerance `rtol`.
 #[allow(clippy::too_many_arguments)]
 pub fn dre_c_time_varying(
-    ab: impl FnMut(f64, &mut DMatrix<f64>, &mut DMatrix<f64>),
+    mut ab: impl FnMut(f64, &mut DMatrix<f64>, &mut DMatrix<f64>),
     q: &DMatrix<f64>,
     r: &DMatrix<f64>,
     s: Option<&DMatrix<f64>>,
@@ -99,9 +484,94 @@ pub fn dre_c_time_varying(
     times: &[f64],
     rtol: f64,
 ) -> Result<Vec<DMatrix<f64>>, RiccatiError> {
-    let _ = (ab, q, r, s, f, tf, times, rtol);
-    Err(RiccatiError::NoConvergence {
-        iterations: 0,
-        reason: "not implemented yet".into(),
-    })
+    check_times(tf, times)?;
+    check_rtol(rtol)?;
+    let n = q.nrows();
+    let m = r.nrows();
+    check_shape("Q", q, n, n)?;
+    check_shape("R", r, m, m)?;
+    check_finite("Q", q)?;
+    check_finite("R", r)?;
+    check_symmetric("Q", q)?;
+    check_symmetric("R", r)?;
+    check_terminal(n, f)?;
+    let zero_s = DMatrix::zeros(n, m);
+    let s = s.unwrap_or(&zero_s);
+    check_shape("S", s, n, m)?;
+    check_finite("S", s)?;
+    let mut rl = r.clone();
+    symmetrize(m, rl.as_mut_slice());
+    if !cholesky(m, rl.as_mut_slice(), 1e-14) {
+        return Err(RiccatiError::InvalidR {
+            reason: "R is not (numerically) positive definite".into(),
+        });
+    }
+    // R⁻¹ Sᵀ (m x n) and Qr = Q − S R⁻¹ Sᵀ
+    let mut rst = s.transpose();
+    chol_lsolve(m, rl.as_slice(), rst.as_mut_slice(), n);
+    chol_ltsolve(m, rl.as_slice(), rst.as_mut_slice(), n);
+    let mut qr = q - s * &rst;
+    symmetrize(n, qr.as_mut_slice());
+    let mut amat = DMatrix::zeros(n, n);
+    let mut bmat = DMatrix::zeros(n, m);
+    let mut ar = vec![0.0; n * n];
+    let mut g = vec![0.0; n * n];
+    let mut rbt = DMatrix::zeros(m, n);
+    let mut bad: Option<RiccatiError> = None;
+    let mut ode = Ode::new(n);
+    ode.k.copy_from_slice(f.as_slice());
+    symmetrize(n, &mut ode.k);
+    let mut out: Vec<DMatrix<f64>> = vec![DMatrix::zeros(n, n); times.len()];
+    let mut tau_prev = 0.0;
+    let mut h = 0.0;
+    for (idx, &t) in times.iter().enumerate().rev() {
+        let tau = tf - t;
+        {
+            let mut rhs = |tt: f64, k: &[f64], dk: &mut [f64], t1: &mut [f64], t2: &mut [f64]| {
+                ab(tf - tt, &mut amat, &mut bmat);
+                if !(amat.iter().all(|v| v.is_finite()) && bmat.iter().all(|v| v.is_finite())) {
+                    bad = Some(RiccatiError::NonFinite { matrix: "A(t) or B(t)" });
+                }
+                transpose(n, m, bmat.as_slice(), rbt.as_mut_slice());
+                chol_lsolve(m, rl.as_slice(), rbt.as_mut_slice(), n);
+                chol_ltsolve(m, rl.as_slice(), rbt.as_mut_slice(), n);
+                gemm(n, n, m, 1.0, bmat.as_slice(), n, rbt.as_slice(), m, 0.0, &mut g, n);
+                symmetrize(n, &mut g);
+                ar.copy_from_slice(amat.as_slice());
+                gemm(n, n, m, -1.0, bmat.as_slice(), n, rst.as_slice(), m, 1.0, &mut ar, n);
+                riccati_rhs(n, &ar, &g, qr.as_slice(), k, dk, t1, t2);
+            };
+            ode.integrate(tau_prev, tau, rtol, &mut h, &mut rhs)?;
+        }
+        if let Some(e) = bad.take() {
+            return Err(e);
+        }
+        tau_prev = tau;
+        out[idx].as_mut_slice().copy_from_slice(&ode.k);
+    }
+    Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn scalar_closed_form_matches_analytic() {
+        // dk/dτ = 2 a k − k² + q with a = 0, q = 1: k(τ) = (f + tanh τ)/(1 + f tanh τ)
+        let a = DMatrix::from_element(1, 1, 0.0);
+        let b = DMatrix::from_element(1, 1, 1.0);
+        let q = DMatrix::from_element(1, 1, 1.0);
+        let r = DMatrix::from_element(1, 1, 1.0);
+        let f = DMatrix::from_element(1, 1, 3.0);
+        let mut fh = FiniteHorizonCare::new(1, 1);
+        for &tau in &[0.0, 0.1, 1.0, 5.0, 40.0] {
+            let th: f64 = f64::tanh(tau);
+            let want = (3.0 + th) / (1.0 + 3.0 * th);
+            let k = fh.closed_form(&a, &b, &q, &r, None, &f, tau).unwrap()[(0, 0)];
+            assert!((k - want).abs() < 1e-14, "tau {tau}: {k} vs {want}");
+            let k = fh.integrate(&a, &b, &q, &r, None, &f, tau, 1e-12).unwrap()[(0, 0)];
+            assert!((k - want).abs() < 1e-10, "tau {tau}: {k} vs {want}");
+        }
+    }
 }
