@@ -7,6 +7,7 @@ pub mod geometry;
 pub mod kinematics;
 pub mod mixer;
 pub mod model;
+mod plant;
 mod params;
 
 pub use error::MultirotorError;

@@ -1,0 +1,106 @@
+//! No heap allocation per allocation call or model evaluation (counting global allocator).
+
+use ballast_control::Plant;
+use ballast_multirotor::model::{SdcA, SdcB};
+use ballast_multirotor::{
+    ActuatedVehicle, AllocationStrategy, HoverModel, Mixer, RigidBodyModel, State, VehicleParams,
+};
+use nalgebra::{DMatrix, DVector, Vector6};
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+struct Counting;
+static ALLOCS: AtomicUsize = AtomicUsize::new(0);
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, l: Layout) -> *mut u8 {
+        ALLOCS.fetch_add(1, Ordering::SeqCst);
+        unsafe { System.alloc(l) }
+    }
+    unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
+        unsafe { System.dealloc(p, l) }
+    }
+    unsafe fn realloc(&self, p: *mut u8, l: Layout, n: usize) -> *mut u8 {
+        ALLOCS.fetch_add(1, Ordering::SeqCst);
+        unsafe { System.realloc(p, l, n) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+fn count<F: FnMut()>(mut f: F) -> usize {
+    let before = ALLOCS.load(Ordering::SeqCst);
+    f();
+    ALLOCS.load(Ordering::SeqCst) - before
+}
+
+// One test function only: the counter is global and tests run on parallel threads.
+#[test]
+fn hot_paths_do_not_allocate() {
+    let p = VehicleParams::default();
+    let mut clip = Mixer::new(&p, AllocationStrategy::Clip).unwrap();
+    let mut bls = Mixer::new(&p, AllocationStrategy::BoundedLeastSquares).unwrap();
+    let wrenches = [
+        Vector6::new(0.0, 0.0, 11.772, 0.0, 0.0, 0.0),
+        Vector6::new(1.5, -1.0, 14.0, 0.1, -0.05, 0.03), // saturates
+        Vector6::new(0.3, -0.2, -1.0, 0.01, -0.02, 0.005), // negative ω²
+    ];
+    for w in &wrenches {
+        let mut om = 0.0;
+        assert_eq!(count(|| om = clip.allocate(w).unwrap().omega[0]), 0);
+        assert!(om > 0.0);
+        let mut it = 0;
+        assert_eq!(count(|| it = bls.allocate(w).unwrap().iterations), 0);
+    }
+    assert!(bls.report().saturated());
+
+    let rb = RigidBodyModel::new(&p).unwrap();
+    let mut hover = HoverModel::new(&p).unwrap();
+    let mut vehicle = ActuatedVehicle::new(&p, AllocationStrategy::BoundedLeastSquares).unwrap();
+    let mut x = State::zeros();
+    for (i, v) in x.iter_mut().enumerate() {
+        *v = 0.03 * (i as f64 + 1.0).cos();
+    }
+    let mut xd = State::zeros();
+    let (mut a, mut b) = (SdcA::zeros(), SdcB::zeros());
+    let u = Vector6::new(0.5, -0.3, 12.0, 0.01, 0.02, -0.01);
+    assert_eq!(count(|| rb.derivative(&x, &u, &mut xd).unwrap()), 0);
+    assert_eq!(count(|| hover.derivative(&x, &u, &mut xd).unwrap()), 0);
+    assert_eq!(count(|| hover.sdc(&x, &mut a, &mut b).unwrap()), 0);
+    let mut g = Vector6::zeros();
+    assert_eq!(count(|| g = hover.gravity_input(&x).unwrap()), 0);
+    assert!(g[2] > 0.0);
+    assert_eq!(count(|| vehicle.derivative(&x, &u, &mut xd).unwrap()), 0);
+    let omega_sq = vehicle.last_allocation().omega_sq.clone();
+    assert_eq!(
+        count(|| vehicle
+            .dynamics_with_rotor_speeds(&x, omega_sq.as_slice(), &mut xd)
+            .unwrap()),
+        0
+    );
+
+    // Through the Plant trait with DVector/DMatrix buffers allocated up front.
+    let xv = DVector::from_column_slice(x.as_slice());
+    let uv = DVector::from_column_slice(u.as_slice());
+    let (mut ad, mut bd) = (DMatrix::zeros(12, 12), DMatrix::zeros(12, 6));
+    let (mut gd, mut xdd) = (DVector::zeros(6), DVector::zeros(12));
+    assert_eq!(
+        count(|| Plant::sdc(&mut hover, &xv, &mut ad, &mut bd).unwrap()),
+        0
+    );
+    assert_eq!(
+        count(|| Plant::gravity(&mut vehicle, &xv, &mut gd).unwrap()),
+        0
+    );
+    assert_eq!(
+        count(|| Plant::dynamics(&mut hover, &xv, &uv, &mut xdd).unwrap()),
+        0
+    );
+    assert_eq!(
+        count(|| Plant::dynamics(&mut vehicle, &xv, &uv, &mut xdd).unwrap()),
+        0
+    );
+    // The counter works: an allocation is seen.
+    assert!(count(|| drop(std::hint::black_box(vec![1u8; 16]))) > 0);
+}
