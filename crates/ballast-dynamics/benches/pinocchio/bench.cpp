@@ -1,0 +1,89 @@
+// Side-by-side timing of Pinocchio's C++ (the libpinocchio shipped in the `pin` wheel) for
+// docs/performance/dynamics.md. Same robots and the same fixed inputs as
+// crates/ballast-dynamics/benches/dynamics.rs. Build and run: see build.sh next to this file.
+#include <pinocchio/algorithm/aba.hpp>
+#include <pinocchio/algorithm/crba.hpp>
+#include <pinocchio/algorithm/model.hpp>
+#include <pinocchio/algorithm/rnea.hpp>
+#include <pinocchio/algorithm/joint-configuration.hpp>
+#include <pinocchio/multibody.hpp>
+#include <pinocchio/parsers/urdf.hpp>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <string>
+#include <vector>
+
+using namespace pinocchio;
+
+template <class F>
+double time_us(F f, long n, int reps) {
+  std::vector<double> r;
+  for (int k = 0; k < reps; ++k) {
+    auto t0 = std::chrono::steady_clock::now();
+    for (long i = 0; i < n; ++i) f();
+    auto t1 = std::chrono::steady_clock::now();
+    r.push_back(std::chrono::duration<double, std::micro>(t1 - t0).count() / n);
+  }
+  std::sort(r.begin(), r.end());
+  return r[r.size() / 2];  // median of the batches
+}
+
+static void bench(const char* name, const Model& m) {
+  Data d(m);
+  const int nv = m.nv;
+  Eigen::VectorXd v(nv), a(nv);
+  for (int i = 0; i < nv; ++i) {
+    v[i] = 0.5 + 0.11 * i;
+    a[i] = -0.2 + 0.07 * i;
+  }
+  // q: same angles as the Rust bench (continuous joints as (cos, sin))
+  Eigen::VectorXd q(m.nq);
+  for (JointIndex j = 1; j < (JointIndex)m.njoints; ++j) {
+    int iv = m.idx_vs[j], iq = m.idx_qs[j];
+    double ang = 0.3 - 0.17 * iv;
+    if (m.nqs[j] == 2) {
+      q[iq] = std::cos(ang);
+      q[iq + 1] = std::sin(ang);
+    } else {
+      q[iq] = ang;
+    }
+  }
+  const long n = 200000;
+  const int reps = 7;
+  volatile double sink = 0;
+  double t_rnea = time_us([&] { rnea(m, d, q, v, a); sink = d.tau[0]; }, n, reps);
+  double t_crba = time_us([&] { crba(m, d, q); sink = d.M(0, 0); }, n, reps);
+  double t_crba_sym = time_us([&] {
+    crba(m, d, q);
+    d.M.triangularView<Eigen::StrictlyLower>() = d.M.transpose().triangularView<Eigen::StrictlyLower>();
+    sink = d.M(1, 0);
+  }, n, reps);
+  double t_g = time_us([&] { computeGeneralizedGravity(m, d, q); sink = d.g[0]; }, n, reps);
+  double t_c = time_us([&] { computeCoriolisMatrix(m, d, q, v); sink = d.C(0, 0); }, n, reps);
+  double t_aba = time_us([&] { aba(m, d, q, v, a); sink = d.ddq[0]; }, n, reps);
+  double t_nle = time_us([&] { nonLinearEffects(m, d, q, v); sink = d.nle[0]; }, n, reps);
+  double t_minv = time_us([&] {
+    computeMinverse(m, d, q);
+    d.Minv.triangularView<Eigen::StrictlyLower>() = d.Minv.transpose().triangularView<Eigen::StrictlyLower>();
+    sink = d.Minv(0, 0);
+  }, n, reps);
+  (void)sink;
+  std::printf("%s nv=%d rnea %.3f crba %.3f crba+sym %.3f gravity %.3f coriolis %.3f aba %.3f nle %.3f minv+sym %.3f (us/call, median of %d x %ld)\n",
+              name, nv, t_rnea, t_crba, t_crba_sym, t_g, t_c, t_aba, t_nle, t_minv, reps, n);
+}
+
+int main(int argc, char** argv) {
+  std::string root = argc > 1 ? argv[1] : ".";
+  Model full;
+  urdf::buildModel(root + "/tests/data/dynamics/panda.urdf", full);
+  std::vector<JointIndex> lock = {full.getJointId("panda_finger_joint1"),
+                                  full.getJointId("panda_finger_joint2")};
+  Model panda = buildReducedModel(full, lock, neutral(full));
+  bench("panda7", panda);
+  Model arm;
+  urdf::buildModel(root + "/models/paper_arm.urdf", arm);
+  bench("paper_arm", arm);
+  return 0;
+}

@@ -1,0 +1,306 @@
+//! `ballast dynamics` end to end: output against the Pinocchio reference (Panda, fingers
+//! locked), f64 round trip against the library, warnings, and every error path (one stderr
+//! line `error: <Variant>: ...`, non-zero exit, empty stdout).
+use std::io::Write;
+use std::process::{Command, Stdio};
+
+use serde_json::{json, Value};
+
+fn root() -> std::path::PathBuf {
+    std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+fn ballast(args: &[&str], stdin: Option<&str>) -> (i32, String, String) {
+    let mut cmd = Command::new(env!("CARGO_BIN_EXE_ballast"));
+    cmd.arg("dynamics").args(args).current_dir(root());
+    cmd.stdin(if stdin.is_some() {
+        Stdio::piped()
+    } else {
+        Stdio::null()
+    });
+    cmd.stdout(Stdio::piped()).stderr(Stdio::piped());
+    let mut child = cmd.spawn().unwrap();
+    if let Some(s) = stdin {
+        child.stdin.take().unwrap().write_all(s.as_bytes()).unwrap();
+    }
+    let out = child.wait_with_output().unwrap();
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8(out.stdout).unwrap(),
+        String::from_utf8(out.stderr).unwrap(),
+    )
+}
+
+fn tmp(name: &str, content: &str) -> String {
+    let p = std::env::temp_dir().join(format!("ballast-cli-dyn-{}-{name}", std::process::id()));
+    std::fs::write(&p, content).unwrap();
+    p.display().to_string()
+}
+
+fn flat(v: &Value) -> Vec<f64> {
+    match v {
+        Value::Array(a) => a.iter().flat_map(flat).collect(),
+        Value::Number(n) => vec![n.as_f64().unwrap()],
+        _ => panic!("not numeric: {v}"),
+    }
+}
+
+/// README tolerance of the reference data: 1e-9 relative to the largest entry (absolute
+/// below 1).
+fn close(what: &str, got: &Value, want: &Value) {
+    let (g, w) = (flat(got), flat(want));
+    assert_eq!(g.len(), w.len(), "{what}");
+    let scale = w.iter().fold(1.0f64, |m, x| m.max(x.abs()));
+    let err = g
+        .iter()
+        .zip(&w)
+        .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+    assert!(err <= 1e-9 * scale, "{what}: {err:e}");
+}
+
+#[test]
+fn matches_pinocchio_reference_panda_arm() {
+    let r: Value = serde_json::from_str(
+        &std::fs::read_to_string(root().join("tests/data/dynamics/panda_arm.json")).unwrap(),
+    )
+    .unwrap();
+    let samples: Vec<Value> = r["samples"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|s| json!({"q": s["q"], "qd": s["qd"], "qdd": s["qdd"], "tau": s["tau_random"]}))
+        .collect();
+    let input = serde_json::to_string(&samples).unwrap();
+    let (code, out, err) = ballast(
+        &[
+            "--urdf",
+            "tests/data/dynamics/panda.urdf",
+            "--lock",
+            "panda_finger_joint1=0",
+            "--lock",
+            "panda_finger_joint2=0",
+            "--tip",
+            "panda_hand_tcp",
+            "--input",
+            "-",
+        ],
+        Some(&input),
+    );
+    assert_eq!(code, 0, "{err}");
+    let o: Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(o["format"], "ballast-dynamics/1");
+    let names: Vec<Value> = r["model"]["joints"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|j| j["name"].clone())
+        .collect();
+    assert_eq!(o["joints"].as_array().unwrap(), &names);
+    let os = o["samples"].as_array().unwrap();
+    assert_eq!(os.len(), 20);
+    for (k, (s, g)) in r["samples"].as_array().unwrap().iter().zip(os).enumerate() {
+        close(&format!("{k} M"), &g["M"], &s["M"]);
+        close(&format!("{k} g"), &g["g"], &s["g"]);
+        close(&format!("{k} C"), &g["C"], &s["C"]);
+        close(&format!("{k} nle"), &g["nle"], &s["nle"]);
+        close(&format!("{k} rnea"), &g["rnea"], &s["tau"]);
+        close(&format!("{k} aba"), &g["aba"], &s["qdd_fd"]);
+        assert_eq!(g["tip"]["frame"], "panda_hand_tcp");
+        close(
+            &format!("{k} tip t"),
+            &g["tip"]["translation"],
+            &s["tip_poses"]["panda_hand_tcp"]["translation"],
+        );
+        close(
+            &format!("{k} tip R"),
+            &g["tip"]["rotation"],
+            &s["tip_poses"]["panda_hand_tcp"]["rotation"],
+        );
+    }
+}
+
+#[test]
+fn numbers_round_trip_and_warnings_go_to_stderr() {
+    let (code, out, err) = ballast(
+        &[
+            "--urdf",
+            "models/paper_arm.urdf",
+            "--input",
+            "models/samples/paper_arm_samples.json",
+        ],
+        None,
+    );
+    assert_eq!(code, 0, "{err}");
+    // the printed inertias violate the triangle inequality: three warnings, exit 0
+    assert_eq!(
+        err.lines()
+            .filter(|l| l.starts_with("warning: TriangleInequality"))
+            .count(),
+        3,
+        "{err}"
+    );
+    let o: Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(out.trim_end().lines().count(), 1);
+    assert_eq!(o["joints"], json!(["joint1", "joint2", "joint3"]));
+    // bit-for-bit against the library
+    let m = ballast_dynamics::Model::from_urdf_file(
+        root().join("models/paper_arm.urdf"),
+        &Default::default(),
+    )
+    .unwrap()
+    .model;
+    let mut d = ballast_dynamics::Data::new(&m);
+    let q = [0.6747, -0.9529, 0.4510];
+    let mm = ballast_dynamics::crba(&m, &mut d, &q).unwrap().clone();
+    let s1 = &o["samples"][1];
+    for i in 0..3 {
+        for j in 0..3 {
+            assert_eq!(
+                s1["M"][i][j].as_f64().unwrap().to_bits(),
+                mm[(i, j)].to_bits()
+            );
+        }
+    }
+    let t = &s1["tip"];
+    assert_eq!(t["frame"], "tip");
+    let p = flat(&t["translation"]);
+    assert!((p[0] - 0.5).abs() < 1e-3 && (p[1] - 0.4).abs() < 1e-3 && (p[2] - 1.2).abs() < 1e-3);
+    // missing vectors are zeros: sample 0 has only q, so rnea = g and aba = M^-1 (-g)
+    let s0 = &o["samples"][0];
+    assert_eq!(s0["rnea"], s0["g"]);
+    // --gravity 0,0,0 gives zero g
+    let (code, out, _) = ballast(
+        &[
+            "--urdf",
+            "models/paper_arm_consistent.urdf",
+            "--gravity",
+            "0,0,0",
+            "--strict",
+            "--input",
+            "models/samples/paper_arm_samples.json",
+        ],
+        None,
+    );
+    assert_eq!(code, 0);
+    let o: Value = serde_json::from_str(&out).unwrap();
+    assert!(flat(&o["samples"][1]["g"]).iter().all(|&x| x == 0.0));
+}
+
+fn expect_error(args: &[&str], stdin: Option<&str>, variant: &str, mention: &str) {
+    let (code, out, err) = ballast(args, stdin);
+    assert_ne!(code, 0, "{args:?} should fail");
+    assert!(out.is_empty(), "stdout must be empty: {out}");
+    let lines: Vec<&str> = err
+        .lines()
+        .filter(|l| !l.starts_with("warning: "))
+        .collect();
+    assert_eq!(lines.len(), 1, "one error line: {err}");
+    assert!(
+        lines[0].starts_with(&format!("error: {variant}: ")),
+        "{}",
+        lines[0]
+    );
+    assert!(
+        lines[0].contains(mention),
+        "{} should mention {mention}",
+        lines[0]
+    );
+}
+
+#[test]
+fn error_paths() {
+    let arm = "models/paper_arm.urdf";
+    let s = "models/samples/paper_arm_samples.json";
+    expect_error(
+        &["--urdf", "models/none.urdf", "--input", s],
+        None,
+        "Io",
+        "none.urdf",
+    );
+    let bad = tmp("bad.urdf", "<robot name='x'><link name='a'></robot>");
+    expect_error(&["--urdf", &bad, "--input", s], None, "MalformedXml", "");
+    let cyc = tmp(
+        "missing.urdf",
+        &std::fs::read_to_string(root().join(arm))
+            .unwrap()
+            .replace(r#"<child link="link2"/>"#, r#"<child link="nolink"/>"#),
+    );
+    expect_error(
+        &["--urdf", &cyc, "--input", s],
+        None,
+        "MissingLink",
+        "joint2",
+    );
+    expect_error(
+        &["--urdf", arm, "--strict", "--input", s],
+        None,
+        "TriangleInequality",
+        "link1",
+    );
+    expect_error(
+        &["--urdf", arm, "--lock", "joint9=0", "--input", s],
+        None,
+        "UnknownJoint",
+        "joint9",
+    );
+    expect_error(
+        &["--urdf", arm, "--lock", "joint2", "--input", s],
+        None,
+        "InvalidArgument",
+        "JOINT=VALUE",
+    );
+    expect_error(
+        &["--urdf", arm, "--lock", "joint2=abc", "--input", s],
+        None,
+        "InvalidArgument",
+        "abc",
+    );
+    expect_error(
+        &["--urdf", arm, "--tip", "hand", "--input", s],
+        None,
+        "UnknownFrame",
+        "hand",
+    );
+    expect_error(
+        &["--urdf", arm, "--gravity", "0,-9.81", "--input", s],
+        None,
+        "InvalidArgument",
+        "X,Y,Z",
+    );
+    expect_error(
+        &["--urdf", "tests/data/dynamics/panda.urdf", "--input", "-"],
+        Some("[]"),
+        "AmbiguousTip",
+        "panda_leftfinger",
+    );
+    expect_error(
+        &["--urdf", arm, "--input", "-"],
+        Some(r#"[{"q": [0, 0]}]"#),
+        "DimensionMismatch",
+        "sample 0",
+    );
+    expect_error(
+        &["--urdf", arm, "--input", "-"],
+        Some(r#"[{"q": [0, "x", 0]}]"#),
+        "InvalidInput",
+        "q[1]",
+    );
+    expect_error(
+        &["--urdf", arm, "--input", "-"],
+        Some("{not json"),
+        "InvalidInput",
+        "JSON",
+    );
+    expect_error(
+        &["--urdf", arm, "--input", "-"],
+        Some(r#"{"q": [0, 0, 0]}"#),
+        "InvalidInput",
+        "array",
+    );
+    expect_error(
+        &["--urdf", arm, "--input", "models/none.json"],
+        None,
+        "Io",
+        "none.json",
+    );
+}
