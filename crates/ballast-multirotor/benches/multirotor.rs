@@ -15,11 +15,13 @@ fn bench(c: &mut Criterion) {
     let hover_w = Vector6::new(0.0, 0.0, 11.772, 0.0, 0.0, 0.0);
     let mut clip = Mixer::new(&p, AllocationStrategy::Clip).unwrap();
     let mut bls = Mixer::new(&p, AllocationStrategy::BoundedLeastSquares).unwrap();
+    let nclip = clip.allocate(&w).unwrap().saturated_count;
+    let (nbls, iters) = {
+        let r = bls.allocate(&w).unwrap();
+        (r.saturated_count, r.iterations)
+    };
     println!(
-        "saturated wrench: clip saturates {}, BLS saturates {} in {} iterations",
-        clip.allocate(&w).unwrap().saturated_count,
-        bls.allocate(&w).unwrap().saturated_count,
-        bls.report().iterations
+        "saturated wrench: clip saturates {nclip}, BLS saturates {nbls} in {iters} iterations"
     );
     c.bench_function("allocate/clip/saturated", |b| {
         b.iter(|| black_box(clip.allocate(black_box(&w)).unwrap().omega[0]))

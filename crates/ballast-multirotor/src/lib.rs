@@ -7,8 +7,8 @@ pub mod geometry;
 pub mod kinematics;
 pub mod mixer;
 pub mod model;
-mod plant;
 mod params;
+mod plant;
 
 pub use error::MultirotorError;
 pub use mixer::{AllocationReport, AllocationStrategy, AllocationWeights, Mixer};

@@ -511,7 +511,7 @@ fn cholesky_solve(a: &mut DMatrix<f64>, b: &mut DVector<f64>, k: usize) -> bool 
         for p in 0..j {
             d -= a[(j, p)] * a[(j, p)];
         }
-        if !(d > 0.0) || !d.is_finite() {
+        if !d.is_finite() || d <= 0.0 {
             return false;
         }
         let d = d.sqrt();

@@ -242,7 +242,7 @@ pub struct ActuatedVehicle {
 impl ActuatedVehicle {
     /// Build from parameters with a saturation strategy (default weights).
     pub fn new(p: &VehicleParams, strategy: AllocationStrategy) -> Result<Self, MultirotorError> {
-        Ok(Self::from_mixer(p, Mixer::new(p, strategy)?)?)
+        Self::from_mixer(p, Mixer::new(p, strategy)?)
     }
 
     /// Build around an already configured mixer (e.g. custom weights).

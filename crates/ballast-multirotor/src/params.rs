@@ -282,15 +282,19 @@ mod tests {
 
     #[test]
     fn invalid_values_name_the_key() {
-        let mut p = VehicleParams::default();
-        p.omega_max = 100.0;
+        let p = VehicleParams {
+            omega_max: 100.0,
+            ..VehicleParams::default()
+        };
         let e = p.validate().unwrap_err();
         assert!(e.to_string().contains("omega_max"), "{e}");
         let mut p = VehicleParams::default();
         p.inertia[1] = -1.0;
         assert!(p.validate().unwrap_err().to_string().contains("inertia[1]"));
-        let mut p = VehicleParams::default();
-        p.mass = f64::NAN;
+        let p = VehicleParams {
+            mass: f64::NAN,
+            ..VehicleParams::default()
+        };
         assert!(p.validate().unwrap_err().to_string().contains("mass"));
     }
 
