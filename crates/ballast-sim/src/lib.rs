@@ -27,9 +27,12 @@
 
 mod error;
 pub mod ode;
+pub mod paper;
 pub mod plot;
 pub mod record;
+pub mod report;
 pub mod scenario;
+pub mod setup;
 pub mod sim;
 
 pub use error::SimError;

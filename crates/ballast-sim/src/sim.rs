@@ -37,6 +37,15 @@ pub trait Actuator {
     ) -> Result<(), SimError>;
     /// The applied input in controller coordinates after saturation/allocation (for recording).
     fn applied(&self) -> &DVector<f64>;
+    /// True when the actuator holds its own command over a control period (e.g. rotor speeds),
+    /// so the controller's `held_output` (continuous g(q(t)) after the hold) is not consulted.
+    fn holds_commands(&self) -> bool {
+        false
+    }
+    /// Downcasting hook for summaries.
+    fn as_any(&self) -> Option<&dyn std::any::Any> {
+        None
+    }
     /// Names of extra recorded channels (e.g. rotor speeds in rpm).
     fn extra_names(&self) -> Vec<String> {
         Vec::new()
@@ -75,7 +84,8 @@ impl Actuator for Saturation {
         let mut n = 0;
         for i in 0..u.len() {
             let v = u[i].clamp(self.lo[i], self.hi[i]);
-            if v != u[i] {
+            // At a bound counts as saturated (also when the controller clipped already).
+            if v >= self.hi[i] || v <= self.lo[i] {
                 n += 1;
             }
             self.u[i] = v;
@@ -176,6 +186,8 @@ struct Loop<'a> {
     act: &'a mut dyn Actuator,
     u: DVector<f64>,
     continuous: bool,
+    /// Sampled controller whose `held_output` is consulted between samples.
+    held_output: bool,
     // last diagnostics (copied scalars)
     v: f64,
     residual: f64,
@@ -206,6 +218,14 @@ impl OdeSystem for Loop<'_> {
     fn rhs(&mut self, t: f64, x: &DVector<f64>, xdot: &mut DVector<f64>) -> Result<(), SimError> {
         if self.continuous {
             self.update(t, x)?;
+        } else if self.held_output {
+            let changed = self
+                .ctrl
+                .held_output(t, x, self.plant, &mut self.u)
+                .map_err(|e| SimError::Control { time: t, source: e })?;
+            if changed {
+                self.sat = self.act.latch(t, x, &self.u)?;
+            }
         }
         self.act.dynamics(self.plant, x, xdot).map_err(|e| match e {
             SimError::Control { time, source } if time.is_nan() => {
@@ -280,6 +300,7 @@ pub fn simulate(
     let mut rec = Recorder::new(names, rows);
     let mut row = vec![0.0; rec.width()];
 
+    let held_output = ctrl.sample_time().is_some() && !act.holds_commands();
     ctrl.reset();
     let mut lp = Loop {
         plant,
@@ -287,12 +308,14 @@ pub fn simulate(
         act,
         u: DVector::zeros(m),
         continuous,
+        held_output: false,
         v: f64::NAN,
         residual: f64::NAN,
         pole: f64::NAN,
         held: false,
         sat: 0,
     };
+    lp.held_output = held_output;
     let mut x = x0.clone();
     let mut t = 0.0;
     let mut rk4 = Rk4::new(n);

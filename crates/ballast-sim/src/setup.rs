@@ -1,0 +1,773 @@
+//! From a [`Scenario`] to runnable pieces: plant, controller, actuator, initial and target state,
+//! settings — and from a finished run to its [`RunSummary`].
+//!
+//! Composition only: the arm plant is `ballast_control::arm::ArmPlant`, the vehicle's SDC is
+//! `ballast_multirotor::HoverModel`, rotor allocation is `ballast_multirotor::ActuatedVehicle`,
+//! controllers are `ballast_control`'s; this module maps scenario keys onto their configs.
+
+use crate::scenario::{
+    check_len, ControllerKind, ControllerSpec, InputLimits, IntegratorKind, MatrixSpec, PlantSpec,
+    Scenario, TargetSpec,
+};
+use crate::sim::{Actuator, Saturation, SimOutcome, SimSettings};
+use crate::SimError;
+use ballast_control::arm::ArmPlant;
+use ballast_control::{
+    CommonOptions, ComputedTorque, Controller, DiscreteSdre, DiscreteSdreConfig, Dlqr, DlqrConfig,
+    FailurePolicy, GravityEvaluation, HorizonSpec, Lqr, LqrConfig, PdConfig, PdGravity, Plant,
+    Saturation as CtlSaturation, Sddre, SddreConfig, SddreRoute, Sdre, SdreConfig,
+};
+use ballast_dynamics::{frame_placement, Data, FrameId, IkOptions, LoadOptions, Model};
+use ballast_multirotor::model::State;
+use ballast_multirotor::{
+    rad_s_to_rpm, ActuatedVehicle, AllocationStrategy, HoverModel, VehicleParams,
+};
+use nalgebra::{DMatrix, DVector, Vector3, Vector6};
+use serde::Serialize;
+use std::sync::Arc;
+
+/// What kind of plant a run has, with what the summary needs.
+pub enum PlantInfo {
+    /// An arm.
+    Arm {
+        /// The model (shared).
+        model: Arc<Model>,
+        /// Tip frame.
+        tip: FrameId,
+        /// Tip frame name.
+        tip_name: String,
+        /// The point asked for in `target.tip_position`, if any.
+        tip_target: Option<[f64; 3]>,
+    },
+    /// A multirotor.
+    Vehicle {
+        /// Parameters.
+        params: VehicleParams,
+        /// Level-hover rotor speed, rpm (unconstrained allocation of [0, 0, m g, 0, 0, 0]).
+        hover_rpm: f64,
+    },
+}
+
+/// Everything a run needs.
+pub struct Setup {
+    /// Scenario name.
+    pub name: String,
+    /// The plant the controller sees.
+    pub plant: Box<dyn Plant + Send>,
+    /// The controller.
+    pub controller: Box<dyn Controller + Send>,
+    /// Between controller and truth.
+    pub actuator: Box<dyn Actuator + Send>,
+    /// Initial state.
+    pub x0: DVector<f64>,
+    /// Target state.
+    pub x_des: DVector<f64>,
+    /// State names.
+    pub state_names: Vec<String>,
+    /// Simulation settings.
+    pub settings: SimSettings,
+    /// Plant kind and details.
+    pub info: PlantInfo,
+    /// Loader warnings (URDF).
+    pub warnings: Vec<String>,
+}
+
+fn scen_err(file: &str, key: &str, reason: impl Into<String>) -> SimError {
+    SimError::Scenario {
+        file: file.into(),
+        key: key.into(),
+        reason: reason.into(),
+    }
+}
+
+fn ctl_err(file: &str, key: &str, e: ballast_control::ControlError) -> SimError {
+    scen_err(file, key, e.to_string())
+}
+
+/// Rotor-speed actuator of a multirotor: at each control update the controller's u = [F_B; τ_η]
+/// is allocated once (mixer with saturation) and the rotor speeds are held until the next update
+/// (zero-order hold on ω); between updates the full rigid-body model flies under M_X ω².
+pub struct RotorActuator {
+    vehicle: ActuatedVehicle,
+    omega_sq: Vec<f64>,
+    rpm: Vec<f64>,
+    applied: DVector<f64>,
+    xs: State,
+    xd: State,
+    neg: usize,
+    /// First time a negative unconstrained ω² was asked for, s.
+    pub first_negative_time: Option<f64>,
+    /// Rotors (1-based) with negative ω² at that first time.
+    pub first_negative_rotors: Vec<usize>,
+    /// Control updates with at least one negative ω².
+    pub negative_steps: usize,
+    /// Smallest / largest commanded rotor speed after saturation over all updates, rpm.
+    pub rpm_range: (f64, f64),
+}
+
+impl RotorActuator {
+    /// Wrap a vehicle.
+    pub fn new(vehicle: ActuatedVehicle) -> Self {
+        let n = vehicle.mixer().rotor_count();
+        RotorActuator {
+            vehicle,
+            omega_sq: vec![0.0; n],
+            rpm: vec![0.0; n],
+            applied: DVector::zeros(6),
+            xs: State::zeros(),
+            xd: State::zeros(),
+            neg: 0,
+            first_negative_time: None,
+            first_negative_rotors: Vec::new(),
+            negative_steps: 0,
+            rpm_range: (f64::INFINITY, f64::NEG_INFINITY),
+        }
+    }
+
+    /// Rotor speeds of the latched command, rpm.
+    pub fn rpm(&self) -> &[f64] {
+        &self.rpm
+    }
+}
+
+fn mr_err(e: ballast_multirotor::MultirotorError) -> SimError {
+    SimError::Multirotor(e.to_string())
+}
+
+impl Actuator for RotorActuator {
+    fn latch(&mut self, t: f64, x: &DVector<f64>, u: &DVector<f64>) -> Result<usize, SimError> {
+        self.xs.copy_from_slice(x.as_slice());
+        let u6 = Vector6::from_column_slice(u.as_slice());
+        let rep = self.vehicle.allocate(&self.xs, &u6).map_err(mr_err)?;
+        for i in 0..self.omega_sq.len() {
+            self.omega_sq[i] = rep.omega_sq[i];
+            self.rpm[i] = rad_s_to_rpm(rep.omega[i]);
+            self.rpm_range.0 = self.rpm_range.0.min(self.rpm[i]);
+            self.rpm_range.1 = self.rpm_range.1.max(self.rpm[i]);
+        }
+        self.neg = rep.negative_count;
+        if rep.negative_count > 0 {
+            self.negative_steps += 1;
+            if self.first_negative_time.is_none() {
+                self.first_negative_time = Some(t);
+                self.first_negative_rotors = rep.negative_rotors().map(|i| i + 1).collect();
+            }
+        }
+        // Applied input in controller coordinates: F_B as achieved, τ_η = Wᵀ τ_B.
+        let a = rep.achieved;
+        let w = ballast_multirotor::kinematics::w_matrix(x[3], x[4]);
+        let tau = w.transpose() * Vector3::new(a[3], a[4], a[5]);
+        let sat = rep.saturated_count;
+        self.applied
+            .copy_from_slice(&[a[0], a[1], a[2], tau.x, tau.y, tau.z]);
+        Ok(sat)
+    }
+
+    fn dynamics(
+        &mut self,
+        _plant: &mut dyn Plant,
+        x: &DVector<f64>,
+        xdot: &mut DVector<f64>,
+    ) -> Result<(), SimError> {
+        self.xs.copy_from_slice(x.as_slice());
+        self.vehicle
+            .dynamics_with_rotor_speeds(&self.xs, &self.omega_sq, &mut self.xd)
+            .map_err(mr_err)?;
+        xdot.copy_from_slice(self.xd.as_slice());
+        Ok(())
+    }
+
+    fn applied(&self) -> &DVector<f64> {
+        &self.applied
+    }
+
+    fn holds_commands(&self) -> bool {
+        true
+    }
+
+    fn extra_names(&self) -> Vec<String> {
+        let mut v: Vec<String> = (1..=self.rpm.len())
+            .map(|i| format!("rotor{i}_rpm"))
+            .collect();
+        v.push("negative_omega_sq".into());
+        v
+    }
+
+    fn extras(&self, out: &mut [f64]) {
+        let n = self.rpm.len();
+        out[..n].copy_from_slice(&self.rpm);
+        out[n] = self.neg as f64;
+    }
+
+    fn as_any(&self) -> Option<&dyn std::any::Any> {
+        Some(self)
+    }
+}
+
+fn mat(
+    file: &str,
+    key: &str,
+    spec: Option<&MatrixSpec>,
+    n: usize,
+) -> Result<Option<DMatrix<f64>>, SimError> {
+    spec.map(|s| s.to_matrix(file, key, n)).transpose()
+}
+
+fn gains(
+    file: &str,
+    key: &str,
+    spec: Option<&MatrixSpec>,
+    n: usize,
+    default: f64,
+) -> Result<DVector<f64>, SimError> {
+    match spec {
+        None => Ok(DVector::from_element(n, default)),
+        Some(MatrixSpec::Scalar(s)) => Ok(DVector::from_element(n, *s)),
+        Some(MatrixSpec::Diag(v)) => {
+            check_len(file, key, v, n, "one gain per joint")?;
+            Ok(DVector::from_column_slice(v))
+        }
+        Some(MatrixSpec::Rows(_)) => Err(scen_err(
+            file,
+            key,
+            "expected a scalar or one gain per joint",
+        )),
+    }
+}
+
+/// Builds the controller of `spec` for `plant` with target `x_des`; `duration` is the default
+/// horizon. The actuator limits are applied by the simulation (the controller's own saturation is
+/// off), so that the same limits act on every controller.
+pub fn build_controller(
+    file: &str,
+    spec: &ControllerSpec,
+    plant: &mut dyn Plant,
+    x_des: &DVector<f64>,
+    duration: f64,
+    gravity_at_sample: bool,
+) -> Result<Box<dyn Controller + Send>, SimError> {
+    let n = plant.state_dim();
+    let m = plant.input_dim();
+    let q = mat(file, "controller.Q", spec.q.as_ref(), n)?;
+    let r = mat(file, "controller.R", spec.r.as_ref(), m)?;
+    let f = mat(file, "controller.F", spec.f.as_ref(), n)?;
+    let common = CommonOptions {
+        saturation: CtlSaturation::None,
+        failure_policy: if spec.on_failure == "hold" {
+            FailurePolicy::HoldLastGain
+        } else {
+            FailurePolicy::Stop
+        },
+        ..CommonOptions::default()
+    };
+    let gc = spec.gravity_compensation;
+    let need = |v: Option<DMatrix<f64>>, k: &str| v.ok_or_else(|| scen_err(file, k, "missing"));
+    let horizon = spec.horizon.unwrap_or(duration);
+    let c: Box<dyn Controller + Send> = match spec.kind {
+        ControllerKind::Lqr => {
+            let mut cfg = LqrConfig::new(
+                need(q, "controller.Q")?,
+                need(r, "controller.R")?,
+                x_des.clone(),
+            );
+            cfg.gravity_compensation = gc;
+            cfg.common = common;
+            Box::new(Lqr::new(cfg, plant).map_err(|e| ctl_err(file, "controller", e))?)
+        }
+        ControllerKind::Dlqr => {
+            let ts = spec.sample_time.ok_or_else(|| {
+                scen_err(
+                    file,
+                    "controller.sample_time",
+                    "missing (required for dlqr)",
+                )
+            })?;
+            let mut cfg = DlqrConfig::new(
+                need(q, "controller.Q")?,
+                need(r, "controller.R")?,
+                x_des.clone(),
+                ts,
+            );
+            cfg.gravity_compensation = gc;
+            cfg.common = common;
+            Box::new(Dlqr::new(cfg, plant).map_err(|e| ctl_err(file, "controller", e))?)
+        }
+        ControllerKind::Sdre => {
+            let mut cfg = SdreConfig::new(
+                need(q, "controller.Q")?,
+                need(r, "controller.R")?,
+                x_des.clone(),
+            );
+            cfg.gravity_compensation = gc;
+            cfg.common = common;
+            Box::new(Sdre::new(cfg, plant).map_err(|e| ctl_err(file, "controller", e))?)
+        }
+        ControllerKind::Sddre => {
+            let q = need(q, "controller.Q")?;
+            let f = f.unwrap_or_else(|| q.clone());
+            let mut cfg = SddreConfig::new(q, need(r, "controller.R")?, f, horizon, x_des.clone());
+            cfg.gravity_compensation = gc;
+            cfg.common = common;
+            if spec.route == "integration" {
+                cfg.route = SddreRoute::Integration { rtol: 1e-9 };
+            }
+            Box::new(Sddre::new(cfg, plant).map_err(|e| ctl_err(file, "controller", e))?)
+        }
+        ControllerKind::Dsdre => {
+            let q = need(q, "controller.Q")?;
+            let f = f.unwrap_or_else(|| q.clone());
+            let hs = HorizonSpec {
+                horizon: Some(horizon),
+                sample_time: spec.sample_time,
+                // `steps` is the number of moves N; the controller counts points N_d = N + 1.
+                points: spec.steps.map(|s| s + 1),
+            };
+            let hs = if hs.sample_time.is_none() && hs.points.is_none() {
+                return Err(scen_err(
+                    file,
+                    "controller.steps",
+                    "dsdre needs `steps` (control moves N) or `sample_time`",
+                ));
+            } else {
+                hs
+            };
+            let mut cfg =
+                DiscreteSdreConfig::new(q, need(r, "controller.R")?, f, hs, x_des.clone());
+            cfg.gravity_compensation = gc;
+            cfg.common = common;
+            if gravity_at_sample {
+                cfg.gravity_evaluation = GravityEvaluation::AtSample;
+            }
+            Box::new(DiscreteSdre::new(cfg, plant).map_err(|e| ctl_err(file, "controller", e))?)
+        }
+        ControllerKind::PdGravity | ControllerKind::ComputedTorque => {
+            let dof = plant.dof();
+            let ct = spec.kind == ControllerKind::ComputedTorque;
+            let kp = gains(
+                file,
+                "controller.kp",
+                spec.kp.as_ref(),
+                dof,
+                if ct { 100.0 } else { 50.0 },
+            )?;
+            let kd = gains(
+                file,
+                "controller.kd",
+                spec.kd.as_ref(),
+                dof,
+                if ct { 20.0 } else { 10.0 },
+            )?;
+            let mut cfg = PdConfig::new(kp, kd, x_des.clone());
+            cfg.gravity_compensation = gc;
+            cfg.common = common;
+            if ct {
+                Box::new(
+                    ComputedTorque::new(cfg, plant).map_err(|e| ctl_err(file, "controller", e))?,
+                )
+            } else {
+                Box::new(PdGravity::new(cfg, plant).map_err(|e| ctl_err(file, "controller", e))?)
+            }
+        }
+    };
+    Ok(c)
+}
+
+fn settings_of(s: &Scenario) -> SimSettings {
+    let sim = &s.sim;
+    let cp = sim.control_period.unwrap_or(sim.step);
+    let rp = sim
+        .record_period
+        .unwrap_or_else(|| sim.step.max(cp).max(sim.duration / 2000.0));
+    SimSettings {
+        duration: sim.duration,
+        integrator: sim.integrator,
+        step: sim.step,
+        control_period: cp,
+        record_period: rp,
+        rtol: sim.rtol,
+        atol: sim.atol,
+        divergence_limit: sim.divergence_limit,
+    }
+}
+
+/// Builds the run described by a scenario (loads the URDF or vehicle file, solves the IK target,
+/// checks every size against the plant).
+pub fn build(s: &Scenario) -> Result<Setup, SimError> {
+    let file = s.file.as_str();
+    let settings = settings_of(s);
+    let _ = IntegratorKind::Rk4;
+    match &s.plant {
+        PlantSpec::Arm {
+            urdf,
+            lock,
+            tip,
+            gravity,
+        } => {
+            if !urdf.exists() {
+                return Err(scen_err(
+                    file,
+                    "plant.urdf",
+                    format!("file {} does not exist", urdf.display()),
+                ));
+            }
+            let opts = LoadOptions {
+                lock: lock.clone(),
+                gravity: Vector3::new(gravity[0], gravity[1], gravity[2]),
+                ..LoadOptions::default()
+            };
+            let loaded = Model::from_urdf_file(urdf, &opts)
+                .map_err(|e| scen_err(file, "plant.urdf", e.to_string()))?;
+            let warnings: Vec<String> = loaded.warnings.iter().map(|w| w.to_string()).collect();
+            let model = Arc::new(loaded.model);
+            let nv = model.nv();
+            let tip_id = match tip {
+                Some(name) => model.frame_id(name).ok_or_else(|| {
+                    scen_err(
+                        file,
+                        "plant.tip",
+                        format!("no frame named {name:?} in the model"),
+                    )
+                })?,
+                None => model
+                    .default_tip_frame()
+                    .map_err(|e| scen_err(file, "plant.tip", e.to_string()))?,
+            };
+            let tip_name = model.frame_name(tip_id).unwrap_or("tip").to_string();
+            let what = format!("one per moving joint: {}", model.joint_names().join(", "));
+            check_len(file, "initial.q", &s.initial_q, nv, &what)?;
+            let qd0 = s.initial_qd.clone().unwrap_or_else(|| vec![0.0; nv]);
+            check_len(file, "initial.qd", &qd0, nv, &what)?;
+            let mut data = Data::new(&model);
+            let (q_des, qd_des, tip_target) = match &s.target {
+                TargetSpec::Joints { q, qd } => {
+                    check_len(file, "target.q", q, nv, &what)?;
+                    let qd = qd.clone().unwrap_or_else(|| vec![0.0; nv]);
+                    check_len(file, "target.qd", &qd, nv, &what)?;
+                    (q.clone(), qd, None)
+                }
+                TargetSpec::Tip { position, seed } => {
+                    let seed = seed.clone().unwrap_or_else(|| s.initial_q.clone());
+                    check_len(file, "target.ik_seed", &seed, nv, &what)?;
+                    let p = Vector3::new(position[0], position[1], position[2]);
+                    let q = ballast_dynamics::inverse_kinematics(
+                        &model,
+                        &mut data,
+                        tip_id,
+                        &p,
+                        &seed,
+                        &IkOptions {
+                            tolerance: 1e-7,
+                            ..IkOptions::default()
+                        },
+                    )
+                    .map_err(|e| {
+                        scen_err(
+                            file,
+                            "target.tip_position",
+                            format!("{e} (outside the workspace of {tip_name:?}?)"),
+                        )
+                    })?;
+                    (q.as_slice().to_vec(), vec![0.0; nv], Some(*position))
+                }
+            };
+            let mut plant = ArmPlant::new(model.clone())
+                .map_err(|e| scen_err(file, "plant.urdf", e.to_string()))?;
+            let (lo, hi) = match &s.controller.input_limits {
+                InputLimits::None => (
+                    DVector::from_element(nv, f64::NEG_INFINITY),
+                    DVector::from_element(nv, f64::INFINITY),
+                ),
+                InputLimits::Urdf => {
+                    let e = model.effort_limits();
+                    let hi = e.map(|v| if v > 0.0 { v } else { f64::INFINITY });
+                    (-hi.clone(), hi)
+                }
+                InputLimits::Explicit(v) => {
+                    if v.len() != nv {
+                        return Err(scen_err(
+                            file,
+                            "controller.input_limits",
+                            format!("expected {nv} [lo, hi] pairs ({what}), got {}", v.len()),
+                        ));
+                    }
+                    (
+                        DVector::from_iterator(nv, v.iter().map(|p| p.0)),
+                        DVector::from_iterator(nv, v.iter().map(|p| p.1)),
+                    )
+                }
+            };
+            let mut x0 = DVector::zeros(2 * nv);
+            let mut x_des = DVector::zeros(2 * nv);
+            for i in 0..nv {
+                x0[i] = s.initial_q[i];
+                x0[nv + i] = qd0[i];
+                x_des[i] = q_des[i];
+                x_des[nv + i] = qd_des[i];
+            }
+            let controller = build_controller(
+                file,
+                &s.controller,
+                &mut plant,
+                &x_des,
+                s.sim.duration,
+                false,
+            )?;
+            let mut names: Vec<String> = (0..nv).map(|i| format!("q{i}")).collect();
+            names.extend((0..nv).map(|i| format!("qd{i}")));
+            let _ = frame_placement(&model, &mut data, &s.initial_q, tip_id)?;
+            Ok(Setup {
+                name: s.name.clone(),
+                plant: Box::new(plant),
+                controller,
+                actuator: Box::new(Saturation::new(lo, hi)),
+                x0,
+                x_des,
+                state_names: names,
+                settings,
+                info: PlantInfo::Arm {
+                    model,
+                    tip: tip_id,
+                    tip_name,
+                    tip_target,
+                },
+                warnings,
+            })
+        }
+        PlantSpec::Vehicle { path, allocation } => {
+            if !path.exists() {
+                return Err(scen_err(
+                    file,
+                    "plant.vehicle",
+                    format!("file {} does not exist", path.display()),
+                ));
+            }
+            let params = VehicleParams::from_toml_file(path)
+                .map_err(|e| scen_err(file, "plant.vehicle", e.to_string()))?;
+            let what = "x, y, z (m), phi, theta, psi (rad)";
+            let whatd = "u, v, w (m/s), p, q, r (rad/s), body frame";
+            check_len(file, "initial.q", &s.initial_q, 6, what)?;
+            let qd0 = s.initial_qd.clone().unwrap_or_else(|| vec![0.0; 6]);
+            check_len(file, "initial.qd", &qd0, 6, whatd)?;
+            let (q_des, qd_des) = match &s.target {
+                TargetSpec::Joints { q, qd } => {
+                    check_len(file, "target.q", q, 6, what)?;
+                    let qd = qd.clone().unwrap_or_else(|| vec![0.0; 6]);
+                    check_len(file, "target.qd", &qd, 6, whatd)?;
+                    (q.clone(), qd)
+                }
+                TargetSpec::Tip { .. } => {
+                    return Err(scen_err(
+                        file,
+                        "target.tip_position",
+                        "only valid for arms; give target.q = [x, y, z, phi, theta, psi]",
+                    ))
+                }
+            };
+            let strategy = if allocation == "desaturate" {
+                AllocationStrategy::BoundedLeastSquares
+            } else {
+                AllocationStrategy::Clip
+            };
+            let vehicle = ActuatedVehicle::new(&params, strategy)
+                .map_err(|e| scen_err(file, "plant.vehicle", e.to_string()))?;
+            let hover_rpm = hover_rpm(&vehicle, &params);
+            let mut plant = HoverModel::new(&params)
+                .map_err(|e| scen_err(file, "plant.vehicle", e.to_string()))?;
+            let x0 = DVector::from_iterator(12, s.initial_q.iter().chain(&qd0).copied());
+            let x_des = DVector::from_iterator(12, q_des.iter().chain(&qd_des).copied());
+            let controller = build_controller(
+                file,
+                &s.controller,
+                &mut plant,
+                &x_des,
+                s.sim.duration,
+                true,
+            )?;
+            let names = ballast_multirotor::model::STATE_NAMES
+                .iter()
+                .map(|s| s.to_string())
+                .collect();
+            Ok(Setup {
+                name: s.name.clone(),
+                plant: Box::new(plant),
+                controller,
+                actuator: Box::new(RotorActuator::new(vehicle)),
+                x0,
+                x_des,
+                state_names: names,
+                settings,
+                info: PlantInfo::Vehicle { params, hover_rpm },
+                warnings: Vec::new(),
+            })
+        }
+    }
+}
+
+/// Level-hover rotor speed in rpm: the unconstrained allocation ω² = M_X⁻¹ [0, 0, m g, 0, 0, 0].
+/// (Mean over rotors; all equal by symmetry for the paper's vehicle.)
+pub fn hover_rpm(vehicle: &ActuatedVehicle, p: &VehicleParams) -> f64 {
+    let inv = vehicle.mixer().inverse();
+    let n = inv.nrows();
+    let w = p.mass * p.gravity;
+    let mean: f64 = (0..n)
+        .map(|i| inv[(i, 2)] * w)
+        .map(|y| y.max(0.0).sqrt())
+        .sum::<f64>()
+        / n as f64;
+    rad_s_to_rpm(mean)
+}
+
+/// Rotor facts of a multirotor run.
+#[derive(Debug, Clone, Serialize)]
+pub struct RotorSummary {
+    /// Smallest commanded rotor speed after saturation, over all rotors and control steps, rpm.
+    pub rotor_rpm_min: Option<f64>,
+    /// Largest, rpm.
+    pub rotor_rpm_max: Option<f64>,
+    /// Level-hover speed from the parameters, rpm.
+    pub hover_rpm: f64,
+    /// The six speeds at the end, rpm.
+    pub final_rotor_rpm: Vec<f64>,
+    /// Time of the first control step that asked for a negative ω², s.
+    pub first_negative_omega_sq_s: Option<f64>,
+    /// Rotors (1-based) with negative ω² at that time.
+    pub first_negative_rotors: Vec<usize>,
+    /// Control steps with a negative ω² somewhere.
+    pub negative_omega_sq_steps: usize,
+}
+
+/// Summary of one run (`ballast run --json`).
+#[derive(Debug, Clone, Serialize)]
+pub struct RunSummary {
+    /// Scenario name.
+    pub scenario: String,
+    /// Controller name.
+    pub controller: String,
+    /// Simulated time reached, s.
+    pub final_time_s: f64,
+    /// q(t_end) − q_des per coordinate (rad or m; vehicles: x, y, z, φ, θ, ψ).
+    pub final_joint_error_rad: Vec<f64>,
+    /// max_i |q_i(t_end) − q_des,i|.
+    pub max_abs_joint_error_rad: f64,
+    /// Distance between the tip and its forward kinematics at the target, mm (arms).
+    pub final_tip_error_mm: Option<f64>,
+    /// Distance between the tip and `target.tip_position`, mm (arms with a tip target).
+    pub final_tip_error_to_point_mm: Option<f64>,
+    /// |ξ1(t_end) − ξ1,des|, mm (vehicles).
+    pub position_error_mm: Option<f64>,
+    /// max over the run of |u_i| (applied, after saturation), per input.
+    pub peak_input: Vec<f64>,
+    /// The applied input at the end.
+    pub final_input: Vec<f64>,
+    /// Control steps with an actuator at a bound.
+    pub saturated_steps: usize,
+    /// Control steps in all.
+    pub control_steps: usize,
+    /// Largest |Re λ| of the closed loop reported by the controller, rad/s.
+    pub fastest_closed_loop_pole: Option<f64>,
+    /// Wall-clock time of the simulation (excluding I/O), s.
+    pub wall_s: f64,
+    /// Rotor facts (vehicles).
+    pub rotors: Option<RotorSummary>,
+    /// Why the run stopped early, null on success.
+    pub failure: Option<String>,
+    /// When, s.
+    pub failure_time_s: Option<f64>,
+}
+
+/// Tip position (world, m) at joint coordinates `q`.
+pub fn tip_position(model: &Model, tip: FrameId, q: &[f64]) -> Result<Vector3<f64>, SimError> {
+    let mut d = Data::new(model);
+    Ok(frame_placement(model, &mut d, q, tip)?.translation.vector)
+}
+
+/// Summarizes a run.
+pub fn summarize(setup: &Setup, out: &SimOutcome, wall_s: f64) -> RunSummary {
+    let nq = setup.x0.len() / 2;
+    let x = &out.final_x;
+    let finite = x.iter().all(|v| v.is_finite());
+    let err: Vec<f64> = (0..nq).map(|i| x[i] - setup.x_des[i]).collect();
+    let max_abs = err.iter().fold(0.0f64, |a, b| a.max(b.abs()));
+    let (mut tip_mm, mut tip_pt_mm, mut pos_mm, mut rotors) = (None, None, None, None);
+    match &setup.info {
+        PlantInfo::Arm {
+            model,
+            tip,
+            tip_target,
+            ..
+        } => {
+            if finite {
+                let q: Vec<f64> = x.iter().take(nq).copied().collect();
+                let qd: Vec<f64> = setup.x_des.iter().take(nq).copied().collect();
+                if let (Ok(p), Ok(pd)) = (
+                    tip_position(model, *tip, &q),
+                    tip_position(model, *tip, &qd),
+                ) {
+                    tip_mm = Some((p - pd).norm() * 1e3);
+                    if let Some(b) = tip_target {
+                        tip_pt_mm = Some((p - Vector3::new(b[0], b[1], b[2])).norm() * 1e3);
+                    }
+                }
+            }
+        }
+        PlantInfo::Vehicle { hover_rpm, .. } => {
+            if finite {
+                pos_mm = Some(
+                    ((0..3).map(|i| (x[i] - setup.x_des[i]).powi(2)).sum::<f64>()).sqrt() * 1e3,
+                );
+            }
+            let act = setup
+                .actuator
+                .as_any()
+                .and_then(|a| a.downcast_ref::<RotorActuator>());
+            if let Some(a) = act {
+                let ok = a.rpm_range.0.is_finite();
+                rotors = Some(RotorSummary {
+                    rotor_rpm_min: ok.then_some(a.rpm_range.0),
+                    rotor_rpm_max: ok.then_some(a.rpm_range.1),
+                    hover_rpm: *hover_rpm,
+                    final_rotor_rpm: a.rpm().to_vec(),
+                    first_negative_omega_sq_s: a.first_negative_time,
+                    first_negative_rotors: a.first_negative_rotors.clone(),
+                    negative_omega_sq_steps: a.negative_steps,
+                });
+            }
+        }
+    }
+    RunSummary {
+        scenario: setup.name.clone(),
+        controller: setup.controller.name().to_string(),
+        final_time_s: out.final_t,
+        final_joint_error_rad: err,
+        max_abs_joint_error_rad: max_abs,
+        final_tip_error_mm: tip_mm,
+        final_tip_error_to_point_mm: tip_pt_mm,
+        position_error_mm: pos_mm,
+        peak_input: out.peak_input.iter().copied().collect(),
+        final_input: out.final_u.iter().copied().collect(),
+        saturated_steps: out.saturated_steps,
+        control_steps: out.control_steps,
+        fastest_closed_loop_pole: (out.fastest_pole > 0.0).then_some(out.fastest_pole),
+        wall_s,
+        rotors,
+        failure: out.failure.as_ref().map(|e| e.to_string()),
+        failure_time_s: out.failure.as_ref().and_then(|e| e.time()),
+    }
+}
+
+/// Builds and runs a scenario; returns the setup (for plots), the outcome and the summary.
+pub fn run_scenario(s: &Scenario) -> Result<(Setup, SimOutcome, RunSummary), SimError> {
+    let mut setup = build(s)?;
+    let t0 = std::time::Instant::now();
+    let out = crate::sim::simulate(
+        setup.plant.as_mut(),
+        setup.controller.as_mut(),
+        setup.actuator.as_mut(),
+        &setup.x0,
+        &setup.state_names,
+        &setup.settings,
+    )?;
+    let wall = t0.elapsed().as_secs_f64();
+    let sum = summarize(&setup, &out, wall);
+    Ok((setup, out, sum))
+}
