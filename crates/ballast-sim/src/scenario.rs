@@ -34,6 +34,9 @@ pub enum PlantSpec {
         path: PathBuf,
         /// Rotor allocation: `"clip"` (the paper's eq. 43) or `"desaturate"`.
         allocation: String,
+        /// Rotor-speed limits: `None` = the vehicle file's band; `Some((lo, hi))` in rpm
+        /// (`rotor_limits_rpm = "none"` gives `(0, ∞)`).
+        rotor_limits_rpm: Option<(f64, f64)>,
     },
 }
 
@@ -528,7 +531,15 @@ impl Scenario {
             file,
             "plant",
             plant_t,
-            &["urdf", "vehicle", "lock", "tip", "gravity", "allocation"],
+            &[
+                "urdf",
+                "vehicle",
+                "lock",
+                "tip",
+                "gravity",
+                "allocation",
+                "rotor_limits_rpm",
+            ],
         );
         let urdf = p.str_opt("urdf")?;
         let vehicle = p.str_opt("vehicle")?;
@@ -557,8 +568,10 @@ impl Scenario {
                         [g[0], g[1], g[2]]
                     }
                 };
-                if p.table.contains_key("allocation") {
-                    return Err(p.err("allocation", "only valid with `vehicle`"));
+                for k in ["allocation", "rotor_limits_rpm"] {
+                    if p.table.contains_key(k) {
+                        return Err(p.err(k, "only valid with `vehicle`"));
+                    }
                 }
                 PlantSpec::Arm {
                     urdf: base.join(u),
@@ -577,9 +590,25 @@ impl Scenario {
                 if allocation != "clip" && allocation != "desaturate" {
                     return Err(p.err("allocation", "expected \"clip\" or \"desaturate\""));
                 }
+                let rotor_limits_rpm = match p.get("rotor_limits_rpm") {
+                    None => None,
+                    Some(Value::String(x)) if x == "vehicle" => None,
+                    Some(Value::String(x)) if x == "none" => Some((0.0, f64::INFINITY)),
+                    Some(v) => {
+                        let lh = vector(v).map_err(|(_, r)| p.err("rotor_limits_rpm", r))?;
+                        if lh.len() != 2 || !(0.0 <= lh[0] && lh[0] < lh[1]) {
+                            return Err(p.err(
+                                "rotor_limits_rpm",
+                                "expected \"vehicle\", \"none\" or [lo, hi] with 0 <= lo < hi",
+                            ));
+                        }
+                        Some((lh[0], lh[1]))
+                    }
+                };
                 PlantSpec::Vehicle {
                     path: base.join(v),
                     allocation,
+                    rotor_limits_rpm,
                 }
             }
         };

@@ -533,7 +533,11 @@ pub fn build(s: &Scenario) -> Result<Setup, SimError> {
                 warnings,
             })
         }
-        PlantSpec::Vehicle { path, allocation } => {
+        PlantSpec::Vehicle {
+            path,
+            allocation,
+            rotor_limits_rpm,
+        } => {
             if !path.exists() {
                 return Err(scen_err(
                     file,
@@ -541,8 +545,20 @@ pub fn build(s: &Scenario) -> Result<Setup, SimError> {
                     format!("file {} does not exist", path.display()),
                 ));
             }
-            let params = VehicleParams::from_toml_file(path)
+            let mut params = VehicleParams::from_toml_file(path)
                 .map_err(|e| scen_err(file, "plant.vehicle", e.to_string()))?;
+            if let Some((lo, hi)) = rotor_limits_rpm {
+                params.omega_min = ballast_multirotor::rpm_to_rad_s(*lo);
+                // "none": no upper bound in practice (1e5 rad/s), the mixer needs a finite box.
+                params.omega_max = if hi.is_finite() {
+                    ballast_multirotor::rpm_to_rad_s(*hi)
+                } else {
+                    1e5
+                };
+                params
+                    .validate()
+                    .map_err(|e| scen_err(file, "plant.rotor_limits_rpm", e.to_string()))?;
+            }
             let what = "x, y, z (m), phi, theta, psi (rad)";
             let whatd = "u, v, w (m/s), p, q, r (rad/s), body frame";
             check_len(file, "initial.q", &s.initial_q, 6, what)?;

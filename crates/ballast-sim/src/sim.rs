@@ -331,16 +331,9 @@ pub fn simulate(
     let mut peak = DVector::zeros(m);
     let mut fastest = 0.0f64;
     let (mut control_steps, mut saturated_steps, mut held_steps) = (0usize, 0usize, 0usize);
-    let mut next_record = 0.0;
-    let mut record_k = 0usize;
     let eps = 1e-9 * s.step.min(if continuous { s.step } else { period });
-    // Segment boundaries: sample instants (sampled control) or record instants (continuous).
-    let seg = if continuous {
-        s.record_period.min(s.duration)
-    } else {
-        period
-    };
-    let mut k = 0usize;
+    // Segment boundaries: sample instants (sampled control) and record instants.
+    let (mut ks, mut kr) = (0usize, 0usize);
 
     let record = |lp: &Loop, t: f64, x: &DVector<f64>, rec: &mut Recorder, row: &mut [f64]| {
         row[0] = t;
@@ -368,35 +361,44 @@ pub fn simulate(
 
     let failure = 'run: {
         loop {
-            // Control update at the start of every segment (also in continuous mode, so the
-            // recorded diagnostics belong to (t, x)).
-            if let Err(e) = lp.update(t, &x) {
-                break 'run Some(e);
-            }
-            if !continuous || k == 0 {
-                control_steps += 1;
-                if lp.sat > 0 {
-                    saturated_steps += 1;
+            // Control update at sample instants (sampled control) or at every boundary
+            // (continuous control, so that the recorded diagnostics belong to (t, x)).
+            let at_sample = continuous || t + eps >= ks as f64 * period;
+            if at_sample {
+                if let Err(e) = lp.update(t, &x) {
+                    break 'run Some(e);
                 }
-            }
-            if lp.held {
-                held_steps += 1;
-            }
-            if lp.pole.is_finite() {
-                fastest = fastest.max(lp.pole);
+                if !continuous {
+                    ks += 1;
+                    control_steps += 1;
+                    if lp.sat > 0 {
+                        saturated_steps += 1;
+                    }
+                    if lp.held {
+                        held_steps += 1;
+                    }
+                }
+                if lp.pole.is_finite() {
+                    fastest = fastest.max(lp.pole);
+                }
             }
             for (p, v) in peak.iter_mut().zip(lp.act.applied().iter()) {
                 *p = f64::max(*p, v.abs());
             }
-            if t + eps >= next_record {
+            if t + eps >= kr as f64 * s.record_period {
                 record(&lp, t, &x, &mut rec, &mut row);
-                record_k += 1;
-                next_record = record_k as f64 * s.record_period;
+                kr += 1;
             }
             if t >= s.duration - eps {
                 break 'run None;
             }
-            let t_end = (((k + 1) as f64) * seg).min(s.duration);
+            let next_s = if continuous {
+                f64::INFINITY
+            } else {
+                ks as f64 * period
+            };
+            let next_r = kr as f64 * s.record_period;
+            let t_end = next_s.min(next_r).min(s.duration);
             let t_end = if s.duration - t_end < eps {
                 s.duration
             } else {
@@ -415,10 +417,13 @@ pub fn simulate(
                             break;
                         }
                         if continuous {
-                            // saturation counting per step in continuous mode
+                            // Continuous control: one control step per integrator step.
                             control_steps += 1;
                             if lp.sat > 0 {
                                 saturated_steps += 1;
+                            }
+                            if lp.held {
+                                held_steps += 1;
                             }
                         }
                         if let Err(e) = check_state(ti + h, &x, s.divergence_limit, state_names) {
@@ -439,7 +444,6 @@ pub fn simulate(
                 break 'run Some(e);
             }
             t = t_end;
-            k += 1;
         }
     };
     // Record the final state when the last row is not it.

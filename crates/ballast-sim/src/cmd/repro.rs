@@ -37,6 +37,8 @@ struct Repro {
     hexacopter: HexaResult,
     arm_no_gc: ArmResult,
     hexacopter_no_gc: HexaResult,
+    /// Extra: the gravity-compensated hexacopter with the vehicle file's rotor band.
+    hexacopter_paper_band: HexaResult,
 }
 
 fn f(v: Option<f64>, p: usize) -> String {
@@ -56,8 +58,10 @@ fn vecs(v: &Option<Vec<f64>>, p: usize) -> String {
 pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     let root = repo_root();
     let t0 = std::time::Instant::now();
-    // The four runs are independent: run them on the rayon pool (one core: sequential).
-    let ((arm, arm_no), (hexa, hexa_no)) = rayon::join(
+    // The runs are independent: run them on the rayon pool (one core: sequential).
+    let mut band = args.set.clone();
+    band.push("plant.rotor_limits_rpm=\"vehicle\"".into());
+    let ((arm, arm_no), ((hexa, hexa_no), hexa_band)) = rayon::join(
         || {
             rayon::join(
                 || run_arm(&root, true, &args.set),
@@ -66,8 +70,13 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         },
         || {
             rayon::join(
-                || run_hexa(&root, true, &args.set),
-                || run_hexa(&root, false, &args.set),
+                || {
+                    rayon::join(
+                        || run_hexa(&root, true, &args.set),
+                        || run_hexa(&root, false, &args.set),
+                    )
+                },
+                || run_hexa(&root, true, &band),
             )
         },
     );
@@ -79,12 +88,14 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         ("arm_no_gc", &arm_no.run, false),
         ("hexacopter", &hexa.run, true),
         ("hexacopter_no_gc", &hexa_no.run, false),
+        ("hexacopter_paper_band", &hexa_band.run, true),
     ] {
         if let Some((setup, out)) = run {
             let title = match name {
                 "arm" => "Arm, SDDRE + gravity compensation",
                 "arm_no_gc" => "Arm, SDDRE without gravity compensation",
                 "hexacopter" => "Hexacopter, discrete SDRE + gravity compensation",
+                "hexacopter_paper_band" => "Hexacopter, rotors clipped to [2700.8, 2970] rpm",
                 _ => "Hexacopter, discrete SDRE without gravity compensation",
             };
             files += write_run(&args.out, name, title, setup, out, figs && !args.no_figures)
@@ -97,6 +108,7 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         hexacopter: hexa.result,
         arm_no_gc: arm_no.result,
         hexacopter_no_gc: hexa_no.result,
+        hexacopter_paper_band: hexa_band.result,
     };
     let json = serde_json::to_string_pretty(&rep)?;
     std::fs::write(args.out.join("repro.json"), &json)?;
@@ -204,6 +216,7 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         ("arm_no_gc", &rep.arm_no_gc.failure),
         ("hexacopter", &rep.hexacopter.failure),
         ("hexacopter_no_gc", &rep.hexacopter_no_gc.failure),
+        ("hexacopter_paper_band", &rep.hexacopter_paper_band.failure),
     ] {
         if let Some(fl) = fl {
             let _ = writeln!(t, "{name}: {fl}");
