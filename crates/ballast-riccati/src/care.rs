@@ -577,7 +577,11 @@ impl Care {
                     "closed-loop eigenvalue with real part {re:e} is within {margin:e} of the \
                      imaginary axis or on the wrong side ({} solution requested): Hamiltonian \
                      eigenvalues on or near the imaginary axis, or an unstabilizable mode",
-                    if anti { "anti-stabilizing" } else { "stabilizing" }
+                    if anti {
+                        "anti-stabilizing"
+                    } else {
+                        "stabilizing"
+                    }
                 ),
             });
         }

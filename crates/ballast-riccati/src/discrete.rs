@@ -81,7 +81,9 @@ impl DiscreteRiccatiSweep {
         for k in (0..steps).rev() {
             ab(k, &mut self.a, &mut self.b);
             if !(self.a.iter().all(|v| v.is_finite()) && self.b.iter().all(|v| v.is_finite())) {
-                return Err(RiccatiError::NonFinite { matrix: "A_k or B_k" });
+                return Err(RiccatiError::NonFinite {
+                    matrix: "A_k or B_k",
+                });
             }
             let (lo, hi) = self.k.split_at_mut(k + 1);
             let kn = hi[0].as_slice();
@@ -117,7 +119,19 @@ impl DiscreteRiccatiSweep {
                 Some(s) => self.akb.copy_from_slice(s.as_slice()),
                 None => self.akb.fill(0.0),
             }
-            gemm(n, m, n, 1.0, &self.at, n, &self.kb, n, 1.0, &mut self.akb, n);
+            gemm(
+                n,
+                m,
+                n,
+                1.0,
+                &self.at,
+                n,
+                &self.kb,
+                n,
+                1.0,
+                &mut self.akb,
+                n,
+            );
             gemm(n, n, m, -1.0, &self.akb, n, l, m, 1.0, kk, n);
             symmetrize(n, kk);
             if !kk.iter().all(|v| v.is_finite()) {

@@ -19,7 +19,7 @@
 //! relative), integrating in `τ` and stopping exactly at each requested instant.
 use crate::care::Care;
 use crate::dense::{
-    cholesky, chol_lsolve, chol_ltsolve, gemm, lu_factor, lu_solve, mm, set_identity, symmetrize,
+    chol_lsolve, chol_ltsolve, cholesky, gemm, lu_factor, lu_solve, mm, set_identity, symmetrize,
     transpose,
 };
 use crate::expm::Expm;
@@ -116,7 +116,12 @@ impl FiniteHorizonCare {
     fn eval(&mut self, tau: f64) -> Result<(), RiccatiError> {
         let n = self.n;
         // E = exp(Acl τ)
-        for (d, v) in self.acl_tau.as_mut_slice().iter_mut().zip(self.care.acl_slice()) {
+        for (d, v) in self
+            .acl_tau
+            .as_mut_slice()
+            .iter_mut()
+            .zip(self.care.acl_slice())
+        {
             *d = v * tau;
         }
         let e = self.ex.compute(&self.acl_tau)?.as_slice();
@@ -192,9 +197,10 @@ impl FiniteHorizonCare {
         self.ode.k.copy_from_slice(f.as_slice());
         symmetrize(n, &mut self.ode.k);
         let mut h = 0.0;
-        self.ode.integrate(0.0, tau, rtol, &mut h, &mut |_, k, dk, t1, t2| {
-            riccati_rhs(n, ar, g, qr, k, dk, t1, t2)
-        })?;
+        self.ode
+            .integrate(0.0, tau, rtol, &mut h, &mut |_, k, dk, t1, t2| {
+                riccati_rhs(n, ar, g, qr, k, dk, t1, t2)
+            })?;
         self.k.as_mut_slice().copy_from_slice(&self.ode.k);
         Ok(&self.k)
     }
@@ -266,9 +272,30 @@ const AC: [[f64; 6]; 7] = [
     [1.0 / 5.0, 0.0, 0.0, 0.0, 0.0, 0.0],
     [3.0 / 40.0, 9.0 / 40.0, 0.0, 0.0, 0.0, 0.0],
     [44.0 / 45.0, -56.0 / 15.0, 32.0 / 9.0, 0.0, 0.0, 0.0],
-    [19372.0 / 6561.0, -25360.0 / 2187.0, 64448.0 / 6561.0, -212.0 / 729.0, 0.0, 0.0],
-    [9017.0 / 3168.0, -355.0 / 33.0, 46732.0 / 5247.0, 49.0 / 176.0, -5103.0 / 18656.0, 0.0],
-    [35.0 / 384.0, 0.0, 500.0 / 1113.0, 125.0 / 192.0, -2187.0 / 6784.0, 11.0 / 84.0],
+    [
+        19372.0 / 6561.0,
+        -25360.0 / 2187.0,
+        64448.0 / 6561.0,
+        -212.0 / 729.0,
+        0.0,
+        0.0,
+    ],
+    [
+        9017.0 / 3168.0,
+        -355.0 / 33.0,
+        46732.0 / 5247.0,
+        49.0 / 176.0,
+        -5103.0 / 18656.0,
+        0.0,
+    ],
+    [
+        35.0 / 384.0,
+        0.0,
+        500.0 / 1113.0,
+        125.0 / 192.0,
+        -2187.0 / 6784.0,
+        11.0 / 84.0,
+    ],
 ];
 // 5th-order weights are AC[6] (FSAL); error = b5 − b4
 const E: [f64; 7] = [
@@ -317,7 +344,11 @@ impl Ode {
         rhs(t, &self.y, &mut self.stages[0], &mut self.t1, &mut self.t2);
         if *h <= 0.0 {
             // initial step from ‖f‖ / ‖y‖ (Hairer's heuristic, simplified)
-            let ny = self.y.iter().fold(0.0f64, |a, v| a.max(v.abs())).max(1e-300);
+            let ny = self
+                .y
+                .iter()
+                .fold(0.0f64, |a, v| a.max(v.abs()))
+                .max(1e-300);
             let nf = self.stages[0].iter().fold(0.0f64, |a, v| a.max(v.abs()));
             let h0 = if nf > 0.0 { 0.01 * ny / nf } else { span };
             *h = h0.min(span).max(1e-12 * span);
@@ -349,7 +380,13 @@ impl Ode {
                 }
                 let (before, after) = self.stages.split_at_mut(st);
                 let _ = before;
-                rhs(t + C[st] * hh, &self.ynew, &mut after[0], &mut self.t1, &mut self.t2);
+                rhs(
+                    t + C[st] * hh,
+                    &self.ynew,
+                    &mut after[0],
+                    &mut self.t1,
+                    &mut self.t2,
+                );
             }
             // ynew holds the 5th-order solution (stage 7 argument); error estimate
             let ymax = self.y.iter().fold(0.0f64, |a, v| a.max(v.abs()));
@@ -376,7 +413,11 @@ impl Ode {
                 // FSAL: derivative at the new point is stage 7
                 let (first, rest) = self.stages.split_at_mut(1);
                 first[0].copy_from_slice(&rest[5]);
-                let fac = if err == 0.0 { 5.0 } else { (0.9 * err.powf(-0.2)).clamp(0.2, 5.0) };
+                let fac = if err == 0.0 {
+                    5.0
+                } else {
+                    (0.9 * err.powf(-0.2)).clamp(0.2, 5.0)
+                };
                 if !last {
                     *h = hh * fac;
                 }
@@ -530,15 +571,41 @@ pub fn dre_c_time_varying(
             let mut rhs = |tt: f64, k: &[f64], dk: &mut [f64], t1: &mut [f64], t2: &mut [f64]| {
                 ab(tf - tt, &mut amat, &mut bmat);
                 if !(amat.iter().all(|v| v.is_finite()) && bmat.iter().all(|v| v.is_finite())) {
-                    bad = Some(RiccatiError::NonFinite { matrix: "A(t) or B(t)" });
+                    bad = Some(RiccatiError::NonFinite {
+                        matrix: "A(t) or B(t)",
+                    });
                 }
                 transpose(n, m, bmat.as_slice(), rbt.as_mut_slice());
                 chol_lsolve(m, rl.as_slice(), rbt.as_mut_slice(), n);
                 chol_ltsolve(m, rl.as_slice(), rbt.as_mut_slice(), n);
-                gemm(n, n, m, 1.0, bmat.as_slice(), n, rbt.as_slice(), m, 0.0, &mut g, n);
+                gemm(
+                    n,
+                    n,
+                    m,
+                    1.0,
+                    bmat.as_slice(),
+                    n,
+                    rbt.as_slice(),
+                    m,
+                    0.0,
+                    &mut g,
+                    n,
+                );
                 symmetrize(n, &mut g);
                 ar.copy_from_slice(amat.as_slice());
-                gemm(n, n, m, -1.0, bmat.as_slice(), n, rst.as_slice(), m, 1.0, &mut ar, n);
+                gemm(
+                    n,
+                    n,
+                    m,
+                    -1.0,
+                    bmat.as_slice(),
+                    n,
+                    rst.as_slice(),
+                    m,
+                    1.0,
+                    &mut ar,
+                    n,
+                );
                 riccati_rhs(n, &ar, &g, qr.as_slice(), k, dk, t1, t2);
             };
             ode.integrate(tau_prev, tau, rtol, &mut h, &mut rhs)?;

@@ -1,0 +1,187 @@
+//! Cold solves on the `random_*` reference inputs (repo copy), n = 6, 12, 14, 24, 50, 100.
+//! The achieved relative error against the reference (and relative residual) is printed next
+//! to each benchmark id. Run single-threaded, e.g. `taskset -c 1 cargo bench -p ballast-riccati`.
+//! `RIC_BENCH=care,dare` restricts the groups.
+use ballast_riccati::*;
+use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
+use nalgebra::DMatrix;
+use serde_json::Value;
+use std::hint::black_box;
+use std::path::PathBuf;
+use std::time::Duration;
+
+fn load(file: &str) -> Value {
+    let p = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../../tests/data/riccati")
+        .join(file);
+    serde_json::from_str(&std::fs::read_to_string(p).unwrap()).unwrap()
+}
+
+fn mat(v: &Value) -> DMatrix<f64> {
+    let rows = v.as_array().unwrap();
+    let nc = rows[0].as_array().unwrap().len();
+    DMatrix::from_fn(rows.len(), nc, |i, j| rows[i][j].as_f64().unwrap())
+}
+
+const CARE: [(usize, &str); 6] = [
+    (6, "random_care_n6_m3_S_s7001.json"),
+    (12, "random_care_n12_m6_S_s13001.json"),
+    (14, "random_care_n14_m7_S_s15001.json"),
+    (24, "random_care_n24_m12_S_s25001.json"),
+    (50, "random_care_n50_m25_S_s51001.json"),
+    (100, "random_care_n100_m10_S_s101001.json"),
+];
+const DARE: [(usize, &str); 6] = [
+    (6, "random_dare_n6_m1_S_s7011.json"),
+    (12, "random_dare_n12_m1_S_s13011.json"),
+    (14, "random_dare_n14_m1_S_s15011.json"),
+    (24, "random_dare_n24_m1_S_s25011.json"),
+    (50, "random_dare_n50_m1_S_s51011.json"),
+    (100, "random_dare_n100_m3_S_s101011.json"),
+];
+
+fn rel(a: &DMatrix<f64>, b: &DMatrix<f64>) -> f64 {
+    (a - b).norm() / b.norm()
+}
+
+fn enabled(group: &str) -> bool {
+    std::env::var("RIC_BENCH")
+        .map(|v| v.split(',').any(|g| g == group))
+        .unwrap_or(true)
+}
+
+fn benches(c: &mut Criterion) {
+    if enabled("care") {
+        let mut g = c.benchmark_group("care");
+        for (n, file) in CARE {
+            let d = load(file);
+            let (a, b, q, r, s, xr) = (
+                mat(&d["A"]),
+                mat(&d["B"]),
+                mat(&d["Q"]),
+                mat(&d["R"]),
+                mat(&d["S"]),
+                mat(&d["X"]),
+            );
+            let mut solver = Care::new(n, b.ncols());
+            let sol = solver.solve(&a, &b, &q, &r, Some(&s)).unwrap();
+            println!(
+                "care n={n} m={}: rel_error {:.2e} rel_residual {:.2e} iterations {}",
+                b.ncols(),
+                rel(&sol.x, &xr),
+                sol.rel_residual,
+                sol.iterations
+            );
+            g.bench_with_input(BenchmarkId::from_parameter(n), &n, |bch, _| {
+                bch.iter(|| black_box(solver.solve(&a, &b, &q, &r, Some(&s)).unwrap().rel_residual))
+            });
+        }
+        g.finish();
+    }
+    if enabled("dare") {
+        let mut g = c.benchmark_group("dare");
+        for (n, file) in DARE {
+            let d = load(file);
+            let (a, b, q, r, s, xr) = (
+                mat(&d["A"]),
+                mat(&d["B"]),
+                mat(&d["Q"]),
+                mat(&d["R"]),
+                mat(&d["S"]),
+                mat(&d["X"]),
+            );
+            let mut solver = Dare::new(n, b.ncols());
+            let sol = solver.solve(&a, &b, &q, &r, Some(&s)).unwrap();
+            println!(
+                "dare n={n} m={}: rel_error {:.2e} rel_residual {:.2e} iterations {}",
+                b.ncols(),
+                rel(&sol.x, &xr),
+                sol.rel_residual,
+                sol.iterations
+            );
+            g.bench_with_input(BenchmarkId::from_parameter(n), &n, |bch, _| {
+                bch.iter(|| black_box(solver.solve(&a, &b, &q, &r, Some(&s)).unwrap().rel_residual))
+            });
+        }
+        g.finish();
+    }
+    if enabled("lyap") || enabled("expm") || enabled("dre") {
+        for (n, file) in CARE {
+            let d = load(file);
+            let (a, b, q, r, s) = (
+                mat(&d["A"]),
+                mat(&d["B"]),
+                mat(&d["Q"]),
+                mat(&d["R"]),
+                mat(&d["S"]),
+            );
+            let m = b.ncols();
+            // closed loop of the reference solution: a stable A for the Lyapunov equation
+            let xr = mat(&d["X"]);
+            let gain = r
+                .clone()
+                .lu()
+                .solve(&(b.transpose() * &xr + s.transpose()))
+                .unwrap();
+            let acl = &a - &b * gain;
+            if enabled("lyap") {
+                let mut l = Lyap::new(n);
+                let res = l.solve(&acl, &q).unwrap().rel_residual;
+                println!("lyap n={n}: rel_residual {res:.2e}");
+                c.bench_with_input(BenchmarkId::new("lyap", n), &n, |bch, _| {
+                    bch.iter(|| black_box(l.solve(&acl, &q).unwrap().rel_residual))
+                });
+            }
+            if enabled("expm") {
+                let mut e = Expm::new(n);
+                c.bench_with_input(BenchmarkId::new("expm", n), &n, |bch, _| {
+                    bch.iter(|| black_box(e.compute(&a).unwrap()[(0, 0)]))
+                });
+            }
+            if enabled("dre") {
+                let f = DMatrix::identity(n, n);
+                let mut fh = FiniteHorizonCare::new(n, m);
+                let k1 = fh
+                    .closed_form(&a, &b, &q, &r, Some(&s), &f, 1.0)
+                    .unwrap()
+                    .clone();
+                let k2 = fh
+                    .integrate(&a, &b, &q, &r, Some(&s), &f, 1.0, 1e-10)
+                    .unwrap()
+                    .clone();
+                println!("dre n={n}: closed form vs integration (rtol 1e-10) at tau = 1: rel diff {:.2e}", rel(&k1, &k2));
+                c.bench_with_input(BenchmarkId::new("dre_closed_form", n), &n, |bch, _| {
+                    bch.iter(|| {
+                        black_box(
+                            fh.closed_form(&a, &b, &q, &r, Some(&s), &f, 1.0).unwrap()[(0, 0)],
+                        )
+                    })
+                });
+                if n <= 24 {
+                    c.bench_with_input(
+                        BenchmarkId::new("dre_integrate_rtol1e-10", n),
+                        &n,
+                        |bch, _| {
+                            bch.iter(|| {
+                                black_box(
+                                    fh.integrate(&a, &b, &q, &r, Some(&s), &f, 1.0, 1e-10)
+                                        .unwrap()[(0, 0)],
+                                )
+                            })
+                        },
+                    );
+                }
+            }
+        }
+    }
+}
+
+fn config() -> Criterion {
+    Criterion::default()
+        .sample_size(20)
+        .warm_up_time(Duration::from_millis(300))
+        .measurement_time(Duration::from_secs(1))
+}
+
+criterion_group! { name = group; config = config(); targets = benches }
+criterion_main!(group);

@@ -1,0 +1,186 @@
+//! Property tests with a fixed seed: random stabilizable/detectable systems.
+use ballast_riccati::*;
+use nalgebra::DMatrix;
+use proptest::prelude::*;
+use proptest::test_runner::{Config, RngAlgorithm, RngSeed};
+
+fn config() -> Config {
+    Config {
+        cases: 40,
+        rng_algorithm: RngAlgorithm::ChaCha,
+        rng_seed: RngSeed::Fixed(0x5eed_2026),
+        failure_persistence: None,
+        ..Config::default()
+    }
+}
+
+/// (n, m, entries): A, B, C (for Q = CᵀC + δI), D (R = DDᵀ + I) with entries in [-1, 1].
+fn system() -> impl Strategy<Value = (usize, usize, Vec<f64>)> {
+    (2usize..9, 1usize..4).prop_flat_map(|(n, m)| {
+        let len = n * n + n * m + n * n + m * m + n * m;
+        (
+            Just(n),
+            Just(m),
+            proptest::collection::vec(-1.0f64..1.0, len),
+        )
+    })
+}
+
+#[allow(clippy::type_complexity)]
+fn build(
+    n: usize,
+    m: usize,
+    v: &[f64],
+) -> (
+    DMatrix<f64>,
+    DMatrix<f64>,
+    DMatrix<f64>,
+    DMatrix<f64>,
+    DMatrix<f64>,
+) {
+    let mut it = v.iter().copied();
+    let mut take = |r: usize, c: usize| DMatrix::from_fn(r, c, |_, _| it.next().unwrap());
+    let a = take(n, n) * 1.5;
+    let b = take(n, m);
+    let c = take(n, n);
+    let d = take(m, m);
+    let s = take(n, m) * 0.1;
+    // Q = CᵀC + 0.1 I ≻ 0 (detectable); R = DDᵀ + I ≻ 0; small S keeps [[Q, S], [Sᵀ, R]] ⪰ 0
+    let q = c.transpose() * &c + DMatrix::identity(n, n) * 0.1;
+    let r = &d * d.transpose() + DMatrix::identity(m, m);
+    (a, b, q, r, s)
+}
+
+fn min_sym_eig(x: &DMatrix<f64>) -> f64 {
+    x.clone()
+        .symmetric_eigenvalues()
+        .iter()
+        .copied()
+        .fold(f64::INFINITY, f64::min)
+}
+
+proptest! {
+    #![proptest_config(config())]
+
+    /// A random (A, B) with B of full column rank is controllable with probability one; Q ≻ 0.
+    /// So the stabilizing CARE solution exists, is positive definite, and a backward-stable
+    /// solver reaches a relative residual near n·eps; 1e-12 leaves a 100x margin.
+    #[test]
+    fn care_random(sys in system()) {
+        let (n, m, v) = sys;
+        let (a, b, q, r, s) = build(n, m, &v);
+        prop_assume!(is_controllable(&a, &b));
+        let sol = care(&a, &b, &q, &r, Some(&s)).unwrap();
+        let res = care_rel_residual(&a, &b, &q, &r, Some(&s), &sol.x);
+        prop_assert!(res < 1e-12, "residual {res}");
+        prop_assert_eq!(&sol.x, &sol.x.transpose());
+        prop_assert!(min_sym_eig(&sol.x) > -1e-12 * sol.x.norm());
+        let acl = &a - &b * &sol.gain;
+        let maxre = acl.complex_eigenvalues().iter().map(|z| z.re).fold(f64::NEG_INFINITY, f64::max);
+        prop_assert!(maxre < 0.0);
+    }
+
+    /// DARE on the same systems (A scaled to have some eigenvalues outside the unit circle).
+    #[test]
+    fn dare_random(sys in system()) {
+        let (n, m, v) = sys;
+        let (a, b, q, r, s) = build(n, m, &v);
+        let a = a * 0.8;
+        prop_assume!(is_controllable(&a, &b));
+        let sol = dare(&a, &b, &q, &r, Some(&s)).unwrap();
+        let res = dare_rel_residual(&a, &b, &q, &r, Some(&s), &sol.x);
+        prop_assert!(res < 1e-12, "residual {res}");
+        prop_assert_eq!(&sol.x, &sol.x.transpose());
+        prop_assert!(min_sym_eig(&sol.x) > -1e-12 * sol.x.norm());
+        let acl = &a - &b * &sol.gain;
+        let rho = acl.complex_eigenvalues().iter().map(|z| z.norm()).fold(0.0, f64::max);
+        prop_assert!(rho < 1.0);
+    }
+
+    /// The closed form (route a) and the integration (route b, rtol 1e-12) agree to 1e-8
+    /// relative at several times-to-go up to 6 time units.
+    #[test]
+    fn finite_horizon_routes_agree(sys in system(), tau in 0.0f64..6.0) {
+        let (n, m, v) = sys;
+        let (a, b, q, r, s) = build(n, m, &v);
+        prop_assume!(is_controllable(&a, &b));
+        let f = DMatrix::identity(n, n) * 0.5;
+        // The closed form adds P(τ) to Kss; when ‖Kss‖ ≫ ‖K(τ)‖ (nearly uncontrollable unstable
+        // modes) it loses log10(‖Kss‖/‖K‖) digits to cancellation (see docs/riccati.md), so the
+        // 1e-8 agreement is asserted for ‖Kss‖ ≤ 1e3 (‖F‖ = 0.5 √n).
+        let kss = care(&a, &b, &q, &r, Some(&s)).unwrap().x;
+        prop_assume!(kss.norm() <= 1e3);
+        let mut fh = FiniteHorizonCare::new(n, m);
+        let k1 = fh.closed_form(&a, &b, &q, &r, Some(&s), &f, tau).unwrap().clone();
+        let k2 = fh.integrate(&a, &b, &q, &r, Some(&s), &f, tau, 1e-12).unwrap().clone();
+        let rel = (&k1 - &k2).norm() / k2.norm();
+        if rel >= 1e-8 {
+            let k3 = fh.integrate(&a, &b, &q, &r, Some(&s), &f, tau, 1e-14).unwrap().clone();
+            let k4 = fh.integrate(&a, &b, &q, &r, Some(&s), &f, tau, 1e-13).unwrap().clone();
+            prop_assert!(false, "rel diff {rel} at tau {tau}; cf-1e14 {:e} int12-int14 {:e} int13-int14 {:e} |K| {:e} |Kss| {:e}",
+                (&k1 - &k3).norm() / k3.norm(), (&k2 - &k3).norm() / k3.norm(), (&k4 - &k3).norm() / k3.norm(), k3.norm(), kss.norm());
+        }
+    }
+}
+
+/// Stiff long horizon at the paper arm's scale: |λ| τ ≈ 900 (fastest closed-loop pole ≈ −47
+/// s⁻¹ over τ = 20 s; the paper arm has ≈ −90 s⁻¹ over 10 s). The textbook closed form overflows here; the stable arrangement must agree
+/// with integration to 1e-8.
+#[test]
+fn stiff_long_horizon_routes_agree() {
+    let n = 6;
+    // three decoupled double integrators with stiff damping, input on velocities
+    let mut a = DMatrix::zeros(n, n);
+    let mut b = DMatrix::zeros(n, 3);
+    for i in 0..3 {
+        a[(i, 3 + i)] = 1.0;
+        a[(3 + i, 3 + i)] = -(30.0 + 10.0 * i as f64);
+        b[(3 + i, i)] = 1.0;
+    }
+    let q = DMatrix::from_diagonal(&nalgebra::DVector::from_vec(vec![
+        8100.0, 8100.0, 8100.0, 1.0, 1.0, 1.0,
+    ]));
+    let r = DMatrix::identity(3, 3) * 1e-2;
+    let f = DMatrix::identity(n, n) * 10.0;
+    let sol = care(&a, &b, &q, &r, None).unwrap();
+    let acl = &a - &b * &sol.gain;
+    let fastest = acl
+        .complex_eigenvalues()
+        .iter()
+        .map(|z| z.re.abs())
+        .fold(0.0, f64::max);
+    assert!(fastest > 40.0, "fastest pole {fastest}");
+    let mut fh = FiniteHorizonCare::new(n, 3);
+    for &tau in &[0.01, 0.5, 2.0, 10.0, 20.0] {
+        let k1 = fh
+            .closed_form(&a, &b, &q, &r, None, &f, tau)
+            .unwrap()
+            .clone();
+        let k2 = fh
+            .integrate(&a, &b, &q, &r, None, &f, tau, 1e-12)
+            .unwrap()
+            .clone();
+        let rel = (&k1 - &k2).norm() / k2.norm();
+        assert!(rel < 1e-8, "tau {tau}: {rel} (|λ|τ = {})", fastest * tau);
+    }
+}
+
+#[test]
+fn anti_stabilizing_solution() {
+    let a = DMatrix::from_row_slice(2, 2, &[0.0, 1.0, -2.0, -0.5]);
+    let b = DMatrix::from_row_slice(2, 1, &[0.0, 1.0]);
+    let q = DMatrix::identity(2, 2);
+    let r = DMatrix::identity(1, 1);
+    let mut c = Care::new(2, 1);
+    let xa = c
+        .solve_anti_stabilizing(&a, &b, &q, &r, None)
+        .unwrap()
+        .clone();
+    assert!(care_rel_residual(&a, &b, &q, &r, None, &xa.x) < 1e-13);
+    let acl = &a - &b * &xa.gain;
+    assert!(acl.complex_eigenvalues().iter().all(|z| z.re > 0.0));
+    let xs = c.solve(&a, &b, &q, &r, None).unwrap();
+    // X_stab − X_anti ≻ 0 (the gap of a Hamiltonian without imaginary eigenvalues)
+    assert!(min_sym_eig(&(&xs.x - &xa.x)) > 0.0);
+}
+
