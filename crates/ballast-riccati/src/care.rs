@@ -61,6 +61,8 @@ pub struct Care {
     q: Vec<f64>,
     s: Vec<f64>,
     rl: Vec<f64>,
+    rlu: Vec<f64>,
+    pivr: Vec<usize>,
     // folded
     ar: Vec<f64>,
     g: Vec<f64>,
@@ -105,6 +107,8 @@ impl Care {
             q: z(n * n),
             s: z(n * m),
             rl: z(m * m),
+            rlu: z(m * m),
+            pivr: vec![0; m],
             ar: z(n * n),
             g: z(n * n),
             qr: z(n * n),
@@ -268,6 +272,10 @@ impl Care {
         }
         self.rl.copy_from_slice(r.as_slice());
         symmetrize(m, &mut self.rl);
+        // LU of R for the residual / gain (more accurate than the Cholesky factors when R is
+        // ill conditioned, e.g. CAREX 2.2); Cholesky for the definiteness test and the folding
+        self.rlu.copy_from_slice(&self.rl);
+        lu_factor(m, &mut self.rlu, &mut self.pivr);
         if !cholesky(m, &mut self.rl, 1e-14) {
             return Err(RiccatiError::InvalidR {
                 reason: "R is not (numerically) positive definite; the CARE needs R = Rᵀ ≻ 0"
@@ -462,8 +470,7 @@ impl Care {
         // gain = R⁻¹ xbsᵀ
         let gain = self.sol.gain.as_mut_slice();
         transpose(n, m, &self.xbs, gain);
-        chol_lsolve(m, &self.rl, gain, n);
-        chol_ltsolve(m, &self.rl, gain, n);
+        lu_solve(m, &self.rlu, &self.pivr, gain, n);
         // quad = xbs gain (t2)
         gemm(n, n, m, 1.0, &self.xbs, n, gain, m, 0.0, &mut self.t2, n);
         symmetrize(n, &mut self.t2);

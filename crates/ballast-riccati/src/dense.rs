@@ -658,6 +658,37 @@ pub(crate) fn schur_hqr(
     true
 }
 
+/// Solve `Aᵀ X = B` in place with the factors of [`lu_factor`] (`P A = L U`).
+pub(crate) fn lu_solve_t(n: usize, lu: &[f64], piv: &[usize], b: &mut [f64], nrhs: usize) {
+    for c in 0..nrhs {
+        let x = &mut b[c * n..c * n + n];
+        // Uᵀ z = b
+        for k in 0..n {
+            let col = &lu[k * n..k * n + n];
+            let mut v = x[k];
+            for i in 0..k {
+                v -= col[i] * x[i];
+            }
+            x[k] = v / col[k];
+        }
+        // Lᵀ w = z
+        for k in (0..n).rev() {
+            let col = &lu[k * n..k * n + n];
+            let mut v = x[k];
+            for i in (k + 1)..n {
+                v -= col[i] * x[i];
+            }
+            x[k] = v;
+        }
+        for k in (0..n).rev() {
+            let p = piv[k];
+            if p != k {
+                x.swap(k, p);
+            }
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -739,37 +770,6 @@ mod tests {
             // eigenvalue sum = trace
             let tr: f64 = wr.iter().sum();
             assert!((tr - a.trace()).abs() < 1e-12 * n as f64);
-        }
-    }
-}
-
-/// Solve `Aᵀ X = B` in place with the factors of [`lu_factor`] (`P A = L U`).
-pub(crate) fn lu_solve_t(n: usize, lu: &[f64], piv: &[usize], b: &mut [f64], nrhs: usize) {
-    for c in 0..nrhs {
-        let x = &mut b[c * n..c * n + n];
-        // Uᵀ z = b
-        for k in 0..n {
-            let col = &lu[k * n..k * n + n];
-            let mut v = x[k];
-            for i in 0..k {
-                v -= col[i] * x[i];
-            }
-            x[k] = v / col[k];
-        }
-        // Lᵀ w = z
-        for k in (0..n).rev() {
-            let col = &lu[k * n..k * n + n];
-            let mut v = x[k];
-            for i in (k + 1)..n {
-                v -= col[i] * x[i];
-            }
-            x[k] = v;
-        }
-        for k in (0..n).rev() {
-            let p = piv[k];
-            if p != k {
-                x.swap(k, p);
-            }
         }
     }
 }

@@ -181,6 +181,9 @@ impl DiscreteRiccatiSweep {
     }
 }
 
+/// `(K_0..K_N, L_0..L_{N−1})` of [`dre_d`].
+pub type DiscreteSweepResult = (Vec<DMatrix<f64>>, Vec<DMatrix<f64>>);
+
 /// Allocating discrete sweep: `(K_0..K_N, L_0..L_{N−1})`.
 pub fn dre_d(
     a: &DMatrix<f64>,
@@ -190,7 +193,7 @@ pub fn dre_d(
     s: Option<&DMatrix<f64>>,
     f: &DMatrix<f64>,
     steps: usize,
-) -> Result<(Vec<DMatrix<f64>>, Vec<DMatrix<f64>>), RiccatiError> {
+) -> Result<DiscreteSweepResult, RiccatiError> {
     let mut sw = DiscreteRiccatiSweep::new(a.nrows(), b.ncols(), steps);
     sw.sweep_constant(a, b, q, r, s, f)?;
     Ok((sw.k, sw.l))

@@ -95,13 +95,13 @@ impl SchurLyap {
             .fold(0.0, f64::max)
     }
 
-    fn to_schur_basis(&mut self, cin: &[f64]) {
+    fn load_schur_coords(&mut self, cin: &[f64]) {
         let n = self.n;
         mm(n, 1.0, cin, &self.u, 0.0, &mut self.tmp);
         mm(n, 1.0, &self.ut, &self.tmp, 0.0, &mut self.c);
     }
 
-    fn from_schur_basis(&mut self, out: &mut [f64]) {
+    fn back_from_schur_coords(&mut self, out: &mut [f64]) {
         let n = self.n;
         mm(n, 1.0, &self.u, &self.c, 0.0, &mut self.tmp);
         mm(n, 1.0, &self.tmp, &self.ut, 0.0, out);
@@ -113,11 +113,11 @@ impl SchurLyap {
         cin: &[f64],
         out: &mut [f64],
     ) -> Result<(), RiccatiError> {
-        self.to_schur_basis(cin);
+        self.load_schur_coords(cin);
         let n = self.n;
         let tol = 8.0 * f64::EPSILON * self.tnorm.max(f64::MIN_POSITIVE);
         quasi_sylvester(n, &self.t, &mut self.c, false, tol, &mut self.wrow)?;
-        self.from_schur_basis(out);
+        self.back_from_schur_coords(out);
         Ok(())
     }
 
@@ -127,11 +127,11 @@ impl SchurLyap {
         cin: &[f64],
         out: &mut [f64],
     ) -> Result<(), RiccatiError> {
-        self.to_schur_basis(cin);
+        self.load_schur_coords(cin);
         let n = self.n;
         let tol = 8.0 * f64::EPSILON * (1.0 + self.tnorm * self.tnorm);
         quasi_sylvester(n, &self.t, &mut self.c, true, tol, &mut self.wrow)?;
-        self.from_schur_basis(out);
+        self.back_from_schur_coords(out);
         Ok(())
     }
 }

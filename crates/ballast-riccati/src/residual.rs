@@ -37,10 +37,12 @@ pub fn care_rel_residual(
     if let Some(s) = s {
         xbs += s;
     }
-    let Some(lu) = r.clone().lu().try_inverse() else {
+    // R⁻¹ (BᵀX + Sᵀ) by an LU solve (not an explicit inverse: CAREX 2.2 has cond(R) = 4e8)
+    let Some(gain) = r.clone().lu().solve(&xbs.transpose()) else {
         return f64::NAN;
     };
-    let quad = &xbs * lu * xbs.transpose();
+    let mut quad = &xbs * gain;
+    quad = (&quad + quad.transpose()) * 0.5;
     let atx = a.transpose() * x;
     let xa = x * a;
     let res = &atx + &xa - &quad + q;
@@ -71,10 +73,11 @@ pub fn dare_rel_residual(
         axbs += s;
     }
     let w = b.transpose() * x * b + r;
-    let Some(wi) = w.lu().try_inverse() else {
+    let Some(gain) = w.lu().solve(&axbs.transpose()) else {
         return f64::NAN;
     };
-    let quad = &axbs * wi * axbs.transpose();
+    let mut quad = &axbs * gain;
+    quad = (&quad + quad.transpose()) * 0.5;
     let axa = a.transpose() * x * a;
     let res = &axa - x - &quad + q;
     let den = axa.norm() + x.norm() + quad.norm() + q.norm();

@@ -30,6 +30,7 @@ fn count<F: FnMut()>(mut f: F) -> usize {
     ALLOCS.load(Ordering::SeqCst) - before
 }
 
+#[allow(clippy::type_complexity)]
 /// Deterministic test system: a lightly damped chain (n states, m inputs), stabilizable.
 fn system(
     n: usize,

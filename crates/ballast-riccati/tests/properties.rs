@@ -183,4 +183,3 @@ fn anti_stabilizing_solution() {
     // X_stab − X_anti ≻ 0 (the gap of a Hamiltonian without imaginary eigenvalues)
     assert!(min_sym_eig(&(&xs.x - &xa.x)) > 0.0);
 }
-
