@@ -18,6 +18,7 @@ fn bench(c: &mut Criterion) {
     let nclip = clip.allocate(&w).unwrap().saturated_count;
     let (nbls, iters) = {
         let r = bls.allocate(&w).unwrap();
+        println!("BLS omega (rad/s) {:?}", r.omega.as_slice());
         (r.saturated_count, r.iterations)
     };
     println!(
