@@ -162,16 +162,18 @@ fn draw_line<DB: DrawingBackend>(
     }
     for (label, v) in &fig.hlines {
         let g = RGBColor(120, 120, 120);
-        chart
+        let anno = chart
             .draw_series(DashedLineSeries::new(
                 vec![(x0, *v), (x1, *v)],
                 6,
                 6,
                 g.stroke_width(1),
             ))
-            .map_err(|x| e(x.to_string()))?
-            .label(label.clone())
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], g));
+            .map_err(|x| e(x.to_string()))?;
+        if !label.is_empty() {
+            anno.label(label.clone())
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], g));
+        }
     }
     if fig.series.len() + fig.hlines.len() > 1 || fig.series.iter().any(|s| !s.label.is_empty()) {
         chart

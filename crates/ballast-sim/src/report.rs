@@ -237,14 +237,15 @@ pub fn write_run(
                     col(out, &format!("rotor{i}_rpm")),
                 ));
             }
-            fig.hlines.push((
-                "omega_min".into(),
-                ballast_multirotor::rad_s_to_rpm(params.omega_min),
-            ));
-            fig.hlines.push((
-                "omega_max".into(),
-                ballast_multirotor::rad_s_to_rpm(params.omega_max),
-            ));
+            if params.omega_max < 1e4 {
+                let lo = ballast_multirotor::rad_s_to_rpm(params.omega_min);
+                let hi = ballast_multirotor::rad_s_to_rpm(params.omega_max);
+                fig.hlines.push((format!("limits {lo:.0}-{hi:.0} rpm"), lo));
+                fig.hlines.push((String::new(), hi));
+            } else {
+                fig.hlines.push(("paper band 2700-2970 rpm".into(), 2700.0));
+                fig.hlines.push((String::new(), 2970.0));
+            }
             files.extend(line_chart(&stem("rotors"), &fig)?);
         }
     }
