@@ -1,0 +1,184 @@
+//! One control step timed ALONG a recorded closed-loop trajectory (states recorded first with
+//! the same controller, then cycled through), so warm starts see realistic step-to-step changes.
+//!
+//! - `sddre_paper_arm`: SDDRE (closed form), paper arm n = 6, states every 1 ms over 10 s.
+//! - `sdre_panda`: SDRE (warm-started CARE), Panda n = 14, states every 1 ms over 5 s; also
+//!   without the per-step diagnostics (eigenvalues, rank test) and the plant's SDC alone.
+//! - `dsdre_sweep_12`: discrete finite-horizon SDRE, 12-state chain of double integrators,
+//!   N_d = 49 (ZOH + one 48-step sweep of eq. 33 per call).
+//!
+//! The recorded trajectories are written to `$CTL_TRAJ_DIR` (default: the system temp dir) as
+//! CSV for the Python side (`docs/performance/control.md`).
+
+#[path = "../tests/common/mod.rs"]
+mod common;
+
+use std::f64::consts::PI;
+use std::hint::black_box;
+use std::io::Write;
+use std::sync::Arc;
+
+use ballast_control::arm::ArmPlant;
+use ballast_control::{
+    Controller, DiscreteSdre, DiscreteSdreConfig, HorizonSpec, LinearPlant, Plant, Sddre,
+    SddreConfig, Sdre, SdreConfig,
+};
+use ballast_dynamics::{LoadOptions, Model};
+use criterion::{criterion_group, criterion_main, Criterion};
+use nalgebra::{DMatrix, DVector};
+
+fn models() -> std::path::PathBuf {
+    std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../models")
+}
+
+fn write_csv(name: &str, states: &[(f64, DVector<f64>)]) {
+    let dir = std::env::var("CTL_TRAJ_DIR")
+        .map(std::path::PathBuf::from)
+        .unwrap_or_else(|_| std::env::temp_dir());
+    let path = dir.join(name);
+    let mut f = std::fs::File::create(&path).expect("trajectory csv");
+    for (t, x) in states {
+        let row: Vec<String> = std::iter::once(*t)
+            .chain(x.iter().copied())
+            .map(|v| format!("{v:e}"))
+            .collect();
+        writeln!(f, "{}", row.join(",")).unwrap();
+    }
+}
+
+fn record(
+    ctrl: &mut dyn Controller,
+    plant: &mut dyn Plant,
+    x0: &DVector<f64>,
+    h: f64,
+    tf: f64,
+) -> Vec<(f64, DVector<f64>)> {
+    let run = common::simulate(ctrl, plant, x0, h, tf, 1).expect("recording run");
+    run.samples.into_iter().map(|s| (s.t, s.x)).collect()
+}
+
+fn bench_step(
+    c: &mut Criterion,
+    name: &str,
+    ctrl: &mut dyn Controller,
+    plant: &mut dyn Plant,
+    states: &[(f64, DVector<f64>)],
+) {
+    let mut u = DVector::zeros(plant.input_dim());
+    ctrl.reset();
+    let mut i = 0usize;
+    c.bench_function(name, |b| {
+        b.iter(|| {
+            let (t, x) = &states[i];
+            i = (i + 1) % states.len();
+            if i == 0 {
+                ctrl.reset();
+            }
+            black_box(ctrl.control(*t, x, plant, &mut u).expect("step").v)
+        })
+    });
+}
+
+fn paper_arm(c: &mut Criterion) {
+    let loaded =
+        Model::from_urdf_file(models().join("paper_arm.urdf"), &LoadOptions::default()).unwrap();
+    let mut plant = ArmPlant::new(Arc::new(loaded.model)).unwrap();
+    let x0 = DVector::from_vec(vec![-1.5708, 0.2419, 2.1235, 0.0, 0.0, 0.0]);
+    let x_des = DVector::from_vec(vec![0.6747, -0.9529, 0.4510, 0.0, 0.0, 0.0]);
+    let q = DMatrix::from_diagonal(&DVector::from_vec(vec![1.0, 1.0, 1.0, 0.5, 0.5, 0.5]));
+    let r = DMatrix::identity(3, 3) * 0.1;
+    let f = &q * 2.0;
+    let mut ctrl = Sddre::new(SddreConfig::new(q, r, f, 10.0, x_des), &mut plant).unwrap();
+    let states = record(&mut ctrl, &mut plant, &x0, 1e-3, 10.0);
+    write_csv("ctl_traj_paper_arm.csv", &states);
+    bench_step(c, "sddre_paper_arm", &mut ctrl, &mut plant, &states);
+}
+
+fn panda(c: &mut Criterion) {
+    let opts = LoadOptions {
+        lock: vec![
+            ("panda_finger_joint1".into(), 0.0),
+            ("panda_finger_joint2".into(), 0.0),
+        ],
+        ..LoadOptions::default()
+    };
+    let loaded = Model::from_urdf_file(models().join("panda.urdf"), &opts).unwrap();
+    let mut plant = ArmPlant::new(Arc::new(loaded.model)).unwrap();
+    let q0 = [
+        0.0,
+        -PI / 4.0,
+        0.0,
+        -3.0 * PI / 4.0,
+        0.0,
+        PI / 2.0,
+        PI / 4.0,
+    ];
+    let dq = [0.5, 0.3, -0.4, 0.5, 0.3, -0.4, 0.5];
+    let mut x0 = DVector::zeros(14);
+    let mut x_des = DVector::zeros(14);
+    for i in 0..7 {
+        x0[i] = q0[i];
+        x_des[i] = q0[i] + dq[i];
+    }
+    let mut w = vec![100.0; 7];
+    w.extend(vec![1.0; 7]);
+    let q = DMatrix::from_diagonal(&DVector::from_vec(w));
+    let r = DMatrix::identity(7, 7) * 0.01;
+    let cfg = SdreConfig::new(q, r, x_des);
+    let mut ctrl = Sdre::new(cfg.clone(), &mut plant).unwrap();
+    let states = record(&mut ctrl, &mut plant, &x0, 1e-3, 5.0);
+    write_csv("ctl_traj_panda.csv", &states);
+    bench_step(c, "sdre_panda", &mut ctrl, &mut plant, &states);
+    let mut lean = cfg.clone();
+    lean.common.compute_poles = false;
+    lean.common.check_controllability = false;
+    let mut ctrl = Sdre::new(lean, &mut plant).unwrap();
+    bench_step(
+        c,
+        "sdre_panda_no_diagnostics",
+        &mut ctrl,
+        &mut plant,
+        &states,
+    );
+    let mut cold = cfg;
+    cold.warm_start = false;
+    let mut ctrl = Sdre::new(cold, &mut plant).unwrap();
+    bench_step(c, "sdre_panda_cold", &mut ctrl, &mut plant, &states);
+    let (mut a, mut b) = (DMatrix::zeros(14, 14), DMatrix::zeros(14, 7));
+    let mut i = 0usize;
+    c.bench_function("panda_sdc_only", |bch| {
+        bch.iter(|| {
+            let x = &states[i].1;
+            i = (i + 1) % states.len();
+            plant.sdc(x, &mut a, &mut b).unwrap();
+            black_box(a[(7, 7)])
+        })
+    });
+}
+
+fn sweep12(c: &mut Criterion) {
+    let mut plant = LinearPlant::double_integrator_chain(6);
+    let q = DMatrix::identity(12, 12);
+    let r = DMatrix::identity(6, 6);
+    let f = &q * 10.0;
+    let spec = HorizonSpec {
+        horizon: Some(10.0),
+        sample_time: None,
+        points: Some(49),
+    };
+    let x_des = DVector::zeros(12);
+    let mut ctrl =
+        DiscreteSdre::new(DiscreteSdreConfig::new(q, r, f, spec, x_des), &mut plant).unwrap();
+    let x0 = DVector::from_element(12, 0.5);
+    let ts = ctrl.horizon().sample_time;
+    let h = ts / 100.0;
+    let states: Vec<(f64, DVector<f64>)> = record(&mut ctrl, &mut plant, &x0, h, 10.0 - ts)
+        .into_iter()
+        .step_by(100)
+        .collect();
+    write_csv("ctl_traj_chain12.csv", &states);
+    bench_step(c, "dsdre_sweep_12_nd49", &mut ctrl, &mut plant, &states);
+}
+
+criterion_group!(benches, paper_arm, panda, sweep12);
+criterion_main!(benches);
