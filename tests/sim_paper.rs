@@ -1,0 +1,112 @@
+//! The paper's two simulations (Section 5) through `ballast_sim::paper`, asserting the acceptance
+//! properties of issue 6. Settings are the shipped scenarios' (they are fast in release).
+use ballast_integration_tests::repo_root;
+use ballast_sim::paper::{run_arm, run_hexa};
+
+#[test]
+fn arm_reaches_target_with_gravity_compensation() {
+    let r = run_arm(&repo_root(), true, &[]).result;
+    assert!(r.failure.is_none(), "{:?}", r.failure);
+    let ee = r.ee_error_mm.unwrap();
+    // Acceptance: <= 0.005 mm (paper 0.0015 mm).
+    assert!(ee <= 0.005, "ee_error_mm {ee}");
+    // The printed targets are rounded to 1e-4 rad: the tip of x_des is ~0.035 mm from B.
+    let to_b = r.ee_error_to_point_mm.unwrap();
+    assert!(to_b > 0.01 && to_b < 0.1, "to point B {to_b} mm");
+    let tau = r.final_torque.unwrap();
+    let g = r.gravity_at_target.unwrap();
+    // First joint carries no gravity (vertical axis): steady torque within 1e-3 N m of 0; the
+    // other two within 1e-3 N m of g(q_des).
+    assert!(tau[0].abs() < 1e-3, "tau1 {}", tau[0]);
+    assert!(g[0].abs() < 1e-9, "g1 {}", g[0]);
+    for i in 1..3 {
+        assert!(
+            (tau[i] - g[i]).abs() < 1e-3,
+            "tau{} {} vs g {}",
+            i + 1,
+            tau[i],
+            g[i]
+        );
+        assert!(g[i].abs() > 1.0, "g(q_des) must be non-trivial");
+    }
+}
+
+#[test]
+fn arm_without_gravity_compensation_misses_by_more_than_100_mm() {
+    let r = run_arm(&repo_root(), false, &[]).result;
+    let ee = r.ee_error_mm.expect("run completes");
+    assert!(ee > 100.0, "ee_error_mm {ee}");
+}
+
+#[test]
+fn arm_result_is_converged_in_the_step() {
+    // Halving the integration step (and the control period with it) changes ee_error_mm by
+    // less than 10 %.
+    let a = run_arm(&repo_root(), true, &[]).result.ee_error_mm.unwrap();
+    let b = run_arm(
+        &repo_root(),
+        true,
+        &["sim.step=0.0005".into(), "sim.control_period=0.0025".into()],
+    )
+    .result
+    .ee_error_mm
+    .unwrap();
+    assert!(((a - b) / b).abs() < 0.1, "{a} vs {b}");
+}
+
+#[test]
+fn hexacopter_reaches_target_with_gravity_compensation() {
+    let r = run_hexa(&repo_root(), true, &[]).result;
+    assert!(r.failure.is_none(), "{:?}", r.failure);
+    let e = r.position_error_mm.unwrap();
+    assert!(e <= 30.0, "position_error_mm {e} (paper 24)");
+    let hover = r.hover_rpm.unwrap();
+    // m g = 6 k w^2 cos(a) cos(b): w = sqrt(11.772 / (6 * 2.98e-5 * 0.75)) = 296.29 rad/s
+    // = 2829.3 rpm; the paper says ~2830.
+    assert!((hover - 2830.0).abs() < 15.0, "hover {hover}");
+    assert_eq!(
+        r.control_steps,
+        Some(49),
+        "48 moves of Ts = 10/48 s plus the hold at t_f"
+    );
+    let f = r.final_rotor_rpm.unwrap();
+    assert_eq!(f.len(), 6);
+    // The target attitude needs unequal speeds ("not similar because of the desired pose").
+    let spread =
+        f.iter().cloned().fold(f64::MIN, f64::max) - f.iter().cloned().fold(f64::MAX, f64::min);
+    assert!(spread > 100.0, "{f:?}");
+    assert!(r.negative_omega_sq_time_s.is_none());
+}
+
+#[test]
+fn hexacopter_without_gravity_compensation_reports_negative_omega_sq_and_falls() {
+    let r = run_hexa(&repo_root(), false, &[]).result;
+    let t = r
+        .negative_omega_sq_time_s
+        .expect("negative omega^2 is reported");
+    assert!(t >= 0.0 && t < 10.0);
+    assert!(!r.negative_omega_sq_rotors.is_empty());
+    let fail = r.failure.expect("failure string");
+    assert!(fail.contains("negative omega^2"), "{fail}");
+    // What follows: the vehicle falls far below the start instead of rising to z = 0.8 m.
+    assert!(r.final_z_m.unwrap() < -1.0, "z {:?}", r.final_z_m);
+    assert_eq!(
+        r.final_time_s,
+        Some(10.0),
+        "the run goes on to t_f (no crash)"
+    );
+}
+
+#[test]
+fn hexacopter_with_the_paper_band_saturates_and_cannot_hold_the_pose() {
+    let r = run_hexa(
+        &repo_root(),
+        true,
+        &["plant.rotor_limits_rpm=\"vehicle\"".into()],
+    )
+    .result;
+    // Commanded speeds stay inside the clipping band, and most steps saturate.
+    assert!(r.rotor_rpm_min.unwrap() >= 2700.0 && r.rotor_rpm_max.unwrap() <= 2970.0 + 1e-6);
+    assert!(r.saturated_steps.unwrap() > 40);
+    assert!(r.position_error_mm.unwrap() > 1000.0);
+}
