@@ -7,7 +7,7 @@ use nalgebra::{DMatrix, DVector, Isometry3, Matrix3, Translation3, UnitQuaternio
 
 use crate::data::Data;
 use crate::error::DynamicsError;
-use crate::model::{joint_pose, FrameId, Kind, Model};
+use crate::model::{body_placement, FrameId, Kind, Model};
 use crate::spatial::{ArtInertia, Force, Motion, Pose, V3};
 
 #[inline(always)]
@@ -56,7 +56,7 @@ fn check(m: &Model, d: &Data, x: &[f64], name: &'static str) -> Result<(), Dynam
 #[inline(always)]
 fn forward_kinematics_inner(m: &Model, d: &mut Data, q: &[f64]) {
     for (i, b) in m.bodies.iter().enumerate() {
-        let li = b.tree.compose(&joint_pose(b.kind, &b.axis, q[i]));
+        let li = body_placement(&b.tree, b.kind, &b.axis, q[i]);
         d.li[i] = li;
         d.o[i] = match b.parent {
             Some(p) => d.o[p].compose(&li),
@@ -100,7 +100,7 @@ fn rnea_inner(m: &Model, d: &mut Data, q: &[f64], qd: &[f64], qdd: Option<&[f64]
         v: -m.gravity,
     };
     for (i, b) in m.bodies.iter().enumerate() {
-        let li = b.tree.compose(&joint_pose(b.kind, &b.axis, q[i]));
+        let li = body_placement(&b.tree, b.kind, &b.axis, q[i]);
         d.li[i] = li;
         let s = subspace(b.kind, &b.axis);
         let vj = s.scale(qd[i]);
@@ -142,7 +142,7 @@ pub fn gravity<'d>(
     let g0 = -m.gravity;
     // body-frame "acceleration" of gravity (linear part only) and force
     for (i, b) in m.bodies.iter().enumerate() {
-        let li = b.tree.compose(&joint_pose(b.kind, &b.axis, q[i]));
+        let li = body_placement(&b.tree, b.kind, &b.axis, q[i]);
         d.li[i] = li;
         let ap = match b.parent {
             Some(p) => d.ag[p],
@@ -311,7 +311,7 @@ pub fn aba<'d>(
     check(m, d, tau, "tau")?;
     let n = m.nv();
     for (i, b) in m.bodies.iter().enumerate() {
-        let li = b.tree.compose(&joint_pose(b.kind, &b.axis, q[i]));
+        let li = body_placement(&b.tree, b.kind, &b.axis, q[i]);
         d.li[i] = li;
         let vj = subspace(b.kind, &b.axis).scale(qd[i]);
         let v = match b.parent {

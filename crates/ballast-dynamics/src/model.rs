@@ -445,6 +445,15 @@ impl ModelBuilder {
     }
 }
 
+/// `tree ∘ X_J(q)`: placement of the body in its parent body.
+#[inline(always)]
+pub(crate) fn body_placement(tree: &Pose, kind: Kind, axis: &V3, q: f64) -> Pose {
+    match kind {
+        Kind::Revolute => Pose { r: tree.r * axis_angle(axis, q), p: tree.p },
+        Kind::Prismatic => Pose { r: tree.r, p: tree.p + tree.r * (axis * q) },
+    }
+}
+
 /// The joint's motion `X_J(q)` for a moving joint.
 #[inline(always)]
 pub(crate) fn joint_pose(kind: Kind, axis: &V3, q: f64) -> Pose {

@@ -215,24 +215,25 @@ impl Inertia {
         }
     }
 
-    /// The same inertia expressed in the parent frame of `pose`.
+    /// The same inertia expressed in the parent frame of `pose`:
+    /// `h' = R h + m p`, `I' = R I Rᵀ − ([Rh][p] + [p][Rh]) − m [p]²`
+    /// (`[a][b] + [b][a] = b aᵀ + a bᵀ − 2 a·b E`, `[p]² = p pᵀ − |p|² E`); only the six
+    /// independent entries of the symmetric result are computed.
     #[inline(always)]
     pub fn transformed(&self, pose: &Pose) -> Inertia {
-        let hr = pose.r * self.h;
+        let r = &pose.r;
+        let hr = r * self.h;
         let p = pose.p;
-        let rir = pose.r * self.i * pose.r.transpose();
-        // I' = R I R^T - ([Rh][p] + [p][Rh]) - m [p]^2, with [a][b] + [b][a] = b a^T + a b^T - 2 a.b E
-        let sym = p * hr.transpose() + hr * p.transpose();
-        let d = 2.0 * hr.dot(&p) + self.m * p.norm_squared();
-        let mut i = rir - sym - (p * p.transpose()) * self.m;
-        i[(0, 0)] += d;
-        i[(1, 1)] += d;
-        i[(2, 2)] += d;
-        Inertia {
-            m: self.m,
-            h: hr + p * self.m,
-            i,
-        }
+        let a = r * self.i; // R I
+        let dd = 2.0 * hr.dot(&p) + self.m * p.norm_squared();
+        let m = self.m;
+        let e = |i: usize, j: usize| -> f64 {
+            let rir = a[(i, 0)] * r[(j, 0)] + a[(i, 1)] * r[(j, 1)] + a[(i, 2)] * r[(j, 2)];
+            rir - (p[i] * hr[j] + hr[i] * p[j]) - m * p[i] * p[j]
+        };
+        let (i00, i11, i22) = (e(0, 0) + dd, e(1, 1) + dd, e(2, 2) + dd);
+        let (i01, i02, i12) = (e(0, 1), e(0, 2), e(1, 2));
+        Inertia { m, h: hr + p * m, i: M3::new(i00, i01, i02, i01, i11, i12, i02, i12, i22) }
     }
 
     #[inline(always)]

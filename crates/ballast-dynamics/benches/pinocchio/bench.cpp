@@ -77,13 +77,13 @@ static void bench(const char* name, const Model& m) {
 int main(int argc, char** argv) {
   std::string root = argc > 1 ? argv[1] : ".";
   Model full;
-  urdf::buildModel(root + "/tests/data/dynamics/panda.urdf", full);
+  pinocchio::urdf::buildModel(root + "/tests/data/dynamics/panda.urdf", full);
   std::vector<JointIndex> lock = {full.getJointId("panda_finger_joint1"),
                                   full.getJointId("panda_finger_joint2")};
   Model panda = buildReducedModel(full, lock, neutral(full));
   bench("panda7", panda);
   Model arm;
-  urdf::buildModel(root + "/models/paper_arm.urdf", arm);
+  pinocchio::urdf::buildModel(root + "/models/paper_arm.urdf", arm);
   bench("paper_arm", arm);
   return 0;
 }
