@@ -191,9 +191,9 @@ impl Dopri5 {
             // Stages 2..7.
             for s in 1..7 {
                 self.tmp.copy_from(x);
-                for j in 0..s {
-                    if A[s][j] != 0.0 {
-                        self.tmp.axpy(h * A[s][j], &self.k[j], 1.0);
+                for (aj, kj) in A[s][..s].iter().zip(&self.k) {
+                    if *aj != 0.0 {
+                        self.tmp.axpy(h * aj, kj, 1.0);
                     }
                 }
                 if s == 6 {
@@ -208,8 +208,8 @@ impl Dopri5 {
             let mut acc = 0.0;
             for i in 0..x.len() {
                 let mut e = 0.0;
-                for s in 0..7 {
-                    e += E[s] * self.k[s][i];
+                for (es, ks) in E.iter().zip(&self.k) {
+                    e += es * ks[i];
                 }
                 e *= h;
                 let sc = self.opts.atol + self.opts.rtol * x[i].abs().max(self.xnew[i].abs());

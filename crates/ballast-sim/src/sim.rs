@@ -103,7 +103,7 @@ impl Actuator for Saturation {
             .dynamics(x, &self.u, xdot)
             .map_err(|e| SimError::Control {
                 time: f64::NAN,
-                source: e.into(),
+                source: e,
             })
     }
 
@@ -201,10 +201,7 @@ impl Loop<'_> {
         let d: &Diagnostics = self
             .ctrl
             .control(t, x, self.plant, &mut self.u)
-            .map_err(|e| SimError::Control {
-                time: t,
-                source: e.into(),
-            })?;
+            .map_err(|e| SimError::Control { time: t, source: e })?;
         self.v = d.v;
         self.residual = d.riccati_residual;
         self.pole = d.fastest_closed_loop_pole;
