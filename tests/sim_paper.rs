@@ -84,7 +84,7 @@ fn hexacopter_without_gravity_compensation_reports_negative_omega_sq_and_falls()
     let t = r
         .negative_omega_sq_time_s
         .expect("negative omega^2 is reported");
-    assert!(t >= 0.0 && t < 10.0);
+    assert!((0.0..10.0).contains(&t));
     assert!(!r.negative_omega_sq_rotors.is_empty());
     let fail = r.failure.expect("failure string");
     assert!(fail.contains("negative omega^2"), "{fail}");
