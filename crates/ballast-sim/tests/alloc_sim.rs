@@ -1,0 +1,88 @@
+//! The stepping loop allocates nothing after setup: the number of heap allocations of a whole
+//! `simulate` call does not depend on how many steps it takes (setup, the recorder's buffer and
+//! the final outcome allocate a fixed amount).
+use ballast_sim::scenario::Scenario;
+use ballast_sim::setup::build;
+use ballast_sim::sim::simulate;
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+struct Counting;
+static ALLOCS: AtomicUsize = AtomicUsize::new(0);
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, l: Layout) -> *mut u8 {
+        ALLOCS.fetch_add(1, Ordering::Relaxed);
+        unsafe { System.alloc(l) }
+    }
+    unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
+        unsafe { System.dealloc(p, l) }
+    }
+    unsafe fn realloc(&self, p: *mut u8, l: Layout, n: usize) -> *mut u8 {
+        ALLOCS.fetch_add(1, Ordering::Relaxed);
+        unsafe { System.realloc(p, l, n) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+fn allocs_of(file: &str, overrides: &[&str]) -> usize {
+    let p = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../../scenarios")
+        .join(file);
+    let ov: Vec<String> = overrides.iter().map(|s| s.to_string()).collect();
+    let s = Scenario::from_file(&p, &ov).unwrap();
+    let mut st = build(&s).unwrap();
+    let before = ALLOCS.load(Ordering::Relaxed);
+    let out = simulate(
+        st.plant.as_mut(),
+        st.controller.as_mut(),
+        st.actuator.as_mut(),
+        &st.x0,
+        &st.state_names,
+        &st.settings,
+    )
+    .unwrap();
+    let n = ALLOCS.load(Ordering::Relaxed) - before;
+    assert!(out.failure.is_none(), "{:?}", out.failure);
+    n
+}
+
+#[test]
+fn arm_loop_does_not_allocate_per_step() {
+    // Constant-gain LQR on the paper arm, RK4, control every step, recording every 10 ms:
+    // 200 and 400 steps must allocate exactly the same.
+    let base = ["controller.kind=\"lqr\"", "sim.record_period=0.01"];
+    let a = allocs_of(
+        "paper-arm.toml",
+        &[&base[..], &["sim.duration=0.2"]].concat(),
+    );
+    let b = allocs_of(
+        "paper-arm.toml",
+        &[&base[..], &["sim.duration=0.4"]].concat(),
+    );
+    assert_eq!(
+        a, b,
+        "allocations grow with the number of steps: {a} vs {b}"
+    );
+}
+
+#[test]
+fn hexacopter_loop_does_not_allocate_per_step() {
+    // Rotor-speed actuator (mixer + rigid body) with a constant-gain LQR: 1 s vs 2 s.
+    let base = ["controller.kind=\"lqr\"", "sim.record_period=0.05"];
+    let a = allocs_of(
+        "paper-hexacopter.toml",
+        &[&base[..], &["sim.duration=1.0"]].concat(),
+    );
+    let b = allocs_of(
+        "paper-hexacopter.toml",
+        &[&base[..], &["sim.duration=2.0"]].concat(),
+    );
+    assert_eq!(
+        a, b,
+        "allocations grow with the number of steps: {a} vs {b}"
+    );
+}
