@@ -7,7 +7,12 @@ use ballast_multirotor::{rad_s_to_rpm, ActuatedVehicle, AllocationStrategy, Vehi
 use nalgebra::{DMatrix, DVector};
 
 fn main() {
-    let p = VehicleParams::default();
+    // `-- wide`: a band containing the speeds the target needs, [240, 340] rad/s.
+    let mut p = VehicleParams::default();
+    if std::env::args().any(|a| a == "wide") {
+        p.omega_min = 240.0;
+        p.omega_max = 340.0;
+    }
     let xd: [f64; 12] = [
         -0.5, -0.75, 0.8, 0.1, 0.05, -0.05, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
     ];
