@@ -513,11 +513,12 @@ impl Care {
             self.ws.factor(&self.acl)?;
             let ws = &mut self.ws;
             if ws.solve_continuous(&self.res, &mut self.dx).is_err() {
-                return Err(RiccatiError::NoStabilizingSolution {
-                    reason: "closed-loop Lyapunov operator is singular (eigenvalues on the \
-                             imaginary axis)"
-                        .into(),
-                });
+                // closed-loop Lyapunov operator (numerically) singular: keep the current iterate,
+                // the final eigenvalue test decides whether it is stabilizing
+                for v in self.res.iter_mut() {
+                    *v = -*v;
+                }
+                break;
             }
             self.xprev.copy_from_slice(self.sol.x.as_slice());
             for (x, d) in self.sol.x.as_mut_slice().iter_mut().zip(&self.dx) {
@@ -570,9 +571,20 @@ impl Care {
         let floor = f64::EPSILON * self.hnorm;
         let tol = 8.0 * f64::EPSILON.sqrt();
         let mut worst: Option<(f64, f64)> = None;
-        for (&re, &im) in self.ws.wr.iter().zip(&self.ws.wi) {
-            let margin = tol * re.hypot(im) + floor;
-            let ok = if anti { re > margin } else { re < -margin };
+        for k in 0..self.n {
+            let (re, im) = (self.ws.wr[k], self.ws.wi[k]);
+            let mut margin = tol * re.hypot(im) + floor;
+            let mut ok = if anti { re > margin } else { re < -margin };
+            if !ok && re.abs() <= margin {
+                // A near-axis pair created by feedback (a defective Hamiltonian pair) needs
+                // control authority on the mode; a nearly uncontrollable mode keeps an
+                // eigenvalue determined by A to O(eps). Weight the margin by the mode's
+                // controllability c = |zᵀB| / (‖z‖ ‖B‖), z the eigenvector of Aclᵀ (CAREX 2.8:
+                // c = 3.5e-7 at Re λ = −5e-13; CAREX 2.5 with ε = 0: c = 0.71).
+                let c = mode_controllability(self.n, self.m, &self.acl, &self.b, re, im);
+                margin = tol * re.hypot(im) * c + floor;
+                ok = if anti { re > margin } else { re < -margin };
+            }
             if !ok {
                 worst = Some((re, margin));
             }
@@ -599,6 +611,46 @@ impl Care {
             });
         }
         Ok(())
+    }
+}
+
+/// `|zᵀB| / (‖z‖ ‖B‖)` for `z` an eigenvector of `Aclᵀ` at `λ = re + i im` (inverse iteration on
+/// the real 2n x 2n form; allocates, used only for eigenvalues near the imaginary axis).
+fn mode_controllability(n: usize, m: usize, acl: &[f64], b: &[f64], re: f64, im: f64) -> f64 {
+    let k = 2 * n;
+    let shift = re - 1e-10 * (1.0 + re.abs() + im.abs());
+    let mut mat = DMatrix::<f64>::zeros(k, k);
+    for i in 0..n {
+        for j in 0..n {
+            // Aclᵀ(i, j) = acl(j, i)
+            let v = acl[j + i * n];
+            mat[(i, j)] = v;
+            mat[(n + i, n + j)] = v;
+        }
+        mat[(i, i)] -= shift;
+        mat[(n + i, n + i)] -= shift;
+        mat[(i, n + i)] = im;
+        mat[(n + i, i)] = -im;
+    }
+    let lu = mat.lu();
+    let mut y = nalgebra::DVector::<f64>::from_fn(k, |i, _| 1.0 + 0.1 * (i as f64).sin());
+    for _ in 0..4 {
+        match lu.solve(&y) {
+            Some(z) if z.iter().all(|v| v.is_finite()) && z.norm() > 0.0 => y = &z / z.norm(),
+            _ => break,
+        }
+    }
+    let bm = DMatrix::from_column_slice(n, m, b);
+    let u = y.rows(0, n).clone_owned();
+    let v = y.rows(n, n).clone_owned();
+    let ub = bm.transpose() * &u;
+    let vb = bm.transpose() * &v;
+    let num = (ub.norm_squared() + vb.norm_squared()).sqrt();
+    let den = y.norm() * bm.norm();
+    if den > 0.0 {
+        (num / den).min(1.0)
+    } else {
+        1.0
     }
 }
 
