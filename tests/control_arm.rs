@@ -1,5 +1,5 @@
 //! Theorem 1 on the paper's 3-DoF arm (`models/paper_arm.urdf`), Section 5.1 set-up:
-//! x(0) = [-1.5708, 0.2419, 2.1235, 0, 0, 0], x_des = [0.6747, -0.9529, 0.4510, 0, 0, 0],
+//! x(0) = [-π/2 (printed -1.5708), 0.2419, 2.1235, 0, 0, 0], x_des = [0.6747, -0.9529, 0.4510, 0, 0, 0],
 //! Q = diag(1, 1, 1, 0.5, 0.5, 0.5), R = 0.1 I, F = 2Q, t_f = 10 s.
 //! Closed loops with a fixed-step RK4 (h = 1 ms), controllers evaluated at every RK4 stage.
 
@@ -21,7 +21,15 @@ fn arm() -> ArmPlant {
 }
 
 fn setup() -> (DVector<f64>, DVector<f64>, DMatrix<f64>, DMatrix<f64>) {
-    let x0 = DVector::from_vec(vec![-1.5708, 0.2419, 2.1235, 0.0, 0.0, 0.0]);
+    // -1.5708 as printed is -π/2 to 4 decimals.
+    let x0 = DVector::from_vec(vec![
+        -std::f64::consts::FRAC_PI_2,
+        0.2419,
+        2.1235,
+        0.0,
+        0.0,
+        0.0,
+    ]);
     let x_des = DVector::from_vec(vec![0.6747, -0.9529, 0.4510, 0.0, 0.0, 0.0]);
     let q = DMatrix::from_diagonal(&DVector::from_vec(vec![1.0, 1.0, 1.0, 0.5, 0.5, 0.5]));
     let r = DMatrix::identity(3, 3) * 0.1;

@@ -83,7 +83,14 @@ fn paper_arm(c: &mut Criterion) {
     let loaded =
         Model::from_urdf_file(models().join("paper_arm.urdf"), &LoadOptions::default()).unwrap();
     let mut plant = ArmPlant::new(Arc::new(loaded.model)).unwrap();
-    let x0 = DVector::from_vec(vec![-1.5708, 0.2419, 2.1235, 0.0, 0.0, 0.0]);
+    let x0 = DVector::from_vec(vec![
+        -std::f64::consts::FRAC_PI_2,
+        0.2419,
+        2.1235,
+        0.0,
+        0.0,
+        0.0,
+    ]);
     let x_des = DVector::from_vec(vec![0.6747, -0.9529, 0.4510, 0.0, 0.0, 0.0]);
     let q = DMatrix::from_diagonal(&DVector::from_vec(vec![1.0, 1.0, 1.0, 0.5, 0.5, 0.5]));
     let r = DMatrix::identity(3, 3) * 0.1;

@@ -32,6 +32,7 @@ pub struct ArmPlant {
     nv: usize,
     minv: DMatrix<f64>,
     cd: DMatrix<f64>,
+    prod: DMatrix<f64>,
     tau: DVector<f64>,
     lo: DVector<f64>,
     hi: DVector<f64>,
@@ -65,6 +66,7 @@ impl ArmPlant {
             nv,
             minv: DMatrix::zeros(nv, nv),
             cd: DMatrix::zeros(nv, nv),
+            prod: DMatrix::zeros(nv, nv),
             tau: DVector::zeros(nv),
             lo,
             hi,
@@ -166,8 +168,8 @@ impl Plant for ArmPlant {
         for i in 0..nv {
             a[(i, nv + i)] = 1.0;
         }
-        a.view_mut((nv, nv), (nv, nv))
-            .gemm(-1.0, &self.minv, &self.cd, 0.0);
+        crate::linalg::mul(&mut self.prod, -1.0, &self.minv, false, &self.cd, 0.0);
+        a.view_mut((nv, nv), (nv, nv)).copy_from(&self.prod);
         b.fill(0.0);
         b.view_mut((nv, 0), (nv, nv)).copy_from(&self.minv);
         Ok(())

@@ -4,7 +4,7 @@
 use nalgebra::{DMatrix, DVector};
 
 use crate::error::{invalid, ControlError};
-use crate::linalg::{ControllabilityTest, Eigenvalues};
+use crate::linalg::{mul, ControllabilityTest, Eigenvalues};
 use crate::plant::{check_mat, check_vec, Plant};
 
 /// What a user debugging a controller wants to see after each step.
@@ -423,7 +423,14 @@ impl Core {
             return;
         }
         self.acl.copy_from(&self.a);
-        self.acl.gemm(-1.0, &self.b, &self.diag.feedback, 1.0);
+        mul(
+            &mut self.acl,
+            -1.0,
+            &self.b,
+            false,
+            &self.diag.feedback,
+            1.0,
+        );
         if !self.eig.compute(&self.acl) {
             self.diag.fastest_closed_loop_pole = f64::NAN;
             return;

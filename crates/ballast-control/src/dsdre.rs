@@ -7,7 +7,7 @@ use crate::core::{
     check_weight, AfterHorizon, CommonOptions, Core, Diagnostics, GravityEvaluation,
 };
 use crate::error::{invalid, ControlError};
-use crate::linalg::{cholesky_in_place, cholesky_solve_in_place};
+use crate::linalg::{cholesky_in_place, cholesky_solve_in_place, mul};
 use crate::lqr::{check_weights, held_output, riccati_err};
 use crate::plant::Plant;
 use crate::Controller;
@@ -297,11 +297,11 @@ impl DiscreteSdre {
         // Residual of eq. 33 at step k, recomputed: RHS = AᵀK₁A + Q − YᵀX⁻¹Y,
         // X = BᵀK₁B + R, Y = BᵀK₁A + Sᵀ.
         let k1 = self.sweep.k(k + 1);
-        self.t1.gemm(1.0, k1, &c.a, 0.0);
-        self.t2.gemm(1.0, k1, &c.b, 0.0);
-        self.xm.gemm_tr(1.0, &c.b, &self.t2, 0.0);
+        mul(&mut self.t1, 1.0, k1, false, &c.a, 0.0);
+        mul(&mut self.t2, 1.0, k1, false, &c.b, 0.0);
+        mul(&mut self.xm, 1.0, &c.b, true, &self.t2, 0.0);
         self.xm += &self.r;
-        self.ym.gemm_tr(1.0, &c.b, &self.t1, 0.0);
+        mul(&mut self.ym, 1.0, &c.b, true, &self.t1, 0.0);
         if let Some(s) = &self.s {
             for i in 0..self.ym.nrows() {
                 for j in 0..self.ym.ncols() {
@@ -309,12 +309,12 @@ impl DiscreteSdre {
                 }
             }
         }
-        self.rhs.gemm_tr(1.0, &c.a, &self.t1, 0.0);
+        mul(&mut self.rhs, 1.0, &c.a, true, &self.t1, 0.0);
         self.rhs += &self.q;
         self.zm.copy_from(&self.ym);
         if cholesky_in_place(&mut self.xm) {
             cholesky_solve_in_place(&self.xm, &mut self.zm);
-            self.rhs.gemm_tr(-1.0, &self.ym, &self.zm, 1.0);
+            mul(&mut self.rhs, -1.0, &self.ym, true, &self.zm, 1.0);
             self.rhs -= &c.diag.gain;
             c.diag.riccati_residual = self.rhs.norm() / c.diag.gain.norm().max(f64::MIN_POSITIVE);
         } else {

@@ -123,10 +123,10 @@ impl ControlError {
             ControlError::Uncontrollable { t, .. }
             | ControlError::Riccati { t, .. }
             | ControlError::Dynamics { t, .. }
-            | ControlError::NonFinite { t, .. } => {
-                if t.is_nan() {
-                    *t = time;
-                }
+            | ControlError::NonFinite { t, .. }
+                if t.is_nan() =>
+            {
+                *t = time;
             }
             _ => {}
         }

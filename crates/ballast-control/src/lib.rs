@@ -22,7 +22,7 @@
 //!
 //! // A 2 kg mass on a vertical line under gravity: m q̈ = u − m g0.
 //! let mut plant = PointMass { mass: 2.0, g0: 9.81 };
-//! let cfg = LqrConfig::new(dmatrix![1.0, 0.0; 0.0, 1.0], dmatrix![1.0], dvector![1.0, 0.0]);
+//! let cfg = LqrConfig::new(dmatrix![100.0, 0.0; 0.0, 10.0], dmatrix![1.0], dvector![1.0, 0.0]);
 //! let mut lqr = Lqr::new(cfg, &mut plant).unwrap();
 //!
 //! // Closed loop with explicit Euler, 1 ms, 10 s.
@@ -33,12 +33,15 @@
 //!     x += &xdot * 1e-3;
 //! }
 //! // The mass sits at q = 1 m, held by u = m g0 (gravity compensation); without it, it would
-//! // settle m g0 / K_p below the target.
+//! // settle m g0 / L_1 = 19.62 / 10 ≈ 2 m below the target.
+//! assert!((lqr.diagnostics().feedback[0] - 10.0).abs() < 1e-9); // L_1 = sqrt(q1 / r)
 //! assert!((x[0] - 1.0).abs() < 1e-6);
 //! assert!((u[0] - 2.0 * 9.81).abs() < 1e-4);
 //! ```
 
 #![warn(missing_docs)]
+// `!(x > 0.0)` is deliberate throughout: it also rejects NaN, which `x <= 0.0` would let through.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 pub mod arm;
 mod baseline;

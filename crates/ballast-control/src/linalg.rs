@@ -563,6 +563,23 @@ mod tests {
     }
 
     #[test]
+    fn mul_matches_nalgebra_products() {
+        let mut rng = Rng(42);
+        for (r, k, c) in [(1, 1, 1), (6, 6, 6), (14, 7, 14), (3, 8, 5)] {
+            let a = DMatrix::from_fn(r, k, |_, _| rng.next());
+            let at = a.transpose();
+            let b = DMatrix::from_fn(k, c, |_, _| rng.next());
+            let c0 = DMatrix::from_fn(r, c, |_, _| rng.next());
+            let mut out = c0.clone();
+            mul(&mut out, -0.5, &a, false, &b, 2.0);
+            assert!((&out - (&a * &b * -0.5 + &c0 * 2.0)).amax() < 1e-13);
+            let mut out = c0.clone();
+            mul(&mut out, 1.5, &at, true, &b, 0.0);
+            assert!((&out - &a * &b * 1.5).amax() < 1e-13);
+        }
+    }
+
+    #[test]
     fn small_cholesky_solves() {
         let a = DMatrix::from_row_slice(2, 2, &[4.0, 2.0, 2.0, 3.0]);
         let mut l = a.clone();
@@ -573,5 +590,58 @@ mod tests {
         assert!(r.norm() < 1e-14);
         let mut bad = DMatrix::from_row_slice(2, 2, &[1.0, 2.0, 2.0, 1.0]);
         assert!(!cholesky_in_place(&mut bad));
+    }
+}
+
+/// C ← α·op(A)·B + β·C with op(A) = A or Aᵀ, plain column-major loops.
+///
+/// nalgebra's `gemm` hands products with all dimensions ≥ 5 to `matrixmultiply`, which
+/// allocates packing buffers per call; this kernel never allocates. Shapes are the caller's
+/// responsibility (checked by debug assertions).
+pub(crate) fn mul(
+    c: &mut DMatrix<f64>,
+    alpha: f64,
+    a: &DMatrix<f64>,
+    transpose_a: bool,
+    b: &DMatrix<f64>,
+    beta: f64,
+) {
+    let (rows, inner) = if transpose_a {
+        (a.ncols(), a.nrows())
+    } else {
+        (a.nrows(), a.ncols())
+    };
+    let cols = b.ncols();
+    debug_assert_eq!(b.nrows(), inner);
+    debug_assert_eq!((c.nrows(), c.ncols()), (rows, cols));
+    let av = a.as_slice();
+    let bv = b.as_slice();
+    let an = a.nrows();
+    let cv = c.as_mut_slice();
+    for j in 0..cols {
+        let cj = &mut cv[j * rows..(j + 1) * rows];
+        if beta == 0.0 {
+            cj.fill(0.0);
+        } else if beta != 1.0 {
+            cj.iter_mut().for_each(|v| *v *= beta);
+        }
+        let bj = &bv[j * inner..(j + 1) * inner];
+        if transpose_a {
+            for (i, ci) in cj.iter_mut().enumerate() {
+                let ai = &av[i * an..(i + 1) * an];
+                let dot: f64 = ai.iter().zip(bj).map(|(x, y)| x * y).sum();
+                *ci += alpha * dot;
+            }
+        } else {
+            for (k, bkj) in bj.iter().enumerate() {
+                let s = alpha * bkj;
+                if s != 0.0 {
+                    let ak = &av[k * an..(k + 1) * an];
+                    for (ci, aik) in cj.iter_mut().zip(ak) {
+                        *ci += s * aik;
+                    }
+                }
+            }
+        }
     }
 }

@@ -5,7 +5,7 @@ use nalgebra::{DMatrix, DVector};
 
 use crate::core::{check_weight, AfterHorizon, CommonOptions, Core, Diagnostics};
 use crate::error::{invalid, ControlError};
-use crate::linalg::{cholesky_in_place, cholesky_solve_in_place};
+use crate::linalg::{cholesky_in_place, cholesky_solve_in_place, mul};
 use crate::lqr::{check_weights, riccati_err};
 use crate::plant::Plant;
 use crate::Controller;
@@ -374,7 +374,7 @@ impl Sddre {
             .map_err(|e| riccati_err(t, x, e))?;
         // L = R⁻¹(BᵀK + Sᵀ)
         let c = &mut self.core;
-        self.bk.gemm_tr(1.0, &c.b, &c.diag.gain, 0.0);
+        mul(&mut self.bk, 1.0, &c.b, true, &c.diag.gain, 0.0);
         if let Some(s) = &self.s {
             for i in 0..self.bk.nrows() {
                 for j in 0..self.bk.ncols() {
@@ -386,10 +386,10 @@ impl Sddre {
         cholesky_solve_in_place(&self.r_chol, &mut c.diag.feedback);
         if self.dre_residual {
             // Ric(K) = AᵀK + KA + Q − (BᵀK + Sᵀ)ᵀ L
-            self.ric.gemm_tr(1.0, &c.a, &c.diag.gain, 0.0);
-            self.ric.gemm(1.0, &c.diag.gain, &c.a, 1.0);
+            mul(&mut self.ric, 1.0, &c.a, true, &c.diag.gain, 0.0);
+            mul(&mut self.ric, 1.0, &c.diag.gain, false, &c.a, 1.0);
             self.ric += &self.q;
-            self.ric.gemm_tr(-1.0, &self.bk, &c.diag.feedback, 1.0);
+            mul(&mut self.ric, -1.0, &self.bk, true, &c.diag.feedback, 1.0);
             let scale = self.ric.norm().max(self.kp.norm()).max(f64::MIN_POSITIVE);
             self.kp -= &self.ric;
             residual = self.kp.norm() / scale;

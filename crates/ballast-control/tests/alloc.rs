@@ -67,6 +67,8 @@ fn all_controllers(
     let n = plant.state_dim();
     let m = plant.input_dim();
     let nq = plant.dof();
+    // Few steps on the big plants: the test profile is only lightly optimized.
+    let steps = if plant.state_dim() > 6 { 3 } else { 20 };
     let q = DMatrix::<f64>::identity(n, n);
     let r = DMatrix::<f64>::identity(m, m) * 0.1;
     let f = &q * 2.0;
@@ -144,11 +146,11 @@ fn all_controllers(
         let name = c.name().to_string();
         // Catch errors of unimplemented upstream pieces without panicking the whole test.
         let res = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-            count(c.as_mut(), plant, x0, 20)
+            count(c.as_mut(), plant, x0, steps)
         }));
         match res {
             Ok(0) => {}
-            Ok(k) => failures.push(format!("{label}/{name}: {k} allocations in 20 steps")),
+            Ok(k) => failures.push(format!("{label}/{name}: {k} allocations in {steps} steps")),
             Err(_) => failures.push(format!("{label}/{name}: step failed")),
         }
     }
@@ -179,8 +181,39 @@ fn no_allocation_per_control_step() {
     let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../models/paper_arm.urdf");
     let loaded = Model::from_urdf_file(path, &LoadOptions::default()).expect("paper arm");
     let mut arm = ArmPlant::new(Arc::new(loaded.model)).unwrap();
-    let x0 = DVector::from_vec(vec![-1.5708, 0.2419, 2.1235, 0.0, 0.0, 0.0]);
+    let x0 = DVector::from_vec(vec![
+        -std::f64::consts::FRAC_PI_2,
+        0.2419,
+        2.1235,
+        0.0,
+        0.0,
+        0.0,
+    ]);
     all_controllers(&mut arm, &x0, "paper_arm", &mut failures);
+    // The Panda (n = 14, m = 7): products with all dimensions >= 5, where nalgebra's gemm would
+    // call matrixmultiply (which allocates).
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../models/panda.urdf");
+    let opts = LoadOptions {
+        lock: vec![
+            ("panda_finger_joint1".into(), 0.0),
+            ("panda_finger_joint2".into(), 0.0),
+        ],
+        ..LoadOptions::default()
+    };
+    let loaded = Model::from_urdf_file(path, &opts).expect("panda");
+    let mut panda = ArmPlant::new(Arc::new(loaded.model)).unwrap();
+    let mut xp = DVector::zeros(14);
+    for (i, v) in [0.0, -0.78, 0.0, -2.35, 0.0, 1.57, 0.78].iter().enumerate() {
+        xp[i] = *v;
+    }
+    all_controllers(&mut panda, &xp, "panda", &mut failures);
+    let mut chain6 = LinearPlant::double_integrator_chain(6);
+    all_controllers(
+        &mut chain6,
+        &DVector::from_element(12, 0.3),
+        "chain6",
+        &mut failures,
+    );
     // The plant evaluations alone.
     let (mut a, mut b) = (DMatrix::zeros(6, 6), DMatrix::zeros(6, 3));
     let (mut g, u, mut xd) = (
