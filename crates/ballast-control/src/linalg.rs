@@ -472,6 +472,59 @@ pub(crate) fn cholesky_solve_in_place(l: &DMatrix<f64>, b: &mut DMatrix<f64>) {
     }
 }
 
+/// C ← α·op(A)·B + β·C with op(A) = A or Aᵀ, plain column-major loops.
+///
+/// nalgebra's `gemm` hands products with all dimensions ≥ 5 to `matrixmultiply`, which
+/// allocates packing buffers per call; this kernel never allocates. Shapes are the caller's
+/// responsibility (checked by debug assertions).
+pub(crate) fn mul(
+    c: &mut DMatrix<f64>,
+    alpha: f64,
+    a: &DMatrix<f64>,
+    transpose_a: bool,
+    b: &DMatrix<f64>,
+    beta: f64,
+) {
+    let (rows, inner) = if transpose_a {
+        (a.ncols(), a.nrows())
+    } else {
+        (a.nrows(), a.ncols())
+    };
+    let cols = b.ncols();
+    debug_assert_eq!(b.nrows(), inner);
+    debug_assert_eq!((c.nrows(), c.ncols()), (rows, cols));
+    let av = a.as_slice();
+    let bv = b.as_slice();
+    let an = a.nrows();
+    let cv = c.as_mut_slice();
+    for j in 0..cols {
+        let cj = &mut cv[j * rows..(j + 1) * rows];
+        if beta == 0.0 {
+            cj.fill(0.0);
+        } else if beta != 1.0 {
+            cj.iter_mut().for_each(|v| *v *= beta);
+        }
+        let bj = &bv[j * inner..(j + 1) * inner];
+        if transpose_a {
+            for (i, ci) in cj.iter_mut().enumerate() {
+                let ai = &av[i * an..(i + 1) * an];
+                let dot: f64 = ai.iter().zip(bj).map(|(x, y)| x * y).sum();
+                *ci += alpha * dot;
+            }
+        } else {
+            for (k, bkj) in bj.iter().enumerate() {
+                let s = alpha * bkj;
+                if s != 0.0 {
+                    let ak = &av[k * an..(k + 1) * an];
+                    for (ci, aik) in cj.iter_mut().zip(ak) {
+                        *ci += s * aik;
+                    }
+                }
+            }
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -590,58 +643,5 @@ mod tests {
         assert!(r.norm() < 1e-14);
         let mut bad = DMatrix::from_row_slice(2, 2, &[1.0, 2.0, 2.0, 1.0]);
         assert!(!cholesky_in_place(&mut bad));
-    }
-}
-
-/// C ← α·op(A)·B + β·C with op(A) = A or Aᵀ, plain column-major loops.
-///
-/// nalgebra's `gemm` hands products with all dimensions ≥ 5 to `matrixmultiply`, which
-/// allocates packing buffers per call; this kernel never allocates. Shapes are the caller's
-/// responsibility (checked by debug assertions).
-pub(crate) fn mul(
-    c: &mut DMatrix<f64>,
-    alpha: f64,
-    a: &DMatrix<f64>,
-    transpose_a: bool,
-    b: &DMatrix<f64>,
-    beta: f64,
-) {
-    let (rows, inner) = if transpose_a {
-        (a.ncols(), a.nrows())
-    } else {
-        (a.nrows(), a.ncols())
-    };
-    let cols = b.ncols();
-    debug_assert_eq!(b.nrows(), inner);
-    debug_assert_eq!((c.nrows(), c.ncols()), (rows, cols));
-    let av = a.as_slice();
-    let bv = b.as_slice();
-    let an = a.nrows();
-    let cv = c.as_mut_slice();
-    for j in 0..cols {
-        let cj = &mut cv[j * rows..(j + 1) * rows];
-        if beta == 0.0 {
-            cj.fill(0.0);
-        } else if beta != 1.0 {
-            cj.iter_mut().for_each(|v| *v *= beta);
-        }
-        let bj = &bv[j * inner..(j + 1) * inner];
-        if transpose_a {
-            for (i, ci) in cj.iter_mut().enumerate() {
-                let ai = &av[i * an..(i + 1) * an];
-                let dot: f64 = ai.iter().zip(bj).map(|(x, y)| x * y).sum();
-                *ci += alpha * dot;
-            }
-        } else {
-            for (k, bkj) in bj.iter().enumerate() {
-                let s = alpha * bkj;
-                if s != 0.0 {
-                    let ak = &av[k * an..(k + 1) * an];
-                    for (ci, aik) in cj.iter_mut().zip(ak) {
-                        *ci += s * aik;
-                    }
-                }
-            }
-        }
     }
 }
