@@ -62,6 +62,7 @@ pub struct Care {
     s: Vec<f64>,
     rl: Vec<f64>,
     rlu: Vec<f64>,
+    r_copy: Vec<f64>,
     pivr: Vec<usize>,
     // folded
     ar: Vec<f64>,
@@ -83,6 +84,8 @@ pub struct Care {
     res: Vec<f64>,
     acl: Vec<f64>,
     xbs: Vec<f64>,
+    xbs_lo: Vec<f64>,
+    gain_lo: Vec<f64>,
     dx: Vec<f64>,
     xprev: Vec<f64>,
     ws: SchurLyap,
@@ -108,6 +111,7 @@ impl Care {
             s: z(n * m),
             rl: z(m * m),
             rlu: z(m * m),
+            r_copy: z(m * m),
             pivr: vec![0; m],
             ar: z(n * n),
             g: z(n * n),
@@ -126,6 +130,8 @@ impl Care {
             res: z(n * n),
             acl: z(n * n),
             xbs: z(n * m),
+            xbs_lo: z(n * m),
+            gain_lo: z(m * n),
             dx: z(n * n),
             xprev: z(n * n),
             ws: SchurLyap::new(n),
@@ -275,6 +281,7 @@ impl Care {
         // LU of R for the residual / gain (more accurate than the Cholesky factors when R is
         // ill conditioned, e.g. CAREX 2.2); Cholesky for the definiteness test and the folding
         self.rlu.copy_from_slice(&self.rl);
+        self.r_copy.copy_from_slice(&self.rl);
         lu_factor(m, &mut self.rlu, &mut self.pivr);
         if !cholesky(m, &mut self.rl, 1e-14) {
             return Err(RiccatiError::InvalidR {
@@ -335,7 +342,111 @@ impl Care {
     fn cold(&mut self) -> Result<(), RiccatiError> {
         self.sda()?;
         self.residual();
-        self.newton()
+        self.newton()?;
+        self.polish();
+        Ok(())
+    }
+
+    /// Extra Newton steps with the residual evaluated in double-double arithmetic, for
+    /// ill-conditioned problems (closed-loop eigenvalue within 1e-4 ‖Acl‖ of the imaginary axis),
+    /// where the double-precision residual is too noisy to drive Newton to full accuracy. Kept
+    /// only if the double-precision residual does not grow by more than 10x.
+    fn polish(&mut self) {
+        let n = self.n;
+        if self.ws.eigenvalues(&self.acl).is_err() {
+            return;
+        }
+        let minre = self
+            .ws
+            .wr
+            .iter()
+            .map(|v| v.abs())
+            .fold(f64::INFINITY, f64::min);
+        let scale = fro(&self.acl);
+        if !(minre < 1e-4 * scale) || !(minre > 0.0) {
+            return;
+        }
+        let rel0 = self.sol.rel_residual;
+        self.xprev.copy_from_slice(self.sol.x.as_slice());
+        for _ in 0..8 {
+            self.residual_dd();
+            for v in self.res.iter_mut() {
+                *v = -*v;
+            }
+            if self.ws.factor(&self.acl).is_err()
+                || self.ws.solve_continuous(&self.res, &mut self.dx).is_err()
+            {
+                break;
+            }
+            for (x, d) in self.sol.x.as_mut_slice().iter_mut().zip(&self.dx) {
+                *x += d;
+            }
+            symmetrize(n, self.sol.x.as_mut_slice());
+            self.sol.iterations += 1;
+            self.residual();
+            if fro(&self.dx) <= 1e-15 * fro(self.sol.x.as_slice()) {
+                break;
+            }
+        }
+        if !(self.sol.rel_residual <= 10.0 * rel0.max(f64::EPSILON)) {
+            self.sol.x.as_mut_slice().copy_from_slice(&self.xprev);
+            self.residual();
+        }
+    }
+
+    /// Residual into `res` with compensated (double-double) dot products; `acl`/`gain` are left
+    /// as computed by [`Care::residual`] at the same X.
+    fn residual_dd(&mut self) {
+        let (n, m) = (self.n, self.m);
+        self.residual();
+        let x = self.sol.x.as_slice();
+        // XBS = X B + S in double-double (hi in xbs, lo in xbs_lo)
+        for k in 0..m {
+            for i in 0..n {
+                let (mut hi, mut lo) = (self.s[i + k * n], 0.0);
+                for p in 0..n {
+                    dd_fma(&mut hi, &mut lo, x[i + p * n], self.b[p + k * n]);
+                }
+                let (h, l) = two_sum(hi, lo);
+                self.xbs[i + k * n] = h;
+                self.xbs_lo[i + k * n] = l;
+            }
+        }
+        // gain = R⁻¹ XBSᵀ with one step of refinement: g0 (gain), g1 (gain_lo)
+        let gain = self.sol.gain.as_mut_slice();
+        transpose(n, m, &self.xbs, gain);
+        lu_solve(m, &self.rlu, &self.pivr, gain, n);
+        for j in 0..n {
+            for k in 0..m {
+                // r = XBSᵀ − R g0
+                let (mut hi, mut lo) = (self.xbs[j + k * n], self.xbs_lo[j + k * n]);
+                for l in 0..m {
+                    dd_fma(&mut hi, &mut lo, -self.r_copy[k + l * m], gain[l + j * m]);
+                }
+                self.gain_lo[k + j * m] = hi + lo;
+            }
+        }
+        lu_solve(m, &self.rlu, &self.pivr, &mut self.gain_lo, n);
+        // Res = AᵀX + XA − XBS gain + Q
+        for j in 0..n {
+            for i in 0..n {
+                let (mut hi, mut lo) = (self.q[i + j * n], 0.0);
+                for k in 0..n {
+                    dd_fma(&mut hi, &mut lo, self.a[k + i * n], x[k + j * n]);
+                    dd_fma(&mut hi, &mut lo, x[i + k * n], self.a[k + j * n]);
+                }
+                for k in 0..m {
+                    let h = self.xbs[i + k * n];
+                    let l = self.xbs_lo[i + k * n];
+                    let g0 = gain[k + j * m];
+                    let g1 = self.gain_lo[k + j * m];
+                    dd_fma(&mut hi, &mut lo, -h, g0);
+                    lo -= h * g1 + l * g0;
+                }
+                self.res[i + j * n] = hi + lo;
+            }
+        }
+        symmetrize(n, &mut self.res);
     }
 
     /// Structure-preserving doubling on the Cayley-transformed, scaled Hamiltonian.
@@ -612,6 +723,23 @@ impl Care {
         }
         Ok(())
     }
+}
+
+#[inline]
+fn two_sum(a: f64, b: f64) -> (f64, f64) {
+    let s = a + b;
+    let bb = s - a;
+    (s, (a - (s - bb)) + (b - bb))
+}
+
+/// `(hi, lo) += a b` with an error-free product (FMA) and an error-free sum.
+#[inline]
+fn dd_fma(hi: &mut f64, lo: &mut f64, a: f64, b: f64) {
+    let p = a * b;
+    let ep = a.mul_add(b, -p);
+    let (s, es) = two_sum(*hi, p);
+    *hi = s;
+    *lo += ep + es;
 }
 
 /// `|zᵀB| / (‖z‖ ‖B‖)` for `z` an eigenvector of `Aclᵀ` at `λ = re + i im` (inverse iteration on

@@ -244,11 +244,16 @@ fn all_reference_cases() {
             }
         }
         println!(
-            "{:5} {}{:45} {}",
+            "{:5} {}{:45} {}{}",
             if out.pass { "ok" } else { "FAIL" },
             if is_hard { "*" } else { " " },
             file,
-            out.msg
+            out.msg,
+            match out.stretch {
+                Some(true) => "  [stretch met]",
+                Some(false) => "  [stretch missed]",
+                None => "",
+            }
         );
     }
     println!("reference cases passed: {passed}/{total}; stretch met on hard solution cases: {hard_stretch}/{hard}");
