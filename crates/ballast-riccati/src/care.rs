@@ -342,20 +342,16 @@ impl Care {
     fn cold(&mut self) -> Result<(), RiccatiError> {
         self.sda()?;
         self.residual();
-        self.newton()?;
-        self.polish();
-        Ok(())
+        self.newton()
     }
 
     /// Extra Newton steps with the residual evaluated in double-double arithmetic, for
     /// ill-conditioned problems (closed-loop eigenvalue within 1e-4 ‖Acl‖ of the imaginary axis),
     /// where the double-precision residual is too noisy to drive Newton to full accuracy. Kept
     /// only if the double-precision residual does not grow by more than 10x.
-    fn polish(&mut self) {
+    /// `ws` holds the eigenvalues of `acl` on entry; returns whether X changed.
+    fn polish(&mut self) -> bool {
         let n = self.n;
-        if self.ws.eigenvalues(&self.acl).is_err() {
-            return;
-        }
         let minre = self
             .ws
             .wr
@@ -364,7 +360,7 @@ impl Care {
             .fold(f64::INFINITY, f64::min);
         let scale = fro(&self.acl);
         if !(minre < 1e-4 * scale) || !(minre > 0.0) {
-            return;
+            return false;
         }
         let rel0 = self.sol.rel_residual;
         self.xprev.copy_from_slice(self.sol.x.as_slice());
@@ -392,6 +388,7 @@ impl Care {
             self.sol.x.as_mut_slice().copy_from_slice(&self.xprev);
             self.residual();
         }
+        true
     }
 
     /// Residual into `res` with compensated (double-double) dot products; `acl`/`gain` are left
@@ -676,6 +673,9 @@ impl Care {
             });
         }
         self.ws.eigenvalues(&self.acl)?;
+        if self.polish() {
+            self.ws.eigenvalues(&self.acl)?;
+        }
         // each closed-loop eigenvalue must lie off the imaginary axis by more than its
         // numerical uncertainty: 8 √eps |λ| (a defective pair on the axis is perturbed by
         // O(√eps |λ|)) plus eps ‖H‖ (absolute rounding level)
