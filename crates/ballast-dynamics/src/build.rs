@@ -14,6 +14,9 @@ use crate::spatial::{rpy_matrix, Inertia, Pose, V3};
 /// Relative tolerance of the inertia checks (eigenvalues, triangle inequality).
 const INERTIA_RTOL: f64 = 1e-9;
 
+/// (link, parent body, placement in the parent body, joint it hangs from, moving?)
+type StackEntry = (usize, Option<usize>, Pose, Option<usize>, bool);
+
 pub(crate) fn build(
     b: &ModelBuilder,
     name: &str,
@@ -284,8 +287,7 @@ pub(crate) fn build(
     let mut joint_frames: Vec<Frame> = Vec::new();
     let mut leaves = Vec::new();
     // (link, parent body, placement in the parent body, joint it hangs from, moving?)
-    let mut stack: Vec<(usize, Option<usize>, Pose, Option<usize>, bool)> =
-        vec![(root, None, Pose::IDENTITY, None, false)];
+    let mut stack: Vec<StackEntry> = vec![(root, None, Pose::IDENTITY, None, false)];
     while let Some((l, parent_body, x, via, moving)) = stack.pop() {
         let (body, x) = if moving {
             let ji = via.unwrap_or(0);

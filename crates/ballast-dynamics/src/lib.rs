@@ -39,6 +39,10 @@
 //! # Ok::<(), ballast_dynamics::DynamicsError>(())
 //! ```
 #![forbid(unsafe_code)]
+// `!(x > tol)` is deliberate throughout: a NaN must fail the check.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+// index loops run over several per-body arrays at once
+#![allow(clippy::needless_range_loop)]
 
 mod algorithms;
 mod build;

@@ -456,22 +456,40 @@ pub(crate) fn body_placement(tree: &Pose, kind: Kind, axis: &V3, q: f64) -> Pose
             let (c0, c1, c2) = (r.column(0), r.column(1), r.column(2));
             let m = if axis.x == 0.0 && axis.y == 0.0 {
                 let (s, c) = (q * axis.z).sin_cos();
-                Some(M3::from_columns(&[c0 * c + c1 * s, c1 * c - c0 * s, c2.into_owned()]))
+                Some(M3::from_columns(&[
+                    c0 * c + c1 * s,
+                    c1 * c - c0 * s,
+                    c2.into_owned(),
+                ]))
             } else if axis.x == 0.0 && axis.z == 0.0 {
                 let (s, c) = (q * axis.y).sin_cos();
-                Some(M3::from_columns(&[c0 * c - c2 * s, c1.into_owned(), c0 * s + c2 * c]))
+                Some(M3::from_columns(&[
+                    c0 * c - c2 * s,
+                    c1.into_owned(),
+                    c0 * s + c2 * c,
+                ]))
             } else if axis.y == 0.0 && axis.z == 0.0 {
                 let (s, c) = (q * axis.x).sin_cos();
-                Some(M3::from_columns(&[c0.into_owned(), c1 * c + c2 * s, c2 * c - c1 * s]))
+                Some(M3::from_columns(&[
+                    c0.into_owned(),
+                    c1 * c + c2 * s,
+                    c2 * c - c1 * s,
+                ]))
             } else {
                 None
             };
             match m {
                 Some(m) => Pose { r: m, p: tree.p },
-                None => Pose { r: tree.r * axis_angle(axis, q), p: tree.p },
+                None => Pose {
+                    r: tree.r * axis_angle(axis, q),
+                    p: tree.p,
+                },
             }
         }
-        Kind::Prismatic => Pose { r: tree.r, p: tree.p + tree.r * (axis * q) },
+        Kind::Prismatic => Pose {
+            r: tree.r,
+            p: tree.p + tree.r * (axis * q),
+        },
     }
 }
 

@@ -233,7 +233,11 @@ impl Inertia {
         };
         let (i00, i11, i22) = (e(0, 0) + dd, e(1, 1) + dd, e(2, 2) + dd);
         let (i01, i02, i12) = (e(0, 1), e(0, 2), e(1, 2));
-        Inertia { m, h: hr + p * m, i: M3::new(i00, i01, i02, i01, i11, i12, i02, i12, i22) }
+        Inertia {
+            m,
+            h: hr + p * m,
+            i: M3::new(i00, i01, i02, i01, i11, i12, i02, i12, i22),
+        }
     }
 
     #[inline(always)]

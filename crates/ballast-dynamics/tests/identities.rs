@@ -63,7 +63,7 @@ fn state(rng: &mut Rng, m: &Model) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
             if lo.is_finite() && hi.is_finite() {
                 rng.uniform(lo, hi)
             } else {
-                rng.uniform(-3.14, 3.14)
+                rng.uniform(-std::f64::consts::PI, std::f64::consts::PI)
             }
         })
         .collect();

@@ -27,6 +27,7 @@ fn closed_form(q: &[f64]) -> Vector3<f64> {
 }
 
 #[test]
+#[allow(clippy::approx_constant)] // -1.5708 is the paper's printed joint value, not pi/2
 fn printed_points_within_one_millimetre() {
     for file in ["paper_arm.urdf", "paper_arm_consistent.urdf"] {
         let m = Model::from_urdf_file(model_path(file), &LoadOptions::default())
