@@ -517,14 +517,17 @@ impl Scenario {
             key: format!("[{k}]"),
             reason: "missing required table".into(),
         };
-        let plant_t = top.table("plant")?.ok_or_else(|| missing("plant"))?;
-        let ctrl_t = top
-            .table("controller")?
-            .ok_or_else(|| missing("controller"))?;
-        let init_t = top.table("initial")?.ok_or_else(|| missing("initial"))?;
-        let target_t = top.table("target")?.ok_or_else(|| missing("target"))?;
-        let sim_t = top.table("sim")?.ok_or_else(|| missing("sim"))?;
+        let plant_t = top.table("plant")?;
+        let ctrl_t = top.table("controller")?;
+        let init_t = top.table("initial")?;
+        let target_t = top.table("target")?;
+        let sim_t = top.table("sim")?;
         top.finish()?;
+        let plant_t = plant_t.ok_or_else(|| missing("plant"))?;
+        let ctrl_t = ctrl_t.ok_or_else(|| missing("controller"))?;
+        let init_t = init_t.ok_or_else(|| missing("initial"))?;
+        let target_t = target_t.ok_or_else(|| missing("target"))?;
+        let sim_t = sim_t.ok_or_else(|| missing("sim"))?;
 
         // [plant]
         let mut p = Section::new(
