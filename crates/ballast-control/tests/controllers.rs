@@ -653,3 +653,87 @@ fn invalid_configurations_are_refused() {
     };
     assert!(Sddre::new(c, &mut plant).is_err());
 }
+
+/// A state-dependent toy plant: A(x) = [[0, 1], [−x0², −0.1]], B(x) = [0; 1 + x1²].
+struct Varying;
+impl Plant for Varying {
+    fn state_dim(&self) -> usize {
+        2
+    }
+    fn input_dim(&self) -> usize {
+        1
+    }
+    fn sdc(
+        &mut self,
+        x: &DVector<f64>,
+        a: &mut DMatrix<f64>,
+        b: &mut DMatrix<f64>,
+    ) -> Result<(), ControlError> {
+        a.copy_from(&dmatrix![0.0, 1.0; -x[0] * x[0], -0.1]);
+        b[(0, 0)] = 0.0;
+        b[(1, 0)] = 1.0 + x[1] * x[1];
+        Ok(())
+    }
+    fn gravity(&mut self, _x: &DVector<f64>, g: &mut DVector<f64>) -> Result<(), ControlError> {
+        g.fill(0.0);
+        Ok(())
+    }
+    fn dynamics(
+        &mut self,
+        x: &DVector<f64>,
+        u: &DVector<f64>,
+        xd: &mut DVector<f64>,
+    ) -> Result<(), ControlError> {
+        xd[0] = x[1];
+        xd[1] = -x[0].powi(3) - 0.1 * x[1] + (1.0 + x[1] * x[1]) * u[0];
+        Ok(())
+    }
+}
+
+#[test]
+fn warm_started_sdre_meets_the_cold_residual_along_a_path() {
+    let mut plant = Varying;
+    let cfg = SdreConfig::new(
+        dmatrix![2.0, 0.0; 0.0, 1.0],
+        dmatrix![0.5],
+        dvector![0.0, 0.0],
+    );
+    let mut warm = Sdre::new(cfg.clone(), &mut plant).unwrap();
+    let mut cold_cfg = cfg;
+    cold_cfg.warm_start = false;
+    let mut cold = Sdre::new(cold_cfg, &mut plant).unwrap();
+    let (mut u1, mut u2) = (DVector::zeros(1), DVector::zeros(1));
+    for k in 0..200 {
+        let s = k as f64 * 0.02;
+        let x = dvector![2.0 * (1.0 - s / 4.0) * s.cos(), 1.5 * s.sin()];
+        let dw = warm.control(s, &x, &mut plant, &mut u1).unwrap().clone();
+        let dc = cold.control(s, &x, &mut plant, &mut u2).unwrap();
+        // Same residual class as a cold solve (the riccati crate's contract), same solution.
+        assert!(
+            dw.riccati_residual <= (10.0 * dc.riccati_residual).max(1e-12),
+            "{k}"
+        );
+        assert!(rel(&dw.gain, &dc.gain) < 1e-9, "{k}");
+        assert!((u1[0] - u2[0]).abs() < 1e-9 * u2[0].abs().max(1.0));
+    }
+    assert_eq!(warm.cold_fallbacks, 0);
+}
+
+#[test]
+fn a_failed_riccati_solve_is_a_typed_error_with_state_and_time() {
+    // Unstabilizable: an unstable mode the input does not reach. With the rank test off, the CARE
+    // itself must fail and say so.
+    let a = dmatrix![1.0, 0.0; 0.0, 0.0];
+    let b = dmatrix![0.0; 1.0];
+    let mut plant = LinearPlant::new(a, b, dvector![0.0]).unwrap();
+    let mut cfg = SdreConfig::new(DMatrix::identity(2, 2), dmatrix![1.0], dvector![0.0, 0.0]);
+    cfg.common.check_controllability = false;
+    let mut sdre = Sdre::new(cfg, &mut plant).unwrap();
+    let mut u = DVector::zeros(1);
+    let err = sdre
+        .control(1.25, &dvector![0.1, 0.2], &mut plant, &mut u)
+        .unwrap_err();
+    assert_eq!(err.variant_name(), "Riccati");
+    assert_eq!(err.time(), Some(1.25));
+    assert_eq!(err.state(), Some(&[0.1, 0.2][..]));
+}
