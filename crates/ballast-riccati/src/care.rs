@@ -33,6 +33,8 @@ pub const CARE_RESIDUAL_THRESHOLD: f64 = 1e-8;
 
 const MAX_SDA: usize = 60;
 const MAX_NEWTON: usize = 10;
+/// Newton stops once the relative residual is at the rounding level of its evaluation.
+const NEWTON_STOP: f64 = 8.0 * f64::EPSILON;
 
 /// Result of a CARE solve.
 #[derive(Debug, Clone)]
@@ -612,7 +614,7 @@ impl Care {
             });
         }
         for _ in 0..MAX_NEWTON {
-            if rel <= f64::EPSILON {
+            if rel <= NEWTON_STOP {
                 break;
             }
             for v in self.res.iter_mut() {

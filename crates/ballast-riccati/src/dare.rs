@@ -29,6 +29,8 @@ use nalgebra::DMatrix;
 pub const DARE_RESIDUAL_THRESHOLD: f64 = 1e-8;
 
 const MAX_NEWTON: usize = 10;
+/// Newton stops once the relative residual is at the rounding level of its evaluation.
+const NEWTON_STOP: f64 = 8.0 * f64::EPSILON;
 
 /// Result of a DARE solve.
 #[derive(Debug, Clone)]
@@ -415,7 +417,7 @@ impl Dare {
             });
         }
         for _ in 0..MAX_NEWTON {
-            if rel <= f64::EPSILON {
+            if rel <= NEWTON_STOP {
                 break;
             }
             for v in self.res.iter_mut() {
