@@ -183,3 +183,95 @@ fn anti_stabilizing_solution() {
     // X_stab − X_anti ≻ 0 (the gap of a Hamiltonian without imaginary eigenvalues)
     assert!(min_sym_eig(&(&xs.x - &xa.x)) > 0.0);
 }
+
+/// Warm start: from the previous solution it meets the cold residual in fewer iterations; from a
+/// non-stabilizing X0 (zero, with unstable A) it falls back to the cold solve.
+#[test]
+fn warm_start_meets_cold_residual_and_falls_back() {
+    let a = DMatrix::from_row_slice(3, 3, &[0.2, 1.0, 0.0, 0.0, 0.1, 1.0, -0.3, 0.5, 0.4]);
+    let b = DMatrix::from_row_slice(3, 1, &[0.0, 0.0, 1.0]);
+    let q = DMatrix::identity(3, 3);
+    let r = DMatrix::identity(1, 1);
+    let mut c = Care::new(3, 1);
+    let cold = c.solve(&a, &b, &q, &r, None).unwrap().clone();
+    let a2 = &a * 1.02;
+    let cold2 = c.solve(&a2, &b, &q, &r, None).unwrap().clone();
+    let warm = c
+        .solve_warm(&a2, &b, &q, &r, None, &cold.x)
+        .unwrap()
+        .clone();
+    let res_w = care_rel_residual(&a2, &b, &q, &r, None, &warm.x);
+    let res_c = care_rel_residual(&a2, &b, &q, &r, None, &cold2.x);
+    // both at the rounding level of the residual evaluation (≤ 1e-14 for this 3-state system)
+    assert!(res_w < 1e-14 && res_c < 1e-14, "{res_w} {res_c}");
+    assert!(
+        warm.iterations < cold2.iterations,
+        "{} vs {}",
+        warm.iterations,
+        cold2.iterations
+    );
+    assert!((&warm.x - &cold2.x).norm() < 1e-12 * cold2.x.norm());
+    let fallback = c
+        .solve_warm(&a2, &b, &q, &r, None, &DMatrix::zeros(3, 3))
+        .unwrap();
+    assert!((&fallback.x - &cold2.x).norm() < 1e-12 * cold2.x.norm());
+    assert!(fallback.closed_loop_max_real_part < 0.0);
+}
+
+/// The time-varying integration with A(t) = A, B(t) = B equals the frozen closed form, and a
+/// scalar case with b = 2 matches its analytic solution: dk/dτ = 1 − 4k², so u = 2k obeys
+/// du/dτ = 2(1 − u²): u = (u0 + tanh 2τ)/(1 + u0 tanh 2τ).
+#[test]
+fn time_varying_route() {
+    let a = DMatrix::from_row_slice(2, 2, &[0.0, 1.0, -1.0, -0.2]);
+    let b = DMatrix::from_row_slice(2, 1, &[0.0, 1.0]);
+    let q = DMatrix::identity(2, 2);
+    let r = DMatrix::identity(1, 1);
+    let f = DMatrix::identity(2, 2) * 0.3;
+    let times = [0.0, 1.0, 2.5, 4.0];
+    let kc = dre_c(&a, &b, &q, &r, None, &f, 4.0, &times, DreRoute::ClosedForm).unwrap();
+    let kt = dre_c_time_varying(
+        |_, am, bm| {
+            am.copy_from(&a);
+            bm.copy_from(&b);
+        },
+        &q,
+        &r,
+        None,
+        &f,
+        4.0,
+        &times,
+        1e-12,
+    )
+    .unwrap();
+    for (x, y) in kc.iter().zip(&kt) {
+        assert!((x - y).norm() < 1e-9 * y.norm().max(1e-300));
+    }
+    // scalar: dk/dτ = −b² k² + 1 with b = 2 ⇒ k = tanh-type closed form
+    let one = DMatrix::from_element(1, 1, 1.0);
+    let f1 = DMatrix::from_element(1, 1, 0.1);
+    let k = dre_c_time_varying(
+        |_, am, bm| {
+            am[(0, 0)] = 0.0;
+            bm[(0, 0)] = 2.0;
+        },
+        &one,
+        &one,
+        None,
+        &f1,
+        3.0,
+        &[0.0, 2.0],
+        1e-12,
+    )
+    .unwrap();
+    for (kk, tau) in k.iter().zip([3.0f64, 1.0]) {
+        let u0 = 0.2;
+        let th = (2.0 * tau).tanh();
+        let want = (u0 + th) / (1.0 + u0 * th) / 2.0;
+        assert!(
+            (kk[(0, 0)] - want).abs() < 1e-10,
+            "{} vs {want}",
+            kk[(0, 0)]
+        );
+    }
+}
