@@ -7,7 +7,9 @@ use std::path::PathBuf;
 
 /// Absolute path of `tests/data` in this repository.
 pub fn data_dir() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests").join("data")
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("tests")
+        .join("data")
 }
 
 /// Absolute path of the repository root (for `models/`, `scenarios/`).

@@ -333,17 +333,30 @@ fn other_rotor_counts_use_the_pseudo_inverse() {
 fn flat_hexacopter_is_rank_4_and_leaves_lateral_force_unallocated() {
     // α = β = 0: all thrusts vertical, M_X has rank 4 (no fx, fy). The pseudo-inverse still
     // allocates hover exactly, and a lateral request is reported unallocated (no NaN, no panic).
-    let p = VehicleParams { alpha: 0.0, beta: 0.0, ..VehicleParams::default() };
-    for strategy in [AllocationStrategy::Clip, AllocationStrategy::BoundedLeastSquares] {
+    let p = VehicleParams {
+        alpha: 0.0,
+        beta: 0.0,
+        ..VehicleParams::default()
+    };
+    for strategy in [
+        AllocationStrategy::Clip,
+        AllocationStrategy::BoundedLeastSquares,
+    ] {
         let mut mx = Mixer::new(&p, strategy).unwrap();
         assert_eq!(mx.conditioning().rank, 4);
         assert!(mx.conditioning().condition_number.is_infinite());
         let mg = p.mass * p.gravity;
         // Flat: 6 k ω² = m g → ω² = 11.772 / (6 · 2.98e-5) = 65838.9, ω = 256.6 rad/s < ω_min:
         // clipped to ω_min = 282.83 rad/s; the excess lift 6 k ω_min² − m g = 2.531 N is reported.
-        let r = mx.allocate(&Vector6::new(0.5, 0.0, mg, 0.0, 0.0, 0.0)).unwrap();
+        let r = mx
+            .allocate(&Vector6::new(0.5, 0.0, mg, 0.0, 0.0, 0.0))
+            .unwrap();
         assert!(r.omega.iter().all(|w| (w - 282.83).abs() < 1e-6));
         assert!((r.unallocated[0] - 0.5).abs() < 1e-12);
-        assert!((r.unallocated[2] + 2.531).abs() < 1e-3, "{}", r.unallocated[2]);
+        assert!(
+            (r.unallocated[2] + 2.531).abs() < 1e-3,
+            "{}",
+            r.unallocated[2]
+        );
     }
 }
