@@ -198,7 +198,7 @@ pub(crate) fn build(
         let ic = crate::spatial::M3::new(ixx, ixy, ixz, ixy, iyy, iyz, ixz, iyz, izz);
         let ev = sym_eigenvalues(&ic);
         let scale = ev[2].abs().max(ev[0].abs());
-        if ev[0] < -(INERTIA_RTOL * scale + 1e-300) {
+        if !(ev[0] >= -(INERTIA_RTOL * scale + 1e-300)) {
             return Err(DynamicsError::InvalidInertia {
                 link: l.name.clone(),
                 min_eigenvalue: ev[0],

@@ -388,8 +388,17 @@ pub(crate) fn finite(
 }
 
 /// Eigenvalues of a symmetric 3×3 matrix, ascending.
+/// The matrix is scaled to unit max-norm first (no overflow for huge finite entries) and
+/// the iteration is bounded; `[NaN; 3]` if it does not converge.
 pub(crate) fn sym_eigenvalues(m: &M3) -> [f64; 3] {
-    let e = nalgebra::SymmetricEigen::new(*m).eigenvalues;
+    let s = m.amax();
+    if s == 0.0 {
+        return [0.0; 3];
+    }
+    let Some(eig) = nalgebra::SymmetricEigen::try_new(*m / s, f64::EPSILON, 10_000) else {
+        return [f64::NAN; 3];
+    };
+    let e = eig.eigenvalues * s;
     let mut v = [e[0], e[1], e[2]];
     v.sort_by(|a, b| a.total_cmp(b));
     v

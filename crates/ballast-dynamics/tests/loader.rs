@@ -212,6 +212,18 @@ fn every_error_class_is_typed_and_named() {
 }
 
 #[test]
+fn huge_inertia_entries_do_not_hang() {
+    let s = replace_once(ARM, r#"ixx="0.0417" ixy="0""#, r#"ixx="1e308" ixy="1e308""#);
+    let t = Instant::now();
+    let r = load(&s);
+    assert!(t.elapsed() < Duration::from_secs(10));
+    // [[1e308, 1e308, 0], [1e308, 6.25e-4, 0], ...] is indefinite
+    assert_eq!(r.unwrap_err().variant_name(), "InvalidInertia");
+    let big = replace_once(ARM, r#"ixx="0.0417""#, r#"ixx="1e308""#);
+    assert!(load(&big).is_ok());
+}
+
+#[test]
 fn mimic_is_independent_with_a_warning() {
     let s = replace_once(
         ARM,
