@@ -1,6 +1,7 @@
 //! Cold solves on the `random_*` reference inputs (repo copy), n = 6, 12, 14, 24, 50, 100.
 //! The achieved relative error against the reference (and relative residual) is printed next
 //! to each benchmark id. Run single-threaded, e.g. `taskset -c 1 cargo bench -p ballast-riccati`.
+//! `care_warm`: one warm-started step of an SDRE-like sequence (n = 6, 14).
 //! `RIC_BENCH=care,dare` restricts the groups.
 use ballast_riccati::*;
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
@@ -74,6 +75,55 @@ fn benches(c: &mut Criterion) {
             );
             g.bench_with_input(BenchmarkId::from_parameter(n), &n, |bch, _| {
                 bch.iter(|| black_box(solver.solve(&a, &b, &q, &r, Some(&s)).unwrap().rel_residual))
+            });
+        }
+        g.finish();
+    }
+    if enabled("care_warm") {
+        // SDRE-like sequence: A_k = A + k·1e-3·‖A‖/n·P (P a fixed smooth pattern), each step
+        // warm-started from the solution of the previous step (precomputed cold solutions, so
+        // every timed iteration is exactly one warm step).
+        let mut g = c.benchmark_group("care_warm");
+        for (n, file) in CARE.iter().filter(|(n, _)| *n == 6 || *n == 14) {
+            let n = *n;
+            let d = load(file);
+            let (a, b, q, r, s) = (
+                mat(&d["A"]),
+                mat(&d["B"]),
+                mat(&d["Q"]),
+                mat(&d["R"]),
+                mat(&d["S"]),
+            );
+            let p = DMatrix::from_fn(n, n, |i, j| ((3 * i + 7 * j) as f64 * 0.37).sin());
+            let step = 1e-3 * a.norm() / n as f64;
+            const K: usize = 32;
+            let mut cold = Care::new(n, b.ncols());
+            let seq: Vec<DMatrix<f64>> = (0..=K).map(|k| &a + &p * (step * k as f64)).collect();
+            let xs: Vec<DMatrix<f64>> = seq
+                .iter()
+                .map(|ak| cold.solve(ak, &b, &q, &r, Some(&s)).unwrap().x.clone())
+                .collect();
+            let mut solver = Care::new(n, b.ncols());
+            let mut worst = 0.0f64;
+            let mut iters = 0;
+            for k in 1..=K {
+                let w = solver
+                    .solve_warm(&seq[k], &b, &q, &r, Some(&s), &xs[k - 1])
+                    .unwrap();
+                worst = worst.max(rel(&w.x, &xs[k]));
+                iters = iters.max(w.iterations);
+            }
+            println!(
+                "care_warm n={n} m={}: max rel diff to cold {worst:.2e}, max iterations {iters}",
+                b.ncols()
+            );
+            let mut k = 0;
+            g.bench_with_input(BenchmarkId::from_parameter(n), &n, |bch, _| {
+                bch.iter(|| {
+                    k = k % K + 1;
+                    let w = solver.solve_warm(&seq[k], &b, &q, &r, Some(&s), &xs[k - 1]);
+                    black_box(w.unwrap().rel_residual)
+                })
             });
         }
         g.finish();

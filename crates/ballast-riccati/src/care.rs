@@ -33,6 +33,8 @@ pub const CARE_RESIDUAL_THRESHOLD: f64 = 1e-8;
 
 const MAX_SDA: usize = 60;
 const MAX_NEWTON: usize = 10;
+/// Step limit of the warm iteration before falling back to a cold solve.
+const MAX_WARM: usize = 8;
 /// Newton stops once the relative residual is at the rounding level of its evaluation.
 const NEWTON_STOP: f64 = 8.0 * f64::EPSILON;
 
@@ -90,6 +92,8 @@ pub struct Care {
     gain_lo: Vec<f64>,
     dx: Vec<f64>,
     xprev: Vec<f64>,
+    acl0: Vec<f64>,
+    pcert: Vec<f64>,
     ws: SchurLyap,
     hnorm: f64,
     sol: CareSolution,
@@ -136,6 +140,8 @@ impl Care {
             gain_lo: z(m * n),
             dx: z(n * n),
             xprev: z(n * n),
+            acl0: z(n * n),
+            pcert: z(n * n),
             ws: SchurLyap::new(n),
             hnorm: 0.0,
             sol: CareSolution {
@@ -200,9 +206,26 @@ impl Care {
         Ok(&self.sol)
     }
 
-    /// As [`Care::solve`], starting Newton–Kleinman from `x0` (e.g. the previous solution of an
-    /// SDRE loop). Falls back to a cold solve when `x0` does not stabilize the closed loop or
-    /// Newton does not reach the cold-solve residual. Same residual guarantee as a cold solve.
+    /// As [`Care::solve`], starting from `x0` (e.g. the previous solution of an SDRE loop).
+    ///
+    /// Warm path (no Hamiltonian eigenproblem): the closed loop `Acl(x0) = A − B R⁻¹(Bᵀx0 + Sᵀ)`
+    /// is put in real Schur form; its eigenvalues (free with the form) must all satisfy the
+    /// cold-solve stability margin. Then simplified Newton–Kleinman steps
+    /// `Acl₀ᵀ Δ + Δ Acl₀ = −Res(X)` reuse that Schur form; the form is recomputed at the current
+    /// iterate (a full Newton step, again with the eigenvalue test) only when the residual
+    /// contracts by less than 100x per step. The iteration stops under the cold-solve rule
+    /// (relative residual at rounding level). Stability of the final closed loop is certified
+    /// by a Lyapunov function of the last factored closed loop `Acl₀`:
+    /// `Acl₀ᵀ P + P Acl₀ = −I`, `P ≻ 0`, `2‖P‖_F ‖Acl − Acl₀‖_F < 1`, with the decay-rate bound
+    /// `(1 − 2‖P‖‖Acl − Acl₀‖)/(2‖P‖)` above the cold-solve margin. Falls back to a cold solve
+    /// when `x0` is not finite or not stabilizing, a closed-loop eigenvalue is near the
+    /// imaginary axis (the cold path's double-double polish applies), the iteration stops
+    /// making progress above the residual threshold or does not converge in a few steps; if
+    /// only the certificate fails, the closed-loop eigenvalues are computed as in a cold solve.
+    /// Same guarantee as a cold solve: relative residual ≤ [`CARE_RESIDUAL_THRESHOLD`] and a
+    /// closed loop stable with margin. On the certified warm path `closed_loop_max_real_part`
+    /// is that of `Acl₀` (it differs from the final closed loop's by at most
+    /// `‖Acl − Acl₀‖₂`-scaled eigenvalue sensitivity; `Acl − Acl₀` is a last correction step).
     pub fn solve_warm(
         &mut self,
         a: &DMatrix<f64>,
@@ -218,20 +241,148 @@ impl Care {
             self.sol.x.copy_from(x0);
             symmetrize(n, self.sol.x.as_mut_slice());
             self.residual();
-            let stable = self.ws.eigenvalues(&self.acl).is_ok()
-                && self.ws.max_real() < -self.stability_margin();
-            if stable {
-                self.sol.iterations = 0;
-                if self.newton().is_ok() && self.finish(false).is_ok() {
-                    return Ok(&self.sol);
+            match self.warm_iterate() {
+                Some(true) => return Ok(&self.sol),
+                Some(false) => {
+                    // converged but not certified: the cold-solve eigenvalue test decides
+                    if self.finish(false).is_ok() {
+                        return Ok(&self.sol);
+                    }
+                    self.load(a, b, q, r, s, 1.0)?;
                 }
-                // fall back: reload (finish may have flipped nothing, but be safe)
-                self.load(a, b, q, r, s, 1.0)?;
+                None => self.sol.iterations = 0,
             }
         }
         self.cold()?;
         self.finish(false)?;
         Ok(&self.sol)
+    }
+
+    /// Factor the current closed loop `acl` into `ws` as the new anchor `acl0` and test its
+    /// eigenvalues against the cold-solve margin (without the controllability relaxation) and
+    /// the near-axis polish condition; false if the warm path must not continue.
+    fn warm_anchor(&mut self) -> bool {
+        if self.ws.factor(&self.acl).is_err() {
+            return false;
+        }
+        self.acl0.copy_from_slice(&self.acl);
+        let floor = f64::EPSILON * self.hnorm;
+        let tol = 8.0 * f64::EPSILON.sqrt();
+        let near = 1e-4 * fro(&self.acl);
+        self.ws
+            .wr
+            .iter()
+            .zip(&self.ws.wi)
+            .all(|(&re, &im)| re < -(tol * re.hypot(im) + floor) && re.abs() >= near)
+    }
+
+    /// Warm iteration from `sol.x` (residual evaluated). `None`: fall back to a cold solve;
+    /// `Some(true)`: converged and certified stable (solution complete); `Some(false)`:
+    /// converged, stability not certified.
+    fn warm_iterate(&mut self) -> Option<bool> {
+        let n = self.n;
+        let mut rel = self.sol.rel_residual;
+        if !rel.is_finite() || !self.warm_anchor() {
+            return None;
+        }
+        self.sol.iterations = 0;
+        let mut fresh = true; // the anchor is the closed loop of the current iterate
+        let mut converged = false;
+        for _ in 0..MAX_WARM {
+            if rel <= NEWTON_STOP {
+                converged = true;
+                break;
+            }
+            for v in self.res.iter_mut() {
+                *v = -*v;
+            }
+            if self
+                .ws
+                .solve_continuous_sym(&self.res, &mut self.dx)
+                .is_err()
+            {
+                return None;
+            }
+            self.xprev.copy_from_slice(self.sol.x.as_slice());
+            for (x, d) in self.sol.x.as_mut_slice().iter_mut().zip(&self.dx) {
+                *x += d;
+            }
+            symmetrize(n, self.sol.x.as_mut_slice());
+            self.sol.iterations += 1;
+            let new = self.residual().rel;
+            if !(new < rel) {
+                // no progress: restore the previous iterate
+                self.sol.x.as_mut_slice().copy_from_slice(&self.xprev);
+                self.residual();
+                if fresh {
+                    // a full Newton step did not help: rounding level reached (cold rule)
+                    converged = true;
+                    break;
+                }
+                if !self.warm_anchor() {
+                    return None;
+                }
+                fresh = true;
+                continue;
+            }
+            let ratio = new / rel;
+            rel = new;
+            if fresh && ratio > 0.5 && rel < 1e-13 {
+                converged = true;
+                break;
+            }
+            fresh = false;
+            if ratio > 0.01 && rel > NEWTON_STOP {
+                // slow contraction of the simplified step: refactor (full Newton step)
+                if !self.warm_anchor() {
+                    return None;
+                }
+                fresh = true;
+            }
+        }
+        converged |= rel <= NEWTON_STOP;
+        if !converged
+            || !(self.sol.rel_residual <= CARE_RESIDUAL_THRESHOLD)
+            || !self.sol.x.iter().all(|v| v.is_finite())
+        {
+            return None;
+        }
+        Some(self.warm_certify())
+    }
+
+    /// Lyapunov certificate that the final closed loop `acl` is stable with the cold margin,
+    /// from the factored anchor `acl0` (see [`Care::solve_warm`]).
+    fn warm_certify(&mut self) -> bool {
+        let n = self.n;
+        set_identity(n, &mut self.t3);
+        for v in self.t3.iter_mut() {
+            *v = -*v;
+        }
+        if self
+            .ws
+            .solve_continuous_sym(&self.t3, &mut self.pcert)
+            .is_err()
+        {
+            return false;
+        }
+        let np = fro(&self.pcert);
+        self.t3.copy_from_slice(&self.pcert);
+        if !np.is_finite() || !cholesky(n, &mut self.t3, 0.0) {
+            return false;
+        }
+        let mut ne2 = 0.0;
+        for (x, y) in self.acl.iter().zip(&self.acl0) {
+            ne2 += (x - y) * (x - y);
+        }
+        let beta = 2.0 * np * ne2.sqrt();
+        // the rounding of the P solve itself is covered by requiring a 2x safety factor
+        let decay = (1.0 - 2.0 * beta) / (2.0 * np);
+        let margin = 8.0 * f64::EPSILON.sqrt() * fro(&self.acl) + f64::EPSILON * self.hnorm;
+        if !(decay > margin) {
+            return false;
+        }
+        self.sol.closed_loop_max_real_part = self.ws.max_real();
+        true
     }
 
     /// Anti-stabilizing solution (all eigenvalues of the closed loop `A − B gain` in the open
@@ -334,10 +485,6 @@ impl Care {
         self.hnorm = na + (ng * nq).sqrt();
         self.sol.iterations = 0;
         Ok(())
-    }
-
-    fn stability_margin(&self) -> f64 {
-        8.0 * f64::EPSILON.sqrt() * self.hnorm
     }
 
     /// SDA initial solution + Newton refinement.

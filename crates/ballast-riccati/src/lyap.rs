@@ -121,6 +121,22 @@ impl SchurLyap {
         Ok(())
     }
 
+    /// As [`SchurLyap::solve_continuous`] for a symmetric `C` (only its lower triangle is read
+    /// through the Schur coordinates): computes the upper block triangle of `Y` and mirrors it,
+    /// about half the work of the general solver. `out` receives the symmetric X.
+    pub(crate) fn solve_continuous_sym(
+        &mut self,
+        cin: &[f64],
+        out: &mut [f64],
+    ) -> Result<(), RiccatiError> {
+        self.load_schur_coords(cin);
+        let n = self.n;
+        let tol = 8.0 * f64::EPSILON * self.tnorm.max(f64::MIN_POSITIVE);
+        quasi_lyap_sym(n, &self.t, &mut self.c, tol)?;
+        self.back_from_schur_coords(out);
+        Ok(())
+    }
+
     /// Solve `Mᵀ X M − X = C` with the factored `M`; `out` receives X.
     pub(crate) fn solve_discrete(
         &mut self,
@@ -256,6 +272,88 @@ fn quasi_sylvester(
                     wrow[r + col * n] = s;
                 }
             }
+        }
+        i0 += p;
+    }
+    Ok(())
+}
+
+/// Solve in place `Tᵀ Y + Y T = C` for symmetric `C` and upper quasi-triangular `T`: the blocks
+/// `(I, J)`, `J ≥ I`, are solved in the order of [`quasi_sylvester`] and mirrored at once, so
+/// every entry `Y(k, l)` the recurrence reads is available in both triangles (column access
+/// only).
+fn quasi_lyap_sym(n: usize, t: &[f64], c: &mut [f64], tol: f64) -> Result<(), RiccatiError> {
+    let mut i0 = 0;
+    while i0 < n {
+        let p = block_size(n, t, i0);
+        let mut j0 = i0;
+        while j0 < n {
+            let q = block_size(n, t, j0);
+            let mut rhs = [0.0f64; 4];
+            for cc in 0..q {
+                for rr in 0..p {
+                    let (r, col) = (i0 + rr, j0 + cc);
+                    // Σ_{k<i0} T(k,r) Y(k,col) + Σ_{l<j0} Y(l,r) T(l,col)  (Y symmetric)
+                    let tr = &t[r * n..r * n + i0];
+                    let yc = &c[col * n..col * n + i0];
+                    let mut s: f64 = tr.iter().zip(yc).map(|(a, b)| a * b).sum();
+                    let yr = &c[r * n..r * n + j0];
+                    let tc = &t[col * n..col * n + j0];
+                    s += yr.iter().zip(tc).map(|(a, b)| a * b).sum::<f64>();
+                    rhs[rr + cc * p] = c[r + col * n] - s;
+                }
+            }
+            if p == 1 && q == 1 {
+                // 1x1 block: (T(i,i) + T(j,j)) y = rhs (as `small_solve` with dim 1)
+                let d = t[i0 + i0 * n] + t[j0 + j0 * n];
+                if !(d.abs() > tol) {
+                    return Err(RiccatiError::SingularOperator {
+                        operator: "lyapunov",
+                        reason: format!(
+                            "eigenvalues at blocks {i0} and {j0} give a (numerically) singular \
+                             operator (λi + λj ≈ 0)"
+                        ),
+                    });
+                }
+                let v = rhs[0] / d;
+                c[i0 + j0 * n] = v;
+                c[j0 + i0 * n] = v;
+                j0 += 1;
+                continue;
+            }
+            let dim = p * q;
+            let mut kmat = [[0.0f64; 4]; 4];
+            for cc in 0..q {
+                for rr in 0..p {
+                    let row = rr + cc * p;
+                    for c2 in 0..q {
+                        for r2 in 0..p {
+                            let colk = r2 + c2 * p;
+                            let tii = t[i0 + r2 + (i0 + rr) * n];
+                            let tjj = t[j0 + c2 + (j0 + cc) * n];
+                            kmat[row][colk] = (if cc == c2 { tii } else { 0.0 })
+                                + if rr == r2 { tjj } else { 0.0 };
+                        }
+                    }
+                }
+            }
+            let sol = small_solve(dim, &mut kmat, &mut rhs, tol).ok_or_else(|| {
+                RiccatiError::SingularOperator {
+                    operator: "lyapunov",
+                    reason: format!(
+                        "eigenvalues at blocks {i0} and {j0} give a (numerically) singular operator \
+                         (λi + λj ≈ 0)"
+                    ),
+                }
+            })?;
+            for cc in 0..q {
+                for rr in 0..p {
+                    let v = sol[rr + cc * p];
+                    c[i0 + rr + (j0 + cc) * n] = v;
+                    c[j0 + cc + (i0 + rr) * n] = v;
+                }
+            }
+            j0 += q;
         }
         i0 += p;
     }
@@ -511,6 +609,33 @@ mod tests {
         let s = dlyap(&ad, &q).unwrap();
         let r = &ad * &s.x * ad.transpose() - &s.x + &q;
         assert!(r.norm() < 1e-14, "{}", r.norm());
+    }
+
+    #[test]
+    fn symmetric_solver_matches_general() {
+        // T with a 2x2 block and real eigenvalues; symmetric C. Both solvers solve the same
+        // equation by the same recurrence, so they agree to rounding (1e-13 relative).
+        let n = 5;
+        let m = DMatrix::from_fn(n, n, |i, j| {
+            ((3 * i + 5 * j) as f64 * 0.71).sin() - if i == j { 2.5 } else { 0.0 }
+        });
+        let c0 = DMatrix::from_fn(n, n, |i, j| 1.0 / (1.0 + i as f64 + j as f64));
+        let mut ws = SchurLyap::new(n);
+        ws.factor(m.as_slice()).unwrap();
+        assert!(ws.wi.iter().any(|v| *v != 0.0), "test needs a complex pair");
+        let mut x1 = DMatrix::zeros(n, n);
+        let mut x2 = DMatrix::zeros(n, n);
+        ws.solve_continuous(c0.as_slice(), x1.as_mut_slice())
+            .unwrap();
+        ws.solve_continuous_sym(c0.as_slice(), x2.as_mut_slice())
+            .unwrap();
+        assert!(
+            (&x1 - &x2).norm() < 1e-13 * x1.norm(),
+            "{}",
+            (&x1 - &x2).norm()
+        );
+        let r = m.transpose() * &x2 + &x2 * &m - &c0;
+        assert!(r.norm() < 1e-13 * c0.norm(), "{}", r.norm());
     }
 
     #[test]

@@ -218,6 +218,67 @@ fn warm_start_meets_cold_residual_and_falls_back() {
     assert!(fallback.closed_loop_max_real_part < 0.0);
 }
 
+/// SDRE-like use: a slowly varying sequence `A_k = A + k·δ·P` (δ = 1e-3 ‖A‖/n per step, as a
+/// state trajectory sampled at a short control period), each problem warm-started from the
+/// previous warm result. Each warm result must meet the cold residual (rounding level, ≤ 1e-14
+/// in the README formula: both solvers stop at 8 eps in their own evaluation) and agree with
+/// the cold solution to 1e-10 relative (the CARE condition number of these systems is < 1e4,
+/// so two rounding-level solutions differ by ≲ 1e-12), and the warm path must be taken (fewer
+/// steps than the cold SDA + Newton, which needs ≥ 6 here).
+#[test]
+fn warm_sequence_matches_cold() {
+    for &(n, m) in &[(6usize, 3usize), (14, 7)] {
+        let a0 = DMatrix::from_fn(n, n, |i, j| {
+            if j == i + 1 {
+                1.0
+            } else if i == j {
+                0.15 * (i as f64) - 0.6
+            } else {
+                0.1 * ((2 * i + 5 * j) as f64).cos()
+            }
+        });
+        let b = DMatrix::from_fn(n, m, |i, j| {
+            if i == 2 * j {
+                1.0
+            } else {
+                0.1 * ((i + 3 * j) as f64).sin()
+            }
+        });
+        let q = DMatrix::from_fn(n, n, |i, j| if i == j { 1.0 + 0.1 * i as f64 } else { 0.0 });
+        let r = DMatrix::from_fn(m, m, |i, j| if i == j { 0.5 } else { 0.05 });
+        let s = DMatrix::from_fn(n, m, |i, j| 0.02 * ((i + 2 * j) % 3) as f64);
+        let p = DMatrix::from_fn(n, n, |i, j| ((3 * i + 7 * j) as f64 * 0.37).sin());
+        let delta = 1e-3 * a0.norm() / n as f64;
+        let mut warm = Care::new(n, m);
+        let mut cold = Care::new(n, m);
+        let mut x = cold.solve(&a0, &b, &q, &r, Some(&s)).unwrap().x.clone();
+        for k in 1..=40 {
+            let ak = &a0 + &p * (delta * k as f64);
+            let c = cold.solve(&ak, &b, &q, &r, Some(&s)).unwrap().clone();
+            let w = warm
+                .solve_warm(&ak, &b, &q, &r, Some(&s), &x)
+                .unwrap()
+                .clone();
+            let res_w = care_rel_residual(&ak, &b, &q, &r, Some(&s), &w.x);
+            let res_c = care_rel_residual(&ak, &b, &q, &r, Some(&s), &c.x);
+            assert!(
+                res_w <= 1e-14 && res_c <= 1e-14,
+                "n={n} k={k}: {res_w:e} {res_c:e}"
+            );
+            let d = (&w.x - &c.x).norm() / c.x.norm();
+            assert!(d < 1e-10, "n={n} k={k}: rel diff {d:e}");
+            assert!(
+                w.iterations < c.iterations,
+                "n={n} k={k}: warm {} vs cold {} steps (fell back?)",
+                w.iterations,
+                c.iterations
+            );
+            assert!(w.closed_loop_max_real_part < 0.0);
+            x = w.x;
+        }
+    }
+}
+
 /// The time-varying integration with A(t) = A, B(t) = B equals the frozen closed form, and a
 /// scalar case with b = 2 matches its analytic solution: dk/dτ = 1 − 4k², so u = 2k obeys
 /// du/dτ = 2(1 − u²): u = (u0 + tanh 2τ)/(1 + u0 tanh 2τ).
