@@ -5,22 +5,36 @@ use ballast_sim::scenario::Scenario;
 use ballast_sim::setup::build;
 use ballast_sim::sim::simulate;
 use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
 use std::path::PathBuf;
-use std::sync::atomic::{AtomicUsize, Ordering};
 
 struct Counting;
-static ALLOCS: AtomicUsize = AtomicUsize::new(0);
+
+// Counted per thread: the test harness runs the tests of this file on parallel threads, and a
+// process-wide counter would see the other test's allocations.
+thread_local! {
+    static ALLOCS: Cell<usize> = const { Cell::new(0) };
+}
+
+fn count() {
+    // `try_with`: the thread-local may already be gone while a thread shuts down.
+    let _ = ALLOCS.try_with(|c| c.set(c.get() + 1));
+}
+
+fn allocs() -> usize {
+    ALLOCS.with(|c| c.get())
+}
 
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, l: Layout) -> *mut u8 {
-        ALLOCS.fetch_add(1, Ordering::Relaxed);
+        count();
         unsafe { System.alloc(l) }
     }
     unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
         unsafe { System.dealloc(p, l) }
     }
     unsafe fn realloc(&self, p: *mut u8, l: Layout, n: usize) -> *mut u8 {
-        ALLOCS.fetch_add(1, Ordering::Relaxed);
+        count();
         unsafe { System.realloc(p, l, n) }
     }
 }
@@ -35,7 +49,7 @@ fn allocs_of(file: &str, overrides: &[&str]) -> usize {
     let ov: Vec<String> = overrides.iter().map(|s| s.to_string()).collect();
     let s = Scenario::from_file(&p, &ov).unwrap();
     let mut st = build(&s).unwrap();
-    let before = ALLOCS.load(Ordering::Relaxed);
+    let before = allocs();
     let out = simulate(
         st.plant.as_mut(),
         st.controller.as_mut(),
@@ -45,7 +59,7 @@ fn allocs_of(file: &str, overrides: &[&str]) -> usize {
         &st.settings,
     )
     .unwrap();
-    let n = ALLOCS.load(Ordering::Relaxed) - before;
+    let n = allocs() - before;
     assert!(out.failure.is_none(), "{:?}", out.failure);
     n
 }
