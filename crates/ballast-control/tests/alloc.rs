@@ -2,7 +2,7 @@
 //! global allocator). One #[test] so that no other test thread allocates concurrently.
 
 use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::cell::Cell;
 use std::sync::Arc;
 
 use ballast_control::arm::ArmPlant;
@@ -15,18 +15,33 @@ use ballast_dynamics::{LoadOptions, Model};
 use nalgebra::{DMatrix, DVector};
 
 struct Counting;
-static ALLOCS: AtomicUsize = AtomicUsize::new(0);
+
+// Counted on the thread that runs the control steps only: whatever the test harness's own
+// threads allocate meanwhile is not the controller's (CI once saw 4 stray allocations with a
+// process-wide counter that a re-run on the same commit did not reproduce).
+thread_local! {
+    static ALLOCS: Cell<usize> = const { Cell::new(0) };
+}
+
+fn bump() {
+    // `try_with`: the thread-local may already be gone while a thread shuts down.
+    let _ = ALLOCS.try_with(|c| c.set(c.get() + 1));
+}
+
+fn allocs() -> usize {
+    ALLOCS.with(|c| c.get())
+}
 
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCS.fetch_add(1, Ordering::SeqCst);
+        bump();
         unsafe { System.alloc(layout) }
     }
     unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
         unsafe { System.dealloc(ptr, layout) }
     }
     unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        ALLOCS.fetch_add(1, Ordering::SeqCst);
+        bump();
         unsafe { System.realloc(ptr, layout, new_size) }
     }
 }
@@ -46,7 +61,7 @@ fn count(
     let mut x = x0.clone();
     let mut xdot = DVector::zeros(plant.state_dim());
     ctrl.control(0.0, &x, plant, &mut u).expect("warm-up step");
-    let before = ALLOCS.load(Ordering::SeqCst);
+    let before = allocs();
     for k in 1..=steps {
         let t = k as f64 * 0.01;
         ctrl.control(t, &x, plant, &mut u).expect("step");
@@ -55,7 +70,7 @@ fn count(
         plant.dynamics(&x, &u, &mut xdot).expect("dynamics");
         x.axpy(0.01, &xdot, 1.0);
     }
-    ALLOCS.load(Ordering::SeqCst) - before
+    allocs() - before
 }
 
 fn all_controllers(
@@ -223,14 +238,14 @@ fn no_allocation_per_control_step() {
     );
     let (mut mm, mut bias) = (DMatrix::zeros(3, 3), DVector::zeros(3));
     arm.sdc(&x0, &mut a, &mut b).unwrap();
-    let before = ALLOCS.load(Ordering::SeqCst);
+    let before = allocs();
     for _ in 0..10 {
         arm.sdc(&x0, &mut a, &mut b).unwrap();
         arm.gravity(&x0, &mut g).unwrap();
         arm.dynamics(&x0, &u, &mut xd).unwrap();
         arm.mechanical(&x0, &mut mm, &mut bias).unwrap();
     }
-    let k = ALLOCS.load(Ordering::SeqCst) - before;
+    let k = allocs() - before;
     if k != 0 {
         failures.push(format!(
             "ArmPlant evaluations: {k} allocations in 10 rounds"
