@@ -1,22 +1,33 @@
 //! After `Data::new`, no algorithm allocates: a counting global allocator proves it.
 use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::cell::Cell;
 
 use ballast_dynamics::*;
 
 struct Counting;
-static ALLOCS: AtomicUsize = AtomicUsize::new(0);
+// Counted per thread, so that allocations of the test harness's other threads never count.
+thread_local! {
+    static ALLOCS: Cell<usize> = const { Cell::new(0) };
+}
+
+fn bump() {
+    let _ = ALLOCS.try_with(|c| c.set(c.get() + 1));
+}
+
+fn allocs() -> usize {
+    ALLOCS.with(|c| c.get())
+}
 
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, l: Layout) -> *mut u8 {
-        ALLOCS.fetch_add(1, Ordering::SeqCst);
+        bump();
         unsafe { System.alloc(l) }
     }
     unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
         unsafe { System.dealloc(p, l) }
     }
     unsafe fn realloc(&self, p: *mut u8, l: Layout, n: usize) -> *mut u8 {
-        ALLOCS.fetch_add(1, Ordering::SeqCst);
+        bump();
         unsafe { System.realloc(p, l, n) }
     }
 }
@@ -36,7 +47,7 @@ fn algorithms_do_not_allocate() {
         let q: Vec<f64> = (0..n).map(|i| 0.1 * i as f64).collect();
         let qd: Vec<f64> = (0..n).map(|i| 0.2 - 0.05 * i as f64).collect();
         let tip = m.frame_id(m.leaf_links()[0].as_str()).unwrap();
-        let before = ALLOCS.load(Ordering::SeqCst);
+        let before = allocs();
         for _ in 0..10 {
             rnea(&m, &mut d, &q, &qd, &qd).unwrap();
             crba(&m, &mut d, &q).unwrap();
@@ -50,7 +61,7 @@ fn algorithms_do_not_allocate() {
             frame_pose(&m, &mut d, &q, tip).unwrap();
             frame_jacobian(&m, &mut d, &q, tip).unwrap();
         }
-        let after = ALLOCS.load(Ordering::SeqCst);
+        let after = allocs();
         assert_eq!(
             after - before,
             0,
@@ -59,7 +70,7 @@ fn algorithms_do_not_allocate() {
         );
         // the counter works: a Vec allocates
         let v = vec![1.0f64; 4];
-        assert!(ALLOCS.load(Ordering::SeqCst) > after);
+        assert!(allocs() > after);
         drop(v);
     }
 }
