@@ -17,8 +17,8 @@
 //! closed loop is stable with margin `√eps ‖H‖` and the relative residual is at most
 //! [`CARE_RESIDUAL_THRESHOLD`].
 use crate::dense::{
-    chol_lsolve, chol_ltsolve, cholesky, fro, gemm, lu_factor, lu_solve, lu_solve_t, mm,
-    set_identity, symmetrize, transpose,
+    cholesky, fold_cross_term, fro, gemm, lu_factor, lu_solve, lu_solve_t, mm, set_identity,
+    symmetrize, transpose,
 };
 use crate::lyap::SchurLyap;
 use crate::validate::check_riccati_inputs;
@@ -442,45 +442,20 @@ impl Care {
                     .into(),
             });
         }
-        // mn = R⁻¹ Bᵀ, mn2 = R⁻¹ Sᵀ
-        transpose(n, m, &self.b, &mut self.mn);
-        chol_lsolve(m, &self.rl, &mut self.mn, n);
-        chol_ltsolve(m, &self.rl, &mut self.mn, n);
-        transpose(n, m, &self.s, &mut self.mn2);
-        chol_lsolve(m, &self.rl, &mut self.mn2, n);
-        chol_ltsolve(m, &self.rl, &mut self.mn2, n);
-        // Ar = A − B R⁻¹Sᵀ, G = B R⁻¹ Bᵀ, Qr = Q − S R⁻¹ Sᵀ
-        self.ar.copy_from_slice(&self.a);
-        gemm(
-            n,
+        fold_cross_term(
             n,
             m,
-            -1.0,
+            &self.rl,
+            &self.a,
             &self.b,
-            n,
-            &self.mn2,
-            m,
-            1.0,
-            &mut self.ar,
-            n,
-        );
-        gemm(n, n, m, 1.0, &self.b, n, &self.mn, m, 0.0, &mut self.g, n);
-        symmetrize(n, &mut self.g);
-        self.qr.copy_from_slice(&self.q);
-        gemm(
-            n,
-            n,
-            m,
-            -1.0,
             &self.s,
-            n,
-            &self.mn2,
-            m,
-            1.0,
+            &self.q,
+            &mut self.mn,
+            &mut self.mn2,
+            &mut self.ar,
+            &mut self.g,
             &mut self.qr,
-            n,
         );
-        symmetrize(n, &mut self.qr);
         let (na, ng, nq) = (fro(&self.ar), fro(&self.g), fro(&self.qr));
         self.hnorm = na + (ng * nq).sqrt();
         self.sol.iterations = 0;

@@ -17,7 +17,7 @@
 //! Bartels–Stewart Stein solver polish the result on the original data.
 use crate::care::doubling;
 use crate::dense::{
-    chol_lsolve, chol_ltsolve, cholesky, fro, gemm, lu_factor, lu_solve, mm, symmetrize, transpose,
+    cholesky, fold_cross_term, fro, gemm, lu_factor, lu_solve, mm, symmetrize, transpose,
 };
 use crate::lyap::SchurLyap;
 use crate::validate::check_riccati_inputs;
@@ -261,44 +261,20 @@ impl Dare {
                 });
             }
         }
-        // fold: mn = R̃⁻¹Bᵀ, mn2 = R̃⁻¹S̃ᵀ
-        transpose(n, m, &self.b, &mut self.mn);
-        chol_lsolve(m, &self.rl, &mut self.mn, n);
-        chol_ltsolve(m, &self.rl, &mut self.mn, n);
-        transpose(n, m, &self.sm, &mut self.mn2);
-        chol_lsolve(m, &self.rl, &mut self.mn2, n);
-        chol_ltsolve(m, &self.rl, &mut self.mn2, n);
-        self.ar.copy_from_slice(&self.a);
-        gemm(
-            n,
+        fold_cross_term(
             n,
             m,
-            -1.0,
+            &self.rl,
+            &self.a,
             &self.b,
-            n,
-            &self.mn2,
-            m,
-            1.0,
-            &mut self.ar,
-            n,
-        );
-        gemm(n, n, m, 1.0, &self.b, n, &self.mn, m, 0.0, &mut self.g, n);
-        symmetrize(n, &mut self.g);
-        self.qr.copy_from_slice(&self.qm);
-        gemm(
-            n,
-            n,
-            m,
-            -1.0,
             &self.sm,
-            n,
-            &self.mn2,
-            m,
-            1.0,
+            &self.qm,
+            &mut self.mn,
+            &mut self.mn2,
+            &mut self.ar,
+            &mut self.g,
             &mut self.qr,
-            n,
         );
-        symmetrize(n, &mut self.qr);
         Ok(())
     }
 
