@@ -32,6 +32,8 @@ use nalgebra::DMatrix;
 pub const CARE_RESIDUAL_THRESHOLD: f64 = 1e-8;
 
 const MAX_SDA: usize = 60;
+/// ‖E_k‖_F below which a stalled doubling step counts as converged (see [`doubling`]).
+const SDA_E_SMALL: f64 = 1e-6;
 const MAX_NEWTON: usize = 10;
 /// Step limit of the warm iteration before falling back to a cold solve.
 const MAX_WARM: usize = 8;
@@ -963,7 +965,13 @@ pub(crate) fn doubling(
                     .into(),
             });
         }
-        if delta <= 1e-15 * hn || (delta <= 1e-9 * hn && delta >= 0.5 * prev_delta) {
+        // Converged when H stops changing at rounding level. A stalled change (delta no longer
+        // halving) counts only once E is small too: ρ(E_k) = ρ₀^(2^k) ≤ ‖E_k‖, so ‖E_k‖ ≤ 1e-6
+        // says the slow phase is over. Near-axis eigenvalues (CAREX 2.8: ρ₀ = 1 − 4e-13) give a
+        // long plateau where H barely moves but is still far from X (about 45 steps there).
+        if delta <= 1e-15 * hn
+            || (delta <= 1e-9 * hn && delta >= 0.5 * prev_delta && fro(e) <= SDA_E_SMALL)
+        {
             return Ok(it);
         }
         prev_delta = delta;

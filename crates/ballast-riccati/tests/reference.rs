@@ -213,11 +213,6 @@ fn all_reference_cases() {
     let manifest: Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("manifest.json")).unwrap()).unwrap();
     let only = std::env::var("RIC_CASE").ok();
-    // Known failure (reported, not asserted): CAREX 2.8 needs X to ~1e-12 along a direction the
-    // double-precision residual cannot see (‖Ω⁻¹‖ = 1e12); our SDA iterate there has residual
-    // 1e-13 but is wrong, its closed loop is numerically on the axis, and the solver refuses it
-    // (NoStabilizingSolution) instead of returning it. See docs/riccati.md.
-    const KNOWN_FAILURES: [&str; 1] = ["carex_2_8.json"];
     let (mut total, mut passed, mut hard, mut hard_stretch) = (0, 0, 0, 0);
     let mut failures = Vec::new();
     for c in manifest["cases"].as_array().unwrap() {
@@ -233,7 +228,7 @@ fn all_reference_cases() {
         total += 1;
         if out.pass {
             passed += 1;
-        } else if !KNOWN_FAILURES.contains(&file) {
+        } else {
             failures.push(format!("{file}: {}", out.msg));
         }
         let is_hard = d["hard"].as_bool().unwrap_or(false);
