@@ -13,6 +13,10 @@ use crate::spatial::{rpy_matrix, Inertia, Pose, V3};
 
 /// Relative tolerance of the inertia checks (eigenvalues, triangle inequality).
 const INERTIA_RTOL: f64 = 1e-9;
+/// Absolute tolerance of the eigenvalue check, kg m²: far below any physical part (1 g of
+/// 1 mm is 1e-9 kg m²), it accepts round-off garbage such as iCub's point-mass links whose
+/// only non-zero entry is `ixz = 1.4e-20` or `2.4e-35`.
+const INERTIA_ATOL: f64 = 1e-15;
 
 /// (link, parent body, placement in the parent body, joint it hangs from, moving?)
 type StackEntry = (usize, Option<usize>, Pose, Option<usize>, bool);
@@ -183,6 +187,8 @@ pub(crate) fn build(
 
     // --- inertias ---------------------------------------------------------------------------
     let mut link_inertia: Vec<Inertia> = Vec::with_capacity(nl);
+    // (link, smallest eigenvalue) of the indefinite inertias
+    let mut bad_inertia: Vec<(usize, f64)> = Vec::new();
     for l in &b.links {
         let Some(inr) = &l.inertial else {
             link_inertia.push(Inertia::ZERO);
@@ -198,13 +204,11 @@ pub(crate) fn build(
         let ic = crate::spatial::M3::new(ixx, ixy, ixz, ixy, iyy, iyz, ixz, iyz, izz);
         let ev = sym_eigenvalues(&ic);
         let scale = ev[2].abs().max(ev[0].abs());
-        if !(ev[0] >= -(INERTIA_RTOL * scale + 1e-300)) {
-            return Err(DynamicsError::InvalidInertia {
-                link: l.name.clone(),
-                min_eigenvalue: ev[0],
-            });
-        }
-        if ev[0] + ev[1] < ev[2] - INERTIA_RTOL * scale {
+        if !(ev[0] >= -(INERTIA_RTOL * scale + INERTIA_ATOL)) {
+            // reported when the link is placed: an error on a moving body, a warning on a
+            // link welded to the world (its inertia never enters the dynamics)
+            bad_inertia.push((link_inertia.len(), ev[0]));
+        } else if ev[0] + ev[1] < ev[2] - INERTIA_RTOL * scale {
             if opts.strict {
                 return Err(DynamicsError::TriangleInequality {
                     link: l.name.clone(),
@@ -334,6 +338,18 @@ pub(crate) fn build(
             body,
             placement: x,
         });
+        if let Some(&(_, min_eigenvalue)) = bad_inertia.iter().find(|(bl, _)| *bl == l) {
+            if body.is_some() || opts.strict {
+                return Err(DynamicsError::InvalidInertia {
+                    link: b.links[l].name.clone(),
+                    min_eigenvalue,
+                });
+            }
+            warnings.push(Warning::IgnoredInvalidInertia {
+                link: b.links[l].name.clone(),
+                min_eigenvalue,
+            });
+        }
         if let Some(bi) = body {
             let li = link_inertia[l].transformed(&x);
             bodies[bi].inertia.add_assign(&li);

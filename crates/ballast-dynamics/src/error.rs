@@ -182,6 +182,11 @@ pub enum Warning {
     MimicIndependent { joint: String, mimicked: String },
     /// Principal moments violating the triangle inequality (physically impossible rigid body).
     TriangleInequality { link: String, moments: [f64; 3] },
+    /// A link welded to the world (the root link, or a link attached to it through fixed or
+    /// locked joints only) with an indefinite inertia tensor. Its inertia never enters the
+    /// dynamics, so it is ignored (an `InvalidInertia` error in strict mode; on a moving
+    /// body it is always an error). TIAGo's `base_antenna_left_link` is one.
+    IgnoredInvalidInertia { link: String, min_eigenvalue: f64 },
     /// A moving joint that carries no mass at all (M would be singular).
     MasslessSubtree { joint: String },
     /// Anything else worth knowing.
@@ -200,6 +205,15 @@ impl std::fmt::Display for Warning {
                 f,
                 "TriangleInequality: link '{link}' has principal moments {moments:?} violating \
                  I_a + I_b >= I_c (not a physical rigid body)"
+            ),
+            Warning::IgnoredInvalidInertia {
+                link,
+                min_eigenvalue,
+            } => write!(
+                f,
+                "IgnoredInvalidInertia: link '{link}' has an inertia tensor with negative \
+                 eigenvalue {min_eigenvalue:e}; it is welded to the world, so its inertia is \
+                 ignored"
             ),
             Warning::MasslessSubtree { joint } => write!(
                 f,

@@ -5,6 +5,12 @@
 //! names with typed errors (urdf-rs would only give a generic deserialisation message), then
 //! `urdf_rs::read_from_string` for the data. The semantic checks (links, cycles, inertias,
 //! ...) happen in the builder.
+//!
+//! Before urdf-rs sees the document, everything the dynamics does not use is removed:
+//! `<visual>` and `<collision>` of links (urdf-rs rejects geometry that urdfdom and
+//! Pinocchio accept, e.g. a `<mesh>` without `filename` or an empty `<texture/>`, as in
+//! iCub and Romeo) and every top-level element other than `<link>` and `<joint>`
+//! (`<material>`, `<gazebo>`, `<transmission>`, ...).
 use crate::error::DynamicsError;
 use crate::model::{InertialSpec, JointSpec, JointType, LinkSpec, ModelBuilder};
 
@@ -100,10 +106,32 @@ fn pre_scan(xml: &str) -> Result<(), DynamicsError> {
     Ok(())
 }
 
+/// The document with only `<link>` (without `<visual>`, `<collision>`) and `<joint>`
+/// elements under `<robot>`; attributes of `<robot>` (name, version) are kept.
+fn strip(xml: &str) -> Result<String, DynamicsError> {
+    let mut root: xml::Element =
+        xml.parse()
+            .map_err(|e: xml::BuilderError| DynamicsError::MalformedXml {
+                message: e.to_string(),
+            })?;
+    root.children.retain_mut(|c| match c {
+        xml::Xml::ElementNode(e) if e.name == "link" => {
+            e.children.retain(|c| {
+                !matches!(c, xml::Xml::ElementNode(x) if x.name == "visual" || x.name == "collision")
+            });
+            true
+        }
+        xml::Xml::ElementNode(e) => e.name == "joint",
+        _ => false,
+    });
+    Ok(format!("{root}"))
+}
+
 /// Parse URDF text into the robot name and a builder.
 pub(crate) fn parse(xml: &str) -> Result<(String, ModelBuilder), DynamicsError> {
     pre_scan(xml)?;
-    let robot = urdf_rs::read_from_string(xml).map_err(|e| DynamicsError::MalformedUrdf {
+    let stripped = strip(xml)?;
+    let robot = urdf_rs::read_from_string(&stripped).map_err(|e| DynamicsError::MalformedUrdf {
         what: "document".into(),
         message: e.to_string().replace('\n', " "),
     })?;

@@ -441,3 +441,82 @@ fn random_bytes_never_panic() {
         let _ = load(&String::from_utf8_lossy(&b));
     }
 }
+
+/// Found on example-robot-data URDFs (iCub, Romeo, TIAGo): geometry that urdf-rs alone
+/// rejects (a `<mesh>` without `filename`, an empty `<texture/>`), `<gazebo>` and
+/// `<transmission>` tags. None of it concerns the dynamics: the model must be the same as
+/// without it.
+#[test]
+fn visual_collision_gazebo_transmission_are_ignored() {
+    let s = replace_once(
+        ARM,
+        r#"<link name="link1">"#,
+        r#"<link name="link1">
+    <visual><geometry><mesh/></geometry>
+      <material name="metal"><texture/></material></visual>
+    <collision><geometry><capsule radius="-1"/></geometry></collision>"#,
+    );
+    let s = replace_once(
+        &s,
+        "</robot>",
+        r#"<material name="top"><texture/></material>
+  <gazebo reference="link1"><selfCollide>true</selfCollide></gazebo>
+  <transmission name="t"><type>x</type><joint name="joint1"/></transmission>
+</robot>"#,
+    );
+    let a = load(ARM).unwrap().model;
+    let b = load(&s).unwrap().model;
+    let q = [0.3, -0.4, 0.5];
+    let (mut da, mut db) = (Data::new(&a), Data::new(&b));
+    // same model, same operations: bit-identical
+    assert_eq!(
+        crba(&a, &mut da, &q).unwrap(),
+        crba(&b, &mut db, &q).unwrap()
+    );
+}
+
+/// TIAGo's `base_antenna_left_link` (welded to the base) has an indefinite inertia; it never
+/// enters the dynamics, so it is a warning (an error in strict mode). On a moving link the
+/// same tensor is an error (`every_error_class_is_typed_and_named`).
+#[test]
+fn indefinite_inertia_welded_to_the_world_is_a_warning() {
+    // the consistent arm: strict mode has no triangle-inequality error to report first
+    let s = replace_once(
+        include_str!("../../../models/paper_arm_consistent.urdf"),
+        r#"<link name="base_link"/>"#,
+        r#"<link name="base_link"><inertial><mass value="1e-6"/>
+      <inertia ixx="2.4e-8" ixy="6.1e-8" ixz="1.2e-8" iyy="2.8e-8" iyz="7.7e-9" izz="3.8e-8"/>
+    </inertial></link>"#,
+    );
+    let l = load(&s).unwrap();
+    assert!(l.warnings.iter().any(|w| matches!(
+        w,
+        Warning::IgnoredInvalidInertia { link, min_eigenvalue } if link == "base_link" && *min_eigenvalue < 0.0
+    )));
+    let strict = LoadOptions {
+        strict: true,
+        ..Default::default()
+    };
+    let e = Model::from_urdf_str(&s, &strict).unwrap_err();
+    assert_eq!(e.variant_name(), "InvalidInertia");
+    assert!(e.to_string().contains("base_link"));
+}
+
+/// iCub's point-mass links write `ixz = 1.35525e-20` and zeros elsewhere: eigenvalues
+/// `±1.4e-20` kg m², round-off, accepted (absolute tolerance 1e-15 kg m²).
+#[test]
+fn round_off_inertia_is_accepted() {
+    let s = replace_once(
+        ARM,
+        r#"ixx="0.0417" ixy="0" ixz="0" iyy="6.25e-4" iyz="0" izz="6.25e-4""#,
+        r#"ixx="0" ixy="0" ixz="1.35525e-20" iyy="0" iyz="0" izz="0""#,
+    );
+    assert!(load(&s).is_ok());
+    // but a real negative moment is still rejected
+    let s = replace_once(
+        ARM,
+        r#"ixx="0.0417" ixy="0" ixz="0" iyy="6.25e-4" iyz="0" izz="6.25e-4""#,
+        r#"ixx="0" ixy="0" ixz="1e-6" iyy="0" iyz="0" izz="0""#,
+    );
+    assert_eq!(load(&s).unwrap_err().variant_name(), "InvalidInertia");
+}

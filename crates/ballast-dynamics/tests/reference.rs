@@ -1,13 +1,33 @@
-//! Every quantity of every sample of the Pinocchio 4.1.0 reference data
-//! (`tests/data/dynamics/*.json`) to the tolerance of its README:
-//! `max_i |X_i - X_ref_i| <= 1e-9 * max(1, max_i |X_ref_i|)`.
+//! Every quantity of every sample of the Pinocchio 4.1.0 reference data, to the tolerance of
+//! its README: `max_i |X_i - X_ref_i| <= 1e-9 * max(1, max_i |X_ref_i|)`.
+//!
+//! One runner over two directories:
+//! * `tests/data/dynamics/*.json` (the five shared files: Panda, Panda arm, UR5, double
+//!   pendulum, SO-100), one test each;
+//! * `tests/data/dynamics-extra/*.json` (22 cases on URDFs of example-robot-data 6.0 and a
+//!   synthetic "traps" URDF, written by `generate.py` there), one test over all files that
+//!   reports every failing quantity of every file at once. These add two optional keys:
+//!   `tip_jacobians` (6 x nv LOCAL_WORLD_ALIGNED frame Jacobians, compared with
+//!   `frame_jacobian`) and `model.chain` (`{base, tip}`, loaded with `LoadOptions::chain`).
+//!   A `qdd_fd` of `null` marks a sample whose M is singular (a moving subtree without
+//!   mass): there `aba` must fail with `SingularMassMatrix`. A top-level `expected_error`
+//!   (`{variant, link}`) marks a URDF that Pinocchio loads but our validation rejects.
+//!
 //! The README states that double-precision implementations with another operation order
-//! agree to ~1e-13; 1e-9 leaves room for that and catches every modelling difference.
+//! agree to ~1e-13; 1e-9 leaves room for that and catches every modelling difference (axis,
+//! rpy order, inertia frame, merged link, joint order), which shows up at 1e-6 or above.
+use std::collections::BTreeMap;
+
 use ballast_dynamics::*;
 use serde_json::Value;
 
-fn data_dir() -> std::path::PathBuf {
-    std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../tests/data/dynamics")
+/// README tolerance, relative to the largest entry of the quantity (absolute below 1).
+const TOL: f64 = 1e-9;
+
+fn data_dir(sub: &str) -> std::path::PathBuf {
+    std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../tests/data")
+        .join(sub)
 }
 
 fn vecf(v: &Value) -> Vec<f64> {
@@ -21,21 +41,48 @@ fn matf(v: &Value) -> Vec<Vec<f64>> {
     v.as_array().unwrap().iter().map(vecf).collect()
 }
 
+/// Worst relative error per quantity, and every check that failed.
 #[derive(Default)]
-struct Worst(Vec<(String, f64)>);
+struct Worst {
+    per_quantity: BTreeMap<&'static str, f64>,
+    failures: Vec<String>,
+    checks: usize,
+}
 impl Worst {
-    fn check(&mut self, what: &str, got: &[f64], want: &[f64]) {
-        assert_eq!(got.len(), want.len(), "{what}: length");
+    fn check(&mut self, quantity: &'static str, what: &str, got: &[f64], want: &[f64]) {
+        self.checks += 1;
+        if got.len() != want.len() {
+            self.failures
+                .push(format!("{what}: length {} vs {}", got.len(), want.len()));
+            return;
+        }
         let scale = want.iter().fold(1.0f64, |m, x| m.max(x.abs()));
         let err = got
             .iter()
             .zip(want)
-            .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
-        assert!(
-            err <= 1e-9 * scale,
-            "{what}: error {err:e} (scale {scale})\n got {got:?}\nwant {want:?}"
-        );
-        self.0.push((what.to_string(), err / scale));
+            // a NaN must fail (f64::max would drop it)
+            .map(|(a, b)| {
+                if (a - b).is_nan() {
+                    f64::INFINITY
+                } else {
+                    (a - b).abs()
+                }
+            })
+            .fold(0.0f64, f64::max);
+        if err > TOL * scale {
+            self.failures.push(format!(
+                "{what}: error {err:e} (scale {scale})\n got {got:?}\nwant {want:?}"
+            ));
+        }
+        let e = self.per_quantity.entry(quantity).or_insert(0.0);
+        *e = e.max(err / scale);
+    }
+    fn fail(&mut self, what: String) {
+        self.checks += 1;
+        self.failures.push(what);
+    }
+    fn worst(&self) -> f64 {
+        self.per_quantity.values().fold(0.0f64, |m, x| m.max(*x))
     }
 }
 
@@ -57,6 +104,7 @@ fn check_pose(
     p: &Value,
 ) {
     w.check(
+        "translation",
         &format!("{what} translation"),
         t.as_slice(),
         &vecf(&p["translation"]),
@@ -68,44 +116,69 @@ fn check_pose(
             got.push(r[(i, j)]);
         }
     }
-    w.check(&format!("{what} rotation"), &got, &rr);
+    w.check("rotation", &format!("{what} rotation"), &got, &rr);
 }
 
-fn run(file: &str) -> f64 {
-    let ref_: Value =
-        serde_json::from_str(&std::fs::read_to_string(data_dir().join(file)).unwrap()).unwrap();
-    let urdf = data_dir().join(ref_["urdf_file"].as_str().unwrap());
+/// Runs one reference file; returns the per-quantity worst errors and the failures.
+fn run_file(dir: &str, file: &str) -> Worst {
+    let mut w = Worst::default();
+    let path = data_dir(dir).join(file);
+    let ref_: Value = serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+    let urdf = data_dir(dir).join(ref_["urdf_file"].as_str().unwrap());
     let mut opts = LoadOptions::default();
-    for l in ref_["model"]["locked_joints"].as_array().unwrap() {
-        opts.lock.push((
-            l["joint"].as_str().unwrap().into(),
-            l["value"].as_f64().unwrap(),
+    if let Some(c) = ref_["model"].get("chain") {
+        // chain cases: the off-path joints are listed as locked too; the chain option alone
+        // must reproduce them (locked at 0)
+        opts.chain = Some((
+            c["base"].as_str().unwrap().into(),
+            c["tip"].as_str().unwrap().into(),
         ));
+    } else {
+        for l in ref_["model"]["locked_joints"].as_array().unwrap() {
+            opts.lock.push((
+                l["joint"].as_str().unwrap().into(),
+                l["value"].as_f64().unwrap(),
+            ));
+        }
     }
     opts.gravity = nalgebra::Vector3::from_vec(vecf(&ref_["gravity"]));
-    let model = Model::from_urdf_file(&urdf, &opts).unwrap().model;
-    let names: Vec<String> = ref_["model"]["joints"]
-        .as_array()
-        .unwrap()
+    let loaded = Model::from_urdf_file(&urdf, &opts);
+    if let Some(x) = ref_.get("expected_error") {
+        // a URDF that Pinocchio loads but the validation rejects
+        let (variant, link) = (x["variant"].as_str().unwrap(), x["link"].as_str().unwrap());
+        match loaded {
+            Err(e) if e.variant_name() == variant && e.to_string().contains(link) => w.checks += 1,
+            other => w.fail(format!(
+                "{file}: expected {variant} naming {link}, got {other:?}"
+            )),
+        }
+        return w;
+    }
+    let model = match loaded {
+        Ok(l) => l.model,
+        Err(e) => {
+            w.fail(format!("{file}: load: {e}"));
+            return w;
+        }
+    };
+    let joints = ref_["model"]["joints"].as_array().unwrap();
+    let names: Vec<String> = joints
         .iter()
         .map(|j| j["name"].as_str().unwrap().to_string())
         .collect();
-    assert_eq!(model.joint_names(), &names[..], "{file}: joint order");
-    // limits, damping as listed
-    for (i, j) in ref_["model"]["joints"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .enumerate()
-    {
-        assert_eq!(
-            model.damping()[i],
-            j["damping"].as_f64().unwrap(),
-            "{file} damping"
-        );
+    if model.joint_names() != &names[..] {
+        w.fail(format!(
+            "{file}: joint order\n got {:?}\nwant {names:?}",
+            model.joint_names()
+        ));
+        return w;
+    }
+    for (i, j) in joints.iter().enumerate() {
+        if model.damping()[i] != j["damping"].as_f64().unwrap() {
+            w.fail(format!("{file}: damping of {}", names[i]));
+        }
     }
     let mut d = Data::new(&model);
-    let mut w = Worst::default();
     for (k, s) in ref_["samples"].as_array().unwrap().iter().enumerate() {
         let q = vecf(&s["q"]);
         let qd = vecf(&s["qd"]);
@@ -113,21 +186,25 @@ fn run(file: &str) -> f64 {
         let tr = vecf(&s["tau_random"]);
         let tag = |x: &str| format!("{file}#{k} {x}");
         w.check(
+            "tau",
             &tag("tau"),
             rnea(&model, &mut d, &q, &qd, &qdd).unwrap().as_slice(),
             &vecf(&s["tau"]),
         );
         w.check(
+            "M",
             &tag("M"),
             &rows(crba(&model, &mut d, &q).unwrap()),
             &matf(&s["M"]).concat(),
         );
         w.check(
+            "g",
             &tag("g"),
             gravity(&model, &mut d, &q).unwrap().as_slice(),
             &vecf(&s["g"]),
         );
         w.check(
+            "nle",
             &tag("nle"),
             nonlinear_effects(&model, &mut d, &q, &qd)
                 .unwrap()
@@ -135,36 +212,68 @@ fn run(file: &str) -> f64 {
             &vecf(&s["nle"]),
         );
         w.check(
+            "C",
             &tag("C"),
             &rows(coriolis_matrix(&model, &mut d, &q, &qd).unwrap()),
             &matf(&s["C"]).concat(),
         );
-        w.check(
-            &tag("qdd_fd"),
-            aba(&model, &mut d, &q, &qd, &tr).unwrap().as_slice(),
-            &vecf(&s["qdd_fd"]),
-        );
+        match (&s["qdd_fd"], aba(&model, &mut d, &q, &qd, &tr)) {
+            (Value::Null, Err(DynamicsError::SingularMassMatrix { .. })) => {}
+            (Value::Null, r) => w.fail(format!(
+                "{}: M is singular, expected SingularMassMatrix, got {r:?}",
+                tag("qdd_fd")
+            )),
+            (want, Ok(got)) => {
+                w.check("qdd_fd", &tag("qdd_fd"), got.as_slice(), &vecf(want));
+            }
+            (_, Err(e)) => w.fail(format!("{}: {e}", tag("qdd_fd"))),
+        }
         for (name, p) in s["tip_poses"].as_object().unwrap() {
-            let f = model
-                .frame_id(name)
-                .unwrap_or_else(|| panic!("{file}: no frame {name}"));
+            let Some(f) = model.frame_id_of_kind(name, FrameKind::Link) else {
+                w.fail(format!("{file}: no link frame {name}"));
+                continue;
+            };
             let (r, t) = frame_pose(&model, &mut d, &q, f).unwrap();
             check_pose(&mut w, &tag(name), &r, &t, p);
         }
         for (name, p) in s["joint_frame_poses"].as_object().unwrap() {
-            let f = model
-                .frame_id_of_kind(name, FrameKind::Joint)
-                .unwrap_or_else(|| panic!("{file}: no frame {name}"));
+            let Some(f) = model.frame_id_of_kind(name, FrameKind::Joint) else {
+                w.fail(format!("{file}: no joint frame {name}"));
+                continue;
+            };
             let (r, t) = frame_pose(&model, &mut d, &q, f).unwrap();
             check_pose(&mut w, &tag(name), &r, &t, p);
         }
+        if let Some(jacs) = s.get("tip_jacobians").and_then(|v| v.as_object()) {
+            for (name, jref) in jacs {
+                let Some(f) = model.frame_id_of_kind(name, FrameKind::Link) else {
+                    w.fail(format!("{file}: no link frame {name}"));
+                    continue;
+                };
+                let j = frame_jacobian(&model, &mut d, &q, f).unwrap();
+                w.check(
+                    "jacobian",
+                    &tag(&format!("{name} jacobian")),
+                    &rows(j),
+                    &matf(jref).concat(),
+                );
+            }
+        }
     }
-    let worst = w.0.iter().fold(0.0f64, |m, x| m.max(x.1));
     eprintln!(
-        "{file}: worst relative error {worst:e} over {} checks",
-        w.0.len()
+        "{dir}/{file}: nv {}, {} checks, worst relative error {:e}, per quantity {:?}",
+        model.nv(),
+        w.checks,
+        w.worst(),
+        w.per_quantity
     );
-    worst
+    w
+}
+
+fn run(file: &str) -> f64 {
+    let w = run_file("dynamics", file);
+    assert!(w.failures.is_empty(), "{}", w.failures.join("\n"));
+    w.worst()
 }
 
 #[test]
@@ -186,4 +295,34 @@ fn double_pendulum() {
 #[test]
 fn so100() {
     run("so100.json");
+}
+
+/// All of `tests/data/dynamics-extra/*.json`; lists every failure of every file.
+#[test]
+fn extra_robots() {
+    let mut files: Vec<String> = std::fs::read_dir(data_dir("dynamics-extra"))
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.ends_with(".json"))
+        .collect();
+    files.sort();
+    // generate.py writes 22 cases; a missing file must not pass silently
+    assert!(files.len() >= 22, "only {} reference files", files.len());
+    let mut failures = Vec::new();
+    let mut worst: BTreeMap<&'static str, f64> = BTreeMap::new();
+    let mut checks = 0;
+    for f in &files {
+        let w = run_file("dynamics-extra", f);
+        checks += w.checks;
+        for (q, e) in &w.per_quantity {
+            let x = worst.entry(q).or_insert(0.0);
+            *x = x.max(*e);
+        }
+        failures.extend(w.failures.into_iter().take(5));
+    }
+    eprintln!(
+        "dynamics-extra: {} files, {checks} checks, worst per quantity {worst:?}",
+        files.len()
+    );
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
