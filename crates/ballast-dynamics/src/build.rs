@@ -573,6 +573,7 @@ fn finish(
             upper: DVector::from_vec(upper),
             gravity: opts.gravity,
             leaves,
+            chain_tip: opts.chain.as_ref().map(|c| c.1.clone()),
             mimic,
             name: name.into(),
             pivot_tol,

@@ -229,6 +229,8 @@ pub struct Model {
     pub(crate) gravity: V3,
     /// Leaf links (no child links at all), for `default_tip_frame`.
     pub(crate) leaves: Vec<String>,
+    /// Tip link of `LoadOptions::chain`, for `default_tip_frame`.
+    pub(crate) chain_tip: Option<String>,
     pub(crate) mimic: Vec<Option<(String, f64, f64)>>,
     pub(crate) name: String,
     /// Pivot below which ABA / Cholesky report a singular mass matrix.
@@ -332,16 +334,60 @@ impl Model {
     pub fn leaf_links(&self) -> &[String] {
         &self.leaves
     }
-    /// The tip of a serial model: its only leaf link. A tree gives `AmbiguousTip` listing the
-    /// leaves.
+    /// The default tip frame, a link:
+    /// 1. with `LoadOptions::chain`, the chain's tip link;
+    /// 2. the only leaf link, or the only leaf link on a moving body (leaves welded to the
+    ///    world, such as UR's `base`, do not count);
+    /// 3. for a serial model (every moving joint has at most one moving child) whose last
+    ///    moving body carries several leaves through fixed joints (UR's `ee_link` and
+    ///    `tool0`), the child link of the last moving joint (UR's `wrist_3_link`).
+    ///
+    /// Otherwise (a tree) `AmbiguousTip`, listing the leaves.
     pub fn default_tip_frame(&self) -> Result<FrameId, DynamicsError> {
-        if self.leaves.len() == 1 {
-            self.frame(&self.leaves[0])
-        } else {
-            Err(DynamicsError::AmbiguousTip {
-                leaves: self.leaves.clone(),
-            })
+        if let Some(t) = &self.chain_tip {
+            if let Some(f) = self.frame_id_of_kind(t, FrameKind::Link) {
+                return Ok(f);
+            }
         }
+        if self.leaves.len() == 1 {
+            return self.frame(&self.leaves[0]);
+        }
+        let body_of = |name: &str| {
+            self.frame_id_of_kind(name, FrameKind::Link)
+                .and_then(|f| self.frames[f.0].body)
+        };
+        let moving: Vec<&String> = self
+            .leaves
+            .iter()
+            .filter(|l| body_of(l).is_some())
+            .collect();
+        if moving.len() == 1 {
+            return self.frame(moving[0]);
+        }
+        let n = self.bodies.len();
+        // depth-first numbering: a serial model has parent(i) = i - 1
+        let serial = n > 0
+            && self.bodies[0].parent.is_none()
+            && (1..n).all(|i| self.bodies[i].parent == Some(i - 1));
+        if serial {
+            let last = n - 1;
+            let on_last: Vec<&&String> =
+                moving.iter().filter(|l| body_of(l) == Some(last)).collect();
+            if on_last.len() == 1 {
+                return self.frame(on_last[0]);
+            }
+            // the first link frame of a body is the child link of its joint
+            if let Some(i) = self
+                .frames
+                .iter()
+                .position(|f| f.kind == FrameKind::Link && f.body == Some(last))
+            {
+                return Ok(FrameId(i));
+            }
+        }
+        Err(DynamicsError::AmbiguousTip {
+            leaves: self.leaves.clone(),
+        })
     }
 
     pub(crate) fn check_frame(&self, f: FrameId) -> Result<&Frame, DynamicsError> {

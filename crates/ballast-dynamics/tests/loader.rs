@@ -520,3 +520,38 @@ fn round_off_inertia_is_accepted() {
     );
     assert_eq!(load(&s).unwrap_err().variant_name(), "InvalidInertia");
 }
+
+fn extra(name: &str) -> std::path::PathBuf {
+    std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../tests/data/dynamics-extra")
+        .join(name)
+}
+
+/// `default_tip_frame` on real URDFs: UR10 (leaves `base` on the world, `ee_link` and
+/// `tool0` on the last body) gives the last moving link; a chain gives its tip; a tree
+/// (TIAGo, whole) stays ambiguous.
+#[test]
+fn default_tip_of_serial_arms_chains_and_trees() {
+    let ur = Model::from_urdf_file(extra("ur10_robot.urdf"), &LoadOptions::default())
+        .unwrap()
+        .model;
+    let f = ur.default_tip_frame().unwrap();
+    assert_eq!(ur.frame_name(f), Some("wrist_3_link"));
+    assert_eq!(ur.frame_kind(f), Some(FrameKind::Link));
+    let opts = LoadOptions {
+        chain: Some(("base_footprint".into(), "arm_7_link".into())),
+        ..Default::default()
+    };
+    let tiago = Model::from_urdf_file(extra("tiago_no_hand.urdf"), &opts)
+        .unwrap()
+        .model;
+    let f = tiago.default_tip_frame().unwrap();
+    assert_eq!(tiago.frame_name(f), Some("arm_7_link"));
+    let whole = Model::from_urdf_file(extra("tiago_no_hand.urdf"), &LoadOptions::default())
+        .unwrap()
+        .model;
+    assert_eq!(
+        whole.default_tip_frame().unwrap_err().variant_name(),
+        "AmbiguousTip"
+    );
+}

@@ -58,12 +58,17 @@ fn close(what: &str, got: &Value, want: &Value) {
     assert!(err <= 1e-9 * scale, "{what}: {err:e}");
 }
 
-#[test]
-fn matches_pinocchio_reference_panda_arm() {
-    let r: Value = serde_json::from_str(
-        &std::fs::read_to_string(root().join("tests/data/dynamics/panda_arm.json")).unwrap(),
-    )
-    .unwrap();
+/// Runs `ballast dynamics ARGS --input -` on the samples of the Pinocchio reference file
+/// `reference` (relative to the repository) and checks every output against it. The
+/// reported tip must be `tip`, and its pose `tip_pose(sample)`.
+fn check_against_reference(
+    reference: &str,
+    args: &[&str],
+    tip: &str,
+    tip_pose: impl Fn(&Value) -> &Value,
+) {
+    let r: Value =
+        serde_json::from_str(&std::fs::read_to_string(root().join(reference)).unwrap()).unwrap();
     let samples: Vec<Value> = r["samples"]
         .as_array()
         .unwrap()
@@ -71,22 +76,10 @@ fn matches_pinocchio_reference_panda_arm() {
         .map(|s| json!({"q": s["q"], "qd": s["qd"], "qdd": s["qdd"], "tau": s["tau_random"]}))
         .collect();
     let input = serde_json::to_string(&samples).unwrap();
-    let (code, out, err) = ballast(
-        &[
-            "--urdf",
-            "tests/data/dynamics/panda.urdf",
-            "--lock",
-            "panda_finger_joint1=0",
-            "--lock",
-            "panda_finger_joint2=0",
-            "--tip",
-            "panda_hand_tcp",
-            "--input",
-            "-",
-        ],
-        Some(&input),
-    );
-    assert_eq!(code, 0, "{err}");
+    let mut all: Vec<&str> = args.to_vec();
+    all.extend(["--input", "-"]);
+    let (code, out, err) = ballast(&all, Some(&input));
+    assert_eq!(code, 0, "{reference}: {err}");
     let o: Value = serde_json::from_str(&out).unwrap();
     assert_eq!(o["format"], "ballast-dynamics/1");
     let names: Vec<Value> = r["model"]["joints"]
@@ -97,7 +90,7 @@ fn matches_pinocchio_reference_panda_arm() {
         .collect();
     assert_eq!(o["joints"].as_array().unwrap(), &names);
     let os = o["samples"].as_array().unwrap();
-    assert_eq!(os.len(), 20);
+    assert_eq!(os.len(), samples.len());
     for (k, (s, g)) in r["samples"].as_array().unwrap().iter().zip(os).enumerate() {
         close(&format!("{k} M"), &g["M"], &s["M"]);
         close(&format!("{k} g"), &g["g"], &s["g"]);
@@ -105,18 +98,81 @@ fn matches_pinocchio_reference_panda_arm() {
         close(&format!("{k} nle"), &g["nle"], &s["nle"]);
         close(&format!("{k} rnea"), &g["rnea"], &s["tau"]);
         close(&format!("{k} aba"), &g["aba"], &s["qdd_fd"]);
-        assert_eq!(g["tip"]["frame"], "panda_hand_tcp");
+        assert_eq!(g["tip"]["frame"], tip);
+        let p = tip_pose(s);
         close(
             &format!("{k} tip t"),
             &g["tip"]["translation"],
-            &s["tip_poses"]["panda_hand_tcp"]["translation"],
+            &p["translation"],
         );
-        close(
-            &format!("{k} tip R"),
-            &g["tip"]["rotation"],
-            &s["tip_poses"]["panda_hand_tcp"]["rotation"],
-        );
+        close(&format!("{k} tip R"), &g["tip"]["rotation"], &p["rotation"]);
     }
+}
+
+#[test]
+fn matches_pinocchio_reference_panda_arm() {
+    check_against_reference(
+        "tests/data/dynamics/panda_arm.json",
+        &[
+            "--urdf",
+            "tests/data/dynamics/panda.urdf",
+            "--lock",
+            "panda_finger_joint1=0",
+            "--lock",
+            "panda_finger_joint2=0",
+            "--tip",
+            "panda_hand_tcp",
+        ],
+        "panda_hand_tcp",
+        |s| &s["tip_poses"]["panda_hand_tcp"],
+    );
+}
+
+/// Kinova Jaco (example-robot-data): continuous joints (one angle each), fingers (a tree).
+#[test]
+fn matches_pinocchio_reference_kinova_continuous_joints() {
+    let f = "j2s6s200_end_effector";
+    check_against_reference(
+        "tests/data/dynamics-extra/kinova.json",
+        &[
+            "--urdf",
+            "tests/data/dynamics-extra/kinova.urdf",
+            "--tip",
+            f,
+        ],
+        f,
+        |s| &s["tip_poses"][f],
+    );
+}
+
+/// UR10: a serial arm with three leaf links (`base` welded to the world, `ee_link` and
+/// `tool0` on the last body); without `--tip` the last moving link `wrist_3_link` is
+/// reported, whose pose is that of the frame of `wrist_3_joint`.
+#[test]
+fn matches_pinocchio_reference_ur10_default_tip() {
+    check_against_reference(
+        "tests/data/dynamics-extra/ur10.json",
+        &["--urdf", "tests/data/dynamics-extra/ur10_robot.urdf"],
+        "wrist_3_link",
+        |s| &s["joint_frame_poses"]["wrist_3_joint"],
+    );
+}
+
+/// TIAGo without hand, cut to the chain base_footprint -> arm_7_link (`--chain`): the
+/// wheels and the head are locked at 0, the default tip is the chain's tip.
+#[test]
+fn matches_pinocchio_reference_tiago_arm_chain() {
+    check_against_reference(
+        "tests/data/dynamics-extra/tiago_no_hand_arm_chain.json",
+        &[
+            "--urdf",
+            "tests/data/dynamics-extra/tiago_no_hand.urdf",
+            "--chain",
+            "base_footprint,arm_7_link",
+        ],
+        "arm_7_link",
+        |s| &s["tip_poses"]["arm_7_link"],
+    );
 }
 
 #[test]
@@ -266,6 +322,18 @@ fn error_paths() {
         None,
         "InvalidArgument",
         "X,Y,Z",
+    );
+    expect_error(
+        &["--urdf", arm, "--chain", "base_link", "--input", s],
+        None,
+        "InvalidArgument",
+        "BASE,TIP",
+    );
+    expect_error(
+        &["--urdf", arm, "--chain", "link2,link1", "--input", s],
+        None,
+        "NoChain",
+        "link1",
     );
     expect_error(
         &["--urdf", "tests/data/dynamics/panda.urdf", "--input", "-"],

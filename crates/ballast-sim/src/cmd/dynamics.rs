@@ -1,8 +1,8 @@
 //! `ballast dynamics`: rigid-body terms of a URDF model on JSON samples.
 //!
 //! ```text
-//! ballast dynamics --urdf FILE [--lock JOINT=VALUE]... [--tip FRAME] [--gravity X,Y,Z]
-//!                  [--strict] --input SAMPLES.json|-
+//! ballast dynamics --urdf FILE [--lock JOINT=VALUE]... [--chain BASE,TIP] [--tip FRAME]
+//!                  [--gravity X,Y,Z] [--strict] --input SAMPLES.json|-
 //! ```
 //! Input: a JSON array of `{"q": [...], "qd": [...], "qdd": [...], "tau": [...]}` (missing
 //! vectors are zeros, order of `joints`). Output (stdout, one JSON object, f64 round-trip):
@@ -29,8 +29,14 @@ pub struct Args {
     /// Lock a joint at a value (rad or m), making it fixed; repeatable.
     #[arg(long, value_name = "JOINT=VALUE", allow_hyphen_values = true)]
     pub lock: Vec<String>,
-    /// Frame whose world placement is reported (any link or joint frame). Default: the last
-    /// link of a serial chain.
+    /// Keep only the chain from link BASE (welded to the world) to link TIP; moving joints
+    /// below BASE that are off the path are locked at 0 (or at their --lock value).
+    #[arg(long, value_name = "BASE,TIP")]
+    pub chain: Option<String>,
+    /// Frame whose world placement is reported (any link or joint frame). Default: the
+    /// chain's tip with --chain, else the last link of a serial chain (the only leaf link on
+    /// a moving body, or the child link of the last moving joint when several fixed leaf
+    /// links hang off it); a tree is an error listing its leaves.
     #[arg(long, value_name = "FRAME")]
     pub tip: Option<String>,
     /// World gravity in m/s^2 (default 0,0,-9.81).
@@ -84,6 +90,15 @@ fn options(args: &Args) -> anyhow::Result<LoadOptions> {
         };
         opts.lock
             .push((j.trim().to_string(), parse_f64(v, &format!("--lock {j}"))?));
+    }
+    if let Some(c) = &args.chain {
+        let Some((base, tip)) = c.split_once(',') else {
+            return Err(fail(
+                "InvalidArgument",
+                format!("--chain '{c}' must be BASE,TIP"),
+            ));
+        };
+        opts.chain = Some((base.trim().to_string(), tip.trim().to_string()));
     }
     if let Some(g) = &args.gravity {
         let parts: Vec<&str> = g.split(',').collect();
