@@ -5,9 +5,9 @@
 //! damping and friction are *not* included; see [`Model::damping`]).
 use nalgebra::{DMatrix, DVector, Isometry3, Matrix3, Translation3, UnitQuaternion, Vector3};
 
-use crate::data::Data;
+use crate::data::{Data, Full};
 use crate::error::DynamicsError;
-use crate::model::{body_placement, FrameId, Kind, Model};
+use crate::model::{body_placement, Coupling, FrameId, Kind, Model};
 use crate::spatial::{ArtInertia, Force, Motion, Pose, V3};
 
 #[inline(always)]
@@ -33,11 +33,11 @@ fn check(m: &Model, d: &Data, x: &[f64], name: &'static str) -> Result<(), Dynam
             got: x.len(),
         });
     }
-    if d.nv != n {
+    if d.nv != n || d.li.len() != m.bodies.len() || d.full.is_some() != m.coupling.is_some() {
         return Err(DynamicsError::DimensionMismatch {
             argument: "data (made for another model)",
-            expected: n,
-            got: d.nv,
+            expected: m.bodies.len(),
+            got: d.li.len(),
         });
     }
     for (i, v) in x.iter().enumerate() {
@@ -47,6 +47,57 @@ fn check(m: &Model, d: &Data, x: &[f64], name: &'static str) -> Result<(), Dynam
                 index: i,
                 joint: m.joint_names[i].clone(),
             });
+        }
+    }
+    Ok(())
+}
+
+/// For a model with coupled mimic joints: the body scratch taken out of `d`, holding the body
+/// coordinates `q_b = G q + offset`, `q̇_b = G q̇`, `q̈_b = G q̈` (put it back after use).
+fn take_full(
+    c: &Coupling,
+    d: &mut Data,
+    q: &[f64],
+    qd: Option<&[f64]>,
+    qdd: Option<&[f64]>,
+) -> Result<Box<Full>, DynamicsError> {
+    let Some(mut f) = d.full.take() else {
+        return Err(DynamicsError::DimensionMismatch {
+            argument: "data (made for another model)",
+            expected: c.coord.len(),
+            got: 0,
+        });
+    };
+    c.expand(q, &mut f.q, true);
+    if let Some(qd) = qd {
+        c.expand(qd, &mut f.qd, false);
+    }
+    if let Some(qdd) = qdd {
+        c.expand(qdd, &mut f.qdd, false);
+    }
+    Ok(f)
+}
+
+/// `out = Gᵀ full G` for a body-indexed square matrix.
+fn contract_matrix(c: &Coupling, full: &DMatrix<f64>, out: &mut DMatrix<f64>) {
+    out.fill(0.0);
+    let n = full.nrows();
+    for j in 0..n {
+        let (cj, mj) = (c.coord[j], c.mult[j]);
+        for i in 0..n {
+            out[(c.coord[i], cj)] += c.mult[i] * mj * full[(i, j)];
+        }
+    }
+}
+
+/// Forward kinematics with model coordinates (expanded for coupled mimic joints).
+fn fk_any(m: &Model, d: &mut Data, q: &[f64]) -> Result<(), DynamicsError> {
+    match &m.coupling {
+        None => forward_kinematics_inner(m, d, q),
+        Some(c) => {
+            let f = take_full(c, d, q, None, None)?;
+            forward_kinematics_inner(m, d, &f.q);
+            d.full = Some(f);
         }
     }
     Ok(())
@@ -70,8 +121,7 @@ fn forward_kinematics_inner(m: &Model, d: &mut Data, q: &[f64]) {
 /// [`frame_placement_after_fk`]).
 pub fn forward_kinematics(m: &Model, d: &mut Data, q: &[f64]) -> Result<(), DynamicsError> {
     check(m, d, q, "q")?;
-    forward_kinematics_inner(m, d, q);
-    Ok(())
+    fk_any(m, d, q)
 }
 
 /// Inverse dynamics by the recursive Newton–Euler algorithm:
@@ -86,9 +136,19 @@ pub fn rnea<'d>(
     check(m, d, q, "q")?;
     check(m, d, qd, "qd")?;
     check(m, d, qdd, "qdd")?;
-    rnea_inner(m, d, q, qd, Some(qdd));
-    for i in 0..m.nv() {
-        d.tau[i] = d.uu[i];
+    match &m.coupling {
+        None => {
+            rnea_inner(m, d, q, qd, Some(qdd));
+            for i in 0..m.nv() {
+                d.tau[i] = d.uu[i];
+            }
+        }
+        Some(c) => {
+            let f = take_full(c, d, q, Some(qd), Some(qdd))?;
+            rnea_inner(m, d, &f.q, &f.qd, Some(&f.qdd));
+            d.full = Some(f);
+            c.contract(&d.uu, d.tau.as_mut_slice());
+        }
     }
     Ok(&d.tau)
 }
@@ -120,7 +180,7 @@ fn rnea_inner(m: &Model, d: &mut Data, q: &[f64], qd: &[f64], qdd: Option<&[f64]
         d.a[i] = a;
         d.f[i] = f;
     }
-    for i in (0..m.nv()).rev() {
+    for i in (0..m.bodies.len()).rev() {
         let b = &m.bodies[i];
         let s = subspace(b.kind, &b.axis);
         d.uu[i] = s.dot(&d.f[i]);
@@ -139,6 +199,26 @@ pub fn gravity<'d>(
     q: &[f64],
 ) -> Result<&'d DVector<f64>, DynamicsError> {
     check(m, d, q, "q")?;
+    match &m.coupling {
+        None => {
+            gravity_inner(m, d, q);
+            for i in 0..m.nv() {
+                d.g[i] = d.uu[i];
+            }
+        }
+        Some(c) => {
+            let f = take_full(c, d, q, None, None)?;
+            gravity_inner(m, d, &f.q);
+            d.full = Some(f);
+            c.contract(&d.uu, d.g.as_mut_slice());
+        }
+    }
+    Ok(&d.g)
+}
+
+/// Gravity torques of the bodies into `d.uu`.
+#[inline(always)]
+fn gravity_inner(m: &Model, d: &mut Data, q: &[f64]) {
     let g0 = -m.gravity;
     // body-frame "acceleration" of gravity (linear part only) and force
     for (i, b) in m.bodies.iter().enumerate() {
@@ -155,9 +235,9 @@ pub fn gravity<'d>(
             n: b.inertia.h.cross(&a),
         };
     }
-    for i in (0..m.nv()).rev() {
+    for i in (0..m.bodies.len()).rev() {
         let b = &m.bodies[i];
-        d.g[i] = match b.kind {
+        d.uu[i] = match b.kind {
             Kind::Revolute => b.axis.dot(&d.f[i].n),
             Kind::Prismatic => b.axis.dot(&d.f[i].f),
         };
@@ -166,7 +246,6 @@ pub fn gravity<'d>(
             d.f[p].add_assign(&fp);
         }
     }
-    Ok(&d.g)
 }
 
 /// Nonlinear effects `C(q, q̇) q̇ + g(q) = rnea(q, q̇, 0)`.
@@ -178,9 +257,19 @@ pub fn nonlinear_effects<'d>(
 ) -> Result<&'d DVector<f64>, DynamicsError> {
     check(m, d, q, "q")?;
     check(m, d, qd, "qd")?;
-    rnea_inner(m, d, q, qd, None);
-    for i in 0..m.nv() {
-        d.nle[i] = d.uu[i];
+    match &m.coupling {
+        None => {
+            rnea_inner(m, d, q, qd, None);
+            for i in 0..m.nv() {
+                d.nle[i] = d.uu[i];
+            }
+        }
+        Some(c) => {
+            let f = take_full(c, d, q, Some(qd), None)?;
+            rnea_inner(m, d, &f.q, &f.qd, None);
+            d.full = Some(f);
+            c.contract(&d.uu, d.nle.as_mut_slice());
+        }
     }
     Ok(&d.nle)
 }
@@ -199,13 +288,29 @@ fn world_quantities(m: &Model, d: &mut Data, q: &[f64]) {
 /// Joint-space mass matrix by the composite-rigid-body algorithm (full symmetric `M(q)`).
 pub fn crba<'d>(m: &Model, d: &'d mut Data, q: &[f64]) -> Result<&'d DMatrix<f64>, DynamicsError> {
     check(m, d, q, "q")?;
-    crba_inner(m, d, q);
+    crba_any(m, d, q)?;
     Ok(&d.m)
+}
+
+/// CRBA into `d.m` with model coordinates (`Gᵀ M G` for coupled mimic joints).
+fn crba_any(m: &Model, d: &mut Data, q: &[f64]) -> Result<(), DynamicsError> {
+    match &m.coupling {
+        None => crba_inner(m, d, q),
+        Some(c) => {
+            let mut f = take_full(c, d, q, None, None)?;
+            std::mem::swap(&mut d.m, &mut f.mat);
+            crba_inner(m, d, &f.q);
+            std::mem::swap(&mut d.m, &mut f.mat);
+            contract_matrix(c, &f.mat, &mut d.m);
+            d.full = Some(f);
+        }
+    }
+    Ok(())
 }
 
 fn crba_inner(m: &Model, d: &mut Data, q: &[f64]) {
     world_quantities(m, d, q);
-    let n = m.nv();
+    let n = m.bodies.len();
     d.m.fill(0.0);
     for i in (0..n).rev() {
         let f = d.ic[i].mul_motion(&d.sw[i]);
@@ -241,7 +346,23 @@ pub fn coriolis_matrix<'d>(
 ) -> Result<&'d DMatrix<f64>, DynamicsError> {
     check(m, d, q, "q")?;
     check(m, d, qd, "qd")?;
-    let n = m.nv();
+    match &m.coupling {
+        None => coriolis_inner(m, d, q, qd),
+        Some(c) => {
+            // C of the coupled model is Gᵀ C(q_b, G q̇) G (G is constant)
+            let mut f = take_full(c, d, q, Some(qd), None)?;
+            std::mem::swap(&mut d.cor, &mut f.mat);
+            coriolis_inner(m, d, &f.q, &f.qd);
+            std::mem::swap(&mut d.cor, &mut f.mat);
+            contract_matrix(c, &f.mat, &mut d.cor);
+            d.full = Some(f);
+        }
+    }
+    Ok(&d.cor)
+}
+
+fn coriolis_inner(m: &Model, d: &mut Data, q: &[f64], qd: &[f64]) {
+    let n = m.bodies.len();
     world_quantities(m, d, q);
     for i in 0..n {
         let b = &m.bodies[i];
@@ -294,7 +415,6 @@ pub fn coriolis_matrix<'d>(
             d.b22[p] += b22;
         }
     }
-    Ok(&d.cor)
 }
 
 /// Forward dynamics by the articulated-body algorithm:
@@ -309,7 +429,32 @@ pub fn aba<'d>(
     check(m, d, q, "q")?;
     check(m, d, qd, "qd")?;
     check(m, d, tau, "tau")?;
-    let n = m.nv();
+    let Some(c) = &m.coupling else {
+        aba_inner(m, d, q, qd, tau)?;
+        return Ok(&d.qdd);
+    };
+    // coupled mimic joints: the tree's ABA does not apply; q̈ = (Gᵀ M G)⁻¹ (τ − Gᵀ nle)
+    let f = take_full(c, d, q, Some(qd), None)?;
+    rnea_inner(m, d, &f.q, &f.qd, None);
+    d.full = Some(f);
+    c.contract(&d.uu, d.qdd.as_mut_slice());
+    for i in 0..m.nv() {
+        d.qdd[i] = tau[i] - d.qdd[i];
+    }
+    crba_any(m, d, q)?;
+    cholesky_in_place(m, d)?;
+    cholesky_solve(&d.chol, &mut d.qdd);
+    Ok(&d.qdd)
+}
+
+fn aba_inner(
+    m: &Model,
+    d: &mut Data,
+    q: &[f64],
+    qd: &[f64],
+    tau: &[f64],
+) -> Result<(), DynamicsError> {
+    let n = m.bodies.len();
     for (i, b) in m.bodies.iter().enumerate() {
         let li = body_placement(&b.tree, b.kind, &b.axis, q[i]);
         d.li[i] = li;
@@ -368,7 +513,7 @@ pub fn aba<'d>(
         d.qdd[i] = qdd;
         d.a[i] = a.add(&subspace(b.kind, &b.axis).scale(qdd));
     }
-    Ok(&d.qdd)
+    Ok(())
 }
 
 /// `M(q)⁻¹` by CRBA and a Cholesky factorisation `M = L Lᵀ` (no allocation).
@@ -379,7 +524,7 @@ pub fn mass_matrix_inverse<'d>(
     q: &[f64],
 ) -> Result<&'d DMatrix<f64>, DynamicsError> {
     check(m, d, q, "q")?;
-    crba_inner(m, d, q);
+    crba_any(m, d, q)?;
     cholesky_in_place(m, d)?;
     let n = m.nv();
     // minv = L^-T L^-1: first L^-1 into minv's lower triangle (column by column)
@@ -460,13 +605,18 @@ pub fn mass_matrix_solve<'d>(
 ) -> Result<&'d DVector<f64>, DynamicsError> {
     check(m, d, q, "q")?;
     check(m, d, b, "b")?;
-    crba_inner(m, d, q);
+    crba_any(m, d, q)?;
     cholesky_in_place(m, d)?;
-    let n = m.nv();
-    let l = &d.chol;
-    let x = &mut d.tmp;
+    d.tmp.as_mut_slice().copy_from_slice(b);
+    cholesky_solve(&d.chol, &mut d.tmp);
+    Ok(&d.tmp)
+}
+
+/// `x ← (L Lᵀ)⁻¹ x` with the lower triangle `L` of `l`.
+fn cholesky_solve(l: &DMatrix<f64>, x: &mut DVector<f64>) {
+    let n = x.len();
     for i in 0..n {
-        let mut s = b[i];
+        let mut s = x[i];
         for k in 0..i {
             s -= l[(i, k)] * x[k];
         }
@@ -479,7 +629,6 @@ pub fn mass_matrix_solve<'d>(
         }
         x[i] = s / l[(i, i)];
     }
-    Ok(&d.tmp)
 }
 
 fn frame_pose_after_fk(m: &Model, d: &Data, f: FrameId) -> Result<Pose, DynamicsError> {
@@ -497,7 +646,8 @@ pub fn frame_pose(
     q: &[f64],
     f: FrameId,
 ) -> Result<(Matrix3<f64>, Vector3<f64>), DynamicsError> {
-    forward_kinematics(m, d, q)?;
+    check(m, d, q, "q")?;
+    fk_any(m, d, q)?;
     let p = frame_pose_after_fk(m, d, f)?;
     Ok((p.r, p.p))
 }
@@ -536,9 +686,37 @@ pub fn frame_jacobian<'d>(
     q: &[f64],
     f: FrameId,
 ) -> Result<&'d DMatrix<f64>, DynamicsError> {
-    forward_kinematics(m, d, q)?;
+    check(m, d, q, "q")?;
+    fk_any(m, d, q)?;
     let pose = frame_pose_after_fk(m, d, f)?;
     let body = m.frames[f.0].body;
+    let Some(c) = &m.coupling else {
+        jacobian_inner(m, d, body, &pose);
+        return Ok(&d.jac);
+    };
+    // J G: columns of coupled bodies add to their source's column
+    let Some(mut full) = d.full.take() else {
+        return Err(DynamicsError::DimensionMismatch {
+            argument: "data (made for another model)",
+            expected: m.bodies.len(),
+            got: 0,
+        });
+    };
+    std::mem::swap(&mut d.jac, &mut full.jac);
+    jacobian_inner(m, d, body, &pose);
+    std::mem::swap(&mut d.jac, &mut full.jac);
+    d.jac.fill(0.0);
+    for k in 0..m.bodies.len() {
+        for r in 0..6 {
+            d.jac[(r, c.coord[k])] += c.mult[k] * full.jac[(r, k)];
+        }
+    }
+    d.full = Some(full);
+    Ok(&d.jac)
+}
+
+/// Body-indexed Jacobian columns of the bodies from `body` to the root, at `pose`.
+fn jacobian_inner(m: &Model, d: &mut Data, body: Option<usize>, pose: &Pose) {
     d.jac.fill(0.0);
     let mut j = body;
     while let Some(k) = j {
@@ -551,5 +729,4 @@ pub fn frame_jacobian<'d>(
         }
         j = b.parent;
     }
-    Ok(&d.jac)
 }

@@ -6,7 +6,7 @@ use nalgebra::DVector;
 
 use crate::error::{DynamicsError, Warning};
 use crate::model::{
-    check_finite, joint_pose, sym_eigenvalues, Body, Frame, FrameKind, JointType, Kind,
+    check_finite, joint_pose, sym_eigenvalues, Body, Coupling, Frame, FrameKind, JointType, Kind,
     LoadOptions, Loaded, Model, ModelBuilder,
 };
 use crate::spatial::{rpy_matrix, Inertia, Pose, V3};
@@ -28,13 +28,6 @@ pub(crate) fn build(
 ) -> Result<Loaded, DynamicsError> {
     let mut warnings = Vec::new();
     check_finite(opts.gravity.as_slice(), || "option gravity".into(), "value")?;
-    if opts.enforce_mimic {
-        return Err(DynamicsError::InvalidOption {
-            option: "enforce_mimic",
-            reason: "coupled mimic joints are not supported yet; load them as independent joints"
-                .into(),
-        });
-    }
 
     // --- names, numbers -------------------------------------------------------------------
     let mut link_index: HashMap<&str, usize> = HashMap::with_capacity(b.links.len());
@@ -280,6 +273,20 @@ pub(crate) fn build(
         root = bl;
     }
 
+    // a coupled mimic joint whose mimicked joint is locked at v is locked at mult v + offset
+    if opts.enforce_mimic {
+        for (ji, j) in b.joints.iter().enumerate() {
+            if j.joint_type == JointType::Fixed || locked[ji].is_some() {
+                continue;
+            }
+            if let Some((src, mult, off)) = &j.mimic {
+                if let Some(v) = joint_index.get(src.as_str()).and_then(|&si| locked[si]) {
+                    locked[ji] = Some(mult * v + off);
+                }
+            }
+        }
+    }
+
     // --- depth-first construction -----------------------------------------------------------
     let mut bodies: Vec<Body> = Vec::new();
     let mut jnames = Vec::new();
@@ -444,6 +451,80 @@ fn push_joint_data(
     mimic.push(j.mimic.clone());
 }
 
+/// The mimic couplings of `LoadOptions::enforce_mimic`: every moving body with a `<mimic>`
+/// follows the body of its mimicked joint, `q_i = multiplier q_source + offset`.
+fn couple(
+    b: &ModelBuilder,
+    jnames: &[String],
+    mimic: &[Option<(String, f64, f64)>],
+) -> Result<Option<Coupling>, DynamicsError> {
+    if mimic.iter().all(|m| m.is_none()) {
+        return Ok(None);
+    }
+    let n = jnames.len();
+    let body_of: HashMap<&str, usize> = jnames
+        .iter()
+        .enumerate()
+        .map(|(i, n)| (n.as_str(), i))
+        .collect();
+    let mut source = vec![None; n];
+    for i in 0..n {
+        let Some((src, mult, off)) = &mimic[i] else {
+            continue;
+        };
+        let reason = |r: String| DynamicsError::InvalidMimic {
+            joint: jnames[i].clone(),
+            reason: r,
+        };
+        let Some(&k) = body_of.get(src.as_str()) else {
+            let fixed = b
+                .joints
+                .iter()
+                .any(|j| j.name == *src && j.joint_type == JointType::Fixed);
+            return Err(reason(if fixed {
+                format!("it mimics '{src}', a fixed joint")
+            } else {
+                format!("it mimics '{src}', which is not a moving joint of the model")
+            }));
+        };
+        if k == i {
+            return Err(reason("it mimics itself".into()));
+        }
+        if mimic[k].is_some() {
+            return Err(reason(format!(
+                "it mimics '{src}', itself a mimic joint (chains of mimic joints are not \
+                 supported)"
+            )));
+        }
+        source[i] = Some((k, *mult, *off));
+    }
+    let mut coord = vec![0; n];
+    let mut c = 0;
+    for i in 0..n {
+        if source[i].is_none() {
+            coord[i] = c;
+            c += 1;
+        }
+    }
+    let (mut mult, mut offset) = (vec![1.0; n], vec![0.0; n]);
+    let mut joints = Vec::new();
+    for i in 0..n {
+        if let Some((k, mu, off)) = source[i] {
+            coord[i] = coord[k];
+            mult[i] = mu;
+            offset[i] = off;
+            joints.push((jnames[i].clone(), jnames[k].clone(), mu, off));
+        }
+    }
+    Ok(Some(Coupling {
+        coord,
+        mult,
+        offset,
+        source: source.iter().map(|s| s.map(|x| x.0)).collect(),
+        joints,
+    }))
+}
+
 fn find_cycle(
     b: &ModelBuilder,
     link_index: &HashMap<&str, usize>,
@@ -495,7 +576,7 @@ fn find_cycle(
 
 #[allow(clippy::too_many_arguments)]
 fn finish(
-    _b: &ModelBuilder,
+    b: &ModelBuilder,
     name: &str,
     opts: &LoadOptions,
     mut warnings: Vec<Warning>,
@@ -538,14 +619,38 @@ fn finish(
             });
         }
     }
-    for (i, m) in mimic.iter().enumerate() {
-        if let Some((mm, _, _)) = m {
-            warnings.push(Warning::MimicIndependent {
-                joint: jnames[i].clone(),
-                mimicked: mm.clone(),
-            });
+    let coupling = if opts.enforce_mimic {
+        couple(b, &jnames, &mimic)?
+    } else {
+        for (i, m) in mimic.iter().enumerate() {
+            if let Some((mm, _, _)) = m {
+                warnings.push(Warning::MimicIndependent {
+                    joint: jnames[i].clone(),
+                    mimicked: mm.clone(),
+                });
+            }
         }
+        None
+    };
+    // per-coordinate vectors: drop the coupled bodies
+    let keep = |i: usize| coupling.as_ref().is_none_or(|c| c.source[i].is_none());
+    fn filter<T: Clone>(v: Vec<T>, keep: &dyn Fn(usize) -> bool) -> Vec<T> {
+        v.into_iter()
+            .enumerate()
+            .filter(|(i, _)| keep(*i))
+            .map(|(_, x)| x)
+            .collect()
     }
+    let jnames = filter(jnames, &keep);
+    let jtypes = filter(jtypes, &keep);
+    let damping = filter(damping, &keep);
+    let friction = filter(friction, &keep);
+    let effort = filter(effort, &keep);
+    let velocity = filter(velocity, &keep);
+    let lower = filter(lower, &keep);
+    let upper = filter(upper, &keep);
+    let mimic = filter(mimic, &keep);
+    let nv = jnames.len();
     let scale: f64 = bodies
         .iter()
         .map(|b| b.inertia.m + b.inertia.i.trace())
@@ -560,6 +665,8 @@ fn finish(
     Ok(Loaded {
         model: Model {
             bodies,
+            nv,
+            coupling,
             subtree_end,
             joint_names: jnames,
             joint_types: jtypes,

@@ -39,14 +39,38 @@ pub struct Data {
     pub(crate) chol: DMatrix<f64>,
     pub(crate) jac: DMatrix<f64>,
     pub(crate) tmp: DVector<f64>,
+    /// Body-sized scratch of a model with coupled mimic joints.
+    pub(crate) full: Option<Box<Full>>,
+}
+
+/// Body-indexed arguments and results of a model with coupled mimic joints (`nb` bodies).
+#[derive(Clone, Debug)]
+pub(crate) struct Full {
+    pub q: Vec<f64>,
+    pub qd: Vec<f64>,
+    pub qdd: Vec<f64>,
+    /// nb x nb (M or C of the uncoupled tree).
+    pub mat: DMatrix<f64>,
+    /// 6 x nb.
+    pub jac: DMatrix<f64>,
 }
 
 impl Data {
     /// A workspace sized for `model`.
     pub fn new(model: &Model) -> Data {
-        let n = model.nv();
+        let n = model.n_bodies();
+        let nv = model.nv();
+        let full = model.coupling.as_ref().map(|_| {
+            Box::new(Full {
+                q: vec![0.0; n],
+                qd: vec![0.0; n],
+                qdd: vec![0.0; n],
+                mat: DMatrix::zeros(n, n),
+                jac: DMatrix::zeros(6, n),
+            })
+        });
         Data {
-            nv: n,
+            nv,
             li: vec![Pose::IDENTITY; n],
             o: vec![Pose::IDENTITY; n],
             v: vec![Motion::ZERO; n],
@@ -72,16 +96,17 @@ impl Data {
             dinv: vec![0.0; n],
             uu: vec![0.0; n],
             c: vec![Motion::ZERO; n],
-            tau: DVector::zeros(n),
-            g: DVector::zeros(n),
-            nle: DVector::zeros(n),
-            qdd: DVector::zeros(n),
-            m: DMatrix::zeros(n, n),
-            cor: DMatrix::zeros(n, n),
-            minv: DMatrix::zeros(n, n),
-            chol: DMatrix::zeros(n, n),
-            jac: DMatrix::zeros(6, n),
-            tmp: DVector::zeros(n),
+            tau: DVector::zeros(nv),
+            g: DVector::zeros(nv),
+            nle: DVector::zeros(nv),
+            qdd: DVector::zeros(nv),
+            m: DMatrix::zeros(nv, nv),
+            cor: DMatrix::zeros(nv, nv),
+            minv: DMatrix::zeros(nv, nv),
+            chol: DMatrix::zeros(nv, nv),
+            jac: DMatrix::zeros(6, nv),
+            tmp: DVector::zeros(nv),
+            full,
         }
     }
     /// Last `crba` result M(q) (also filled by `mass_matrix_inverse`).

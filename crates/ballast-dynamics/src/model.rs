@@ -21,7 +21,13 @@ pub struct LoadOptions {
     pub strict: bool,
     /// World gravity, m/s².
     pub gravity: Vector3<f64>,
-    /// Enforce `<mimic>` couplings. Not supported yet: `true` gives `InvalidOption`.
+    /// Enforce `<mimic>` couplings: a moving joint with `<mimic joint="j" multiplier="a"
+    /// offset="b"/>` follows `q = a q_j + b` and is not a coordinate of the model (nv is
+    /// reduced; the algorithms give the reduced terms `Gᵀ M G`, `Gᵀ τ`, ... with the constant
+    /// Jacobian `G = ∂q_full/∂q`). Mimicking a fixed joint or another mimic joint is an
+    /// `InvalidMimic` error; a mimic joint whose mimicked joint is locked at `v` is locked
+    /// at `a v + b`. `<mimic>` on fixed joints has no effect. Default `false` (independent
+    /// joints with a `MimicIndependent` warning, as Pinocchio's default).
     pub enforce_mimic: bool,
 }
 
@@ -209,11 +215,47 @@ pub(crate) struct Body {
     pub inertia: Inertia,
 }
 
+/// Mimic couplings of a model loaded with `enforce_mimic` (per body).
+#[derive(Clone, Debug)]
+pub(crate) struct Coupling {
+    /// Coordinate of each body (a coupled body shares its source's coordinate).
+    pub coord: Vec<usize>,
+    /// `q_body = mult q[coord] + offset`.
+    pub mult: Vec<f64>,
+    pub offset: Vec<f64>,
+    /// Source body of a coupled body.
+    pub source: Vec<Option<usize>>,
+    /// (joint, mimicked joint, multiplier, offset) of every coupled joint.
+    pub joints: Vec<(String, String, f64, f64)>,
+}
+
+impl Coupling {
+    /// Body coordinates from model coordinates (`with_offset` for positions).
+    #[inline]
+    pub fn expand(&self, x: &[f64], out: &mut [f64], with_offset: bool) {
+        for i in 0..out.len() {
+            out[i] =
+                self.mult[i] * x[self.coord[i]] + if with_offset { self.offset[i] } else { 0.0 };
+        }
+    }
+    /// `out = Gᵀ x` for a body-indexed `x`.
+    #[inline]
+    pub fn contract(&self, x: &[f64], out: &mut [f64]) {
+        out.fill(0.0);
+        for i in 0..x.len() {
+            out[self.coord[i]] += self.mult[i] * x[i];
+        }
+    }
+}
+
 /// Immutable multibody model (fixed base). Bodies are numbered in depth-first order of the
 /// kinematic tree (every joint after its parent), which is the order of all joint vectors.
 #[derive(Clone, Debug)]
 pub struct Model {
     pub(crate) bodies: Vec<Body>,
+    /// Number of coordinates (= bodies unless mimic joints are coupled).
+    pub(crate) nv: usize,
+    pub(crate) coupling: Option<Coupling>,
     /// One past the last body of the subtree rooted at each body (subtrees are contiguous).
     pub(crate) subtree_end: Vec<usize>,
     pub(crate) joint_names: Vec<String>,
@@ -240,11 +282,20 @@ pub struct Model {
 impl Model {
     /// Number of velocity (and position) coordinates.
     pub fn nv(&self) -> usize {
-        self.bodies.len()
+        self.nv
     }
     /// Same as `nv` (one coordinate per joint; continuous joints take an angle).
     pub fn nq(&self) -> usize {
+        self.nv
+    }
+    /// Number of moving bodies (= `nv`, plus the coupled mimic joints with `enforce_mimic`).
+    pub fn n_bodies(&self) -> usize {
         self.bodies.len()
+    }
+    /// Mimic joints coupled by `enforce_mimic`: `(joint, mimicked joint, multiplier,
+    /// offset)`, `q_joint = multiplier q_mimicked + offset`. Empty otherwise.
+    pub fn coupled_mimic_joints(&self) -> &[(String, String, f64, f64)] {
+        self.coupling.as_ref().map_or(&[], |c| &c.joints)
     }
     /// `<robot name>` (or the builder's name).
     pub fn name(&self) -> &str {
@@ -259,8 +310,16 @@ impl Model {
         &self.joint_types
     }
     /// Index of the parent moving joint of each joint (`None` = world).
+    /// With coupled mimic joints: the coordinate of the parent body (for a coupled parent,
+    /// that of the joint it mimics).
     pub fn parents(&self) -> Vec<Option<usize>> {
-        self.bodies.iter().map(|b| b.parent).collect()
+        match &self.coupling {
+            None => self.bodies.iter().map(|b| b.parent).collect(),
+            Some(c) => (0..self.bodies.len())
+                .filter(|&i| c.source[i].is_none())
+                .map(|i| self.bodies[i].parent.map(|p| c.coord[p]))
+                .collect(),
+        }
     }
     /// Viscous damping per joint from URDF `<dynamics damping>` (N m s/rad or N s/m).
     /// Not used by the algorithms: the plant adds `D q̇` itself.

@@ -236,15 +236,134 @@ fn mimic_is_independent_with_a_warning() {
         .warnings
         .iter()
         .any(|w| matches!(w, Warning::MimicIndependent { joint, .. } if joint == "joint1")));
-    let e = Model::from_urdf_str(
+    // enforced: joint1 follows 2 q_joint2, two coordinates left, no warning
+    let enforce = LoadOptions {
+        enforce_mimic: true,
+        ..Default::default()
+    };
+    let c = Model::from_urdf_str(&s, &enforce).unwrap();
+    assert_eq!(c.model.nv(), 2);
+    assert_eq!(c.model.joint_names(), &["joint2", "joint3"]);
+    assert_eq!(
+        c.model.coupled_mimic_joints(),
+        &[("joint1".to_string(), "joint2".to_string(), 2.0, 0.0)]
+    );
+    assert!(!c
+        .warnings
+        .iter()
+        .any(|w| matches!(w, Warning::MimicIndependent { .. })));
+}
+
+/// `enforce_mimic` against the independent model: `M_c = Gᵀ M G`, `τ_c = Gᵀ τ(G q + o)`
+/// with `G = ∂q_full/∂q_c` (the Pinocchio mimic references are in `reference.rs`).
+#[test]
+fn enforced_mimic_is_the_reduction_of_the_independent_model() {
+    let s = replace_once(
+        ARM,
+        r#"<axis xyz="0 0 1"/>"#,
+        r#"<axis xyz="0 0 1"/><mimic joint="joint3" multiplier="-0.5" offset="0.2"/>"#,
+    );
+    let free = load(&s).unwrap().model;
+    let enforce = LoadOptions {
+        enforce_mimic: true,
+        ..Default::default()
+    };
+    let c = Model::from_urdf_str(&s, &enforce).unwrap().model;
+    assert_eq!(c.joint_names(), &["joint2", "joint3"]);
+    let (qc, qdc, qddc) = ([0.4, -0.7], [0.3, 1.1], [-0.2, 0.5]);
+    // q_full = (-0.5 q3 + 0.2, q2, q3); G = [[0, -0.5], [1, 0], [0, 1]]
+    let g = nalgebra::DMatrix::from_row_slice(3, 2, &[0.0, -0.5, 1.0, 0.0, 0.0, 1.0]);
+    let qf = [-0.5 * qc[1] + 0.2, qc[0], qc[1]];
+    let full = |x: [f64; 2]| [-0.5 * x[1], x[0], x[1]];
+    let (mut df, mut dc) = (Data::new(&free), Data::new(&c));
+    let mf = crba(&free, &mut df, &qf).unwrap().clone();
+    let want_m = g.transpose() * &mf * &g;
+    let got_m = crba(&c, &mut dc, &qc).unwrap().clone();
+    // same sums in another order: round-off only
+    assert!((&got_m - &want_m).amax() < 1e-14, "{got_m} vs {want_m}");
+    let tf = rnea(&free, &mut df, &qf, &full(qdc), &full(qddc))
+        .unwrap()
+        .clone();
+    let want_t = g.transpose() * tf;
+    let got_t = rnea(&c, &mut dc, &qc, &qdc, &qddc).unwrap().clone();
+    assert!((&got_t - &want_t).amax() < 1e-13, "{got_t} vs {want_t}");
+    let cf = coriolis_matrix(&free, &mut df, &qf, &full(qdc))
+        .unwrap()
+        .clone();
+    let want_c = g.transpose() * cf * &g;
+    let got_c = coriolis_matrix(&c, &mut dc, &qc, &qdc).unwrap().clone();
+    assert!((&got_c - &want_c).amax() < 1e-13);
+    // aba inverts rnea on the coupled model
+    let qdd = aba(&c, &mut dc, &qc, &qdc, got_t.as_slice()).unwrap();
+    assert!((qdd[0] - qddc[0]).abs() < 1e-11 && (qdd[1] - qddc[1]).abs() < 1e-11);
+    // Jacobian: J_c = J G, and the coupled joint's frame follows its source
+    let tip = c.frame("tip").unwrap();
+    let jf = frame_jacobian(&free, &mut df, &qf, free.frame("tip").unwrap())
+        .unwrap()
+        .clone();
+    let jc = frame_jacobian(&c, &mut dc, &qc, tip).unwrap().clone();
+    assert!((jc - jf * &g).amax() < 1e-14);
+    let (rf, tf) = frame_pose(&free, &mut df, &qf, free.frame("joint1").unwrap()).unwrap();
+    let (rc, tc) = frame_pose(&c, &mut dc, &qc, c.frame("joint1").unwrap()).unwrap();
+    assert!((rf - rc).amax() < 1e-15 && (tf - tc).amax() < 1e-15);
+}
+
+/// Couplings that cannot be enforced are `InvalidMimic`; a mimic of a locked joint is
+/// locked with it.
+#[test]
+fn invalid_mimic_couplings_and_locked_sources() {
+    let enforce = LoadOptions {
+        enforce_mimic: true,
+        ..Default::default()
+    };
+    // mimic of a fixed joint (ARM's payload joint is fixed)
+    let fixed_name = "payload_joint";
+    assert!(ARM.contains(fixed_name), "anchor");
+    let s = replace_once(
+        ARM,
+        r#"<axis xyz="0 0 1"/>"#,
+        &format!(r#"<axis xyz="0 0 1"/><mimic joint="{fixed_name}"/>"#),
+    );
+    let e = Model::from_urdf_str(&s, &enforce).unwrap_err();
+    assert_eq!(e.variant_name(), "InvalidMimic", "{e}");
+    assert!(e.to_string().contains("joint1") && e.to_string().contains("fixed"));
+    // a chain of mimics: joint1 -> joint2 -> joint3
+    let s = replace_once(
+        ARM,
+        r#"<axis xyz="0 0 1"/>"#,
+        r#"<axis xyz="0 0 1"/><mimic joint="joint2"/>"#,
+    );
+    let s = replace_once(
         &s,
-        &LoadOptions {
-            enforce_mimic: true,
-            ..Default::default()
-        },
-    )
-    .unwrap_err();
-    assert_eq!(e.variant_name(), "InvalidOption");
+        r#"<joint name="joint2" type="continuous">"#,
+        r#"<joint name="joint2" type="continuous"><mimic joint="joint3"/>"#,
+    );
+    let e = Model::from_urdf_str(&s, &enforce).unwrap_err();
+    assert_eq!(e.variant_name(), "InvalidMimic", "{e}");
+    // the Panda's finger 2 mimics finger 1: locking finger 1 at 0.02 locks finger 2 there
+    let panda = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../tests/data/dynamics/panda.urdf");
+    let one = LoadOptions {
+        enforce_mimic: true,
+        lock: vec![("panda_finger_joint1".into(), 0.02)],
+        ..Default::default()
+    };
+    let both = LoadOptions {
+        lock: vec![
+            ("panda_finger_joint1".into(), 0.02),
+            ("panda_finger_joint2".into(), 0.02),
+        ],
+        ..Default::default()
+    };
+    let a = Model::from_urdf_file(&panda, &one).unwrap().model;
+    let b = Model::from_urdf_file(&panda, &both).unwrap().model;
+    assert_eq!(a.nv(), 7);
+    let q = [0.1, -0.3, 0.2, -1.5, 0.3, 1.2, 0.4];
+    let (mut da, mut db) = (Data::new(&a), Data::new(&b));
+    assert_eq!(
+        crba(&a, &mut da, &q).unwrap(),
+        crba(&b, &mut db, &q).unwrap()
+    );
 }
 
 #[test]

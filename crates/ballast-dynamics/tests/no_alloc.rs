@@ -38,10 +38,18 @@ static GLOBAL: Counting = Counting;
 #[test]
 fn algorithms_do_not_allocate() {
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
-    for f in ["tests/data/dynamics/panda.urdf", "models/paper_arm.urdf"] {
-        let m = Model::from_urdf_file(root.join(f), &LoadOptions::default())
-            .unwrap()
-            .model;
+    // the Panda also with its finger mimic coupled (body scratch, reduced outputs)
+    for (f, enforce_mimic) in [
+        ("tests/data/dynamics/panda.urdf", false),
+        ("tests/data/dynamics/panda.urdf", true),
+        ("models/paper_arm.urdf", false),
+    ] {
+        let opts = LoadOptions {
+            enforce_mimic,
+            ..Default::default()
+        };
+        let m = Model::from_urdf_file(root.join(f), &opts).unwrap().model;
+        assert_eq!(m.coupled_mimic_joints().len(), usize::from(enforce_mimic));
         let mut d = Data::new(&m);
         let n = m.nv();
         let q: Vec<f64> = (0..n).map(|i| 0.1 * i as f64).collect();
@@ -53,6 +61,7 @@ fn algorithms_do_not_allocate() {
             crba(&m, &mut d, &q).unwrap();
             gravity(&m, &mut d, &q).unwrap();
             nonlinear_effects(&m, &mut d, &q, &qd).unwrap();
+            forward_kinematics(&m, &mut d, &q).unwrap();
             coriolis_matrix(&m, &mut d, &q, &qd).unwrap();
             aba(&m, &mut d, &q, &qd, &qd).unwrap();
             mass_matrix_inverse(&m, &mut d, &q).unwrap();

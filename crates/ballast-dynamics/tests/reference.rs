@@ -4,11 +4,12 @@
 //! One runner over two directories:
 //! * `tests/data/dynamics/*.json` (the five shared files: Panda, Panda arm, UR5, double
 //!   pendulum, SO-100), one test each;
-//! * `tests/data/dynamics-extra/*.json` (22 cases on URDFs of example-robot-data 6.0 and a
+//! * `tests/data/dynamics-extra/*.json` (26 cases on URDFs of example-robot-data 6.0 and a
 //!   synthetic "traps" URDF, written by `generate.py` there), one test over all files that
-//!   reports every failing quantity of every file at once. These add two optional keys:
+//!   reports every failing quantity of every file at once. These add optional keys:
 //!   `tip_jacobians` (6 x nv LOCAL_WORLD_ALIGNED frame Jacobians, compared with
-//!   `frame_jacobian`) and `model.chain` (`{base, tip}`, loaded with `LoadOptions::chain`).
+//!   `frame_jacobian`), `model.chain` (`{base, tip}`, loaded with `LoadOptions::chain`) and
+//!   `model.enforce_mimic` (loaded with `LoadOptions::enforce_mimic`).
 //!   A `qdd_fd` of `null` marks a sample whose M is singular (a moving subtree without
 //!   mass): there `aba` must fail with `SingularMassMatrix`. A top-level `expected_error`
 //!   (`{variant, link}`) marks a URDF that Pinocchio loads but our validation rejects.
@@ -141,6 +142,10 @@ fn run_file(dir: &str, file: &str) -> Worst {
             ));
         }
     }
+    opts.enforce_mimic = ref_["model"]
+        .get("enforce_mimic")
+        .and_then(|v| v.as_bool())
+        .unwrap_or(false);
     opts.gravity = nalgebra::Vector3::from_vec(vecf(&ref_["gravity"]));
     let loaded = Model::from_urdf_file(&urdf, &opts);
     if let Some(x) = ref_.get("expected_error") {
@@ -306,8 +311,8 @@ fn extra_robots() {
         .filter(|n| n.ends_with(".json"))
         .collect();
     files.sort();
-    // generate.py writes 22 cases; a missing file must not pass silently
-    assert!(files.len() >= 22, "only {} reference files", files.len());
+    // generate.py writes 26 cases; a missing file must not pass silently
+    assert!(files.len() >= 26, "only {} reference files", files.len());
     let mut failures = Vec::new();
     let mut worst: BTreeMap<&'static str, f64> = BTreeMap::new();
     let mut checks = 0;

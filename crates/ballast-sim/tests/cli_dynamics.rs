@@ -158,6 +158,24 @@ fn matches_pinocchio_reference_ur10_default_tip() {
     );
 }
 
+/// Panda with the finger mimic coupled (`--enforce-mimic`): 8 coordinates; Pinocchio's
+/// `buildModelFromUrdf(mimic=True)`.
+#[test]
+fn matches_pinocchio_reference_panda_mimic_coupled() {
+    check_against_reference(
+        "tests/data/dynamics-extra/panda_mimic.json",
+        &[
+            "--urdf",
+            "tests/data/dynamics-extra/panda.urdf",
+            "--enforce-mimic",
+            "--tip",
+            "panda_rightfinger",
+        ],
+        "panda_rightfinger",
+        |s| &s["tip_poses"]["panda_rightfinger"],
+    );
+}
+
 /// TIAGo without hand, cut to the chain base_footprint -> arm_7_link (`--chain`): the
 /// wheels and the head are locked at 0, the default tip is the chain's tip.
 #[test]

@@ -68,6 +68,11 @@ CASES = [
     ("pr2", "pr2_description/urdf/pr2.urdf", "pr2.urdf", {}),
     ("human", "human_description/robots/human.urdf", "human.urdf", {}),
     ("traps", None, "traps.urdf", {"synthetic": True}),
+    ("panda_mimic", "panda_description/urdf/panda.urdf", "panda.urdf", {"mimic": True}),
+    ("baxter_mimic", None, "baxter.urdf", {"mimic": True}),
+    ("pr2_mimic", None, "pr2.urdf", {"mimic": True}),
+    ("tiago_pro_mimic", "tiago_pro_description/robots/tiago_pro.urdf", "tiago_pro.urdf",
+     {"mimic": True}),
 ]
 
 
@@ -179,12 +184,32 @@ def to_pin_q(model, q):
     """nv-convention angles -> Pinocchio q (continuous joints: (cos, sin))."""
     qp = pin.neutral(model)
     for j in model.joints[1:]:
+        if j.nv == 0:
+            continue  # coupled mimic joint
         th = q[j.idx_v]
         if j.nq == 2:
             qp[j.idx_q], qp[j.idx_q + 1] = math.cos(th), math.sin(th)
         else:
             qp[j.idx_q] = th
     return qp
+
+
+def full_q(full, model, coupled, q):
+    """Pinocchio q of the uncoupled model from the coordinates q of the mimic model."""
+    qf = pin.neutral(full)
+    for i in range(1, full.njoints):
+        n = full.names[i]
+        if n in coupled:
+            src, mult, off = coupled[n]
+            th = mult * q[model.joints[model.getJointId(src)].idx_v] + off
+        else:
+            th = q[model.joints[model.getJointId(n)].idx_v]
+        j = full.joints[i]
+        if j.nq == 2:
+            qf[j.idx_q], qf[j.idx_q + 1] = math.cos(th), math.sin(th)
+        else:
+            qf[j.idx_q] = th
+    return qf
 
 
 def path_joints(info, base, tip):
@@ -215,9 +240,26 @@ def generate(case, src, urdf_file, opts, seed):
         q0 = pin.neutral(full)  # continuous at angle 0 too
         model = pin.buildReducedModel(full, [full.getJointId(n) for n in lock_names], q0)
         variant = "chain %s -> %s (joints off the path locked at 0)" % chain
+    elif opts.get("mimic"):
+        # coupled mimic joints (Pinocchio 4: JointModelMimic, nv reduced)
+        model = pin.buildModelFromUrdf(path, mimic=True)
+        variant = "mimic joints coupled (buildModelFromUrdf(path, mimic=True))"
     else:
         model = full
     data = model.createData()
+    coupled = {}  # full-model joint name -> (source joint name, multiplier, offset)
+    if opts.get("mimic"):
+        for i in range(1, model.njoints):
+            if model.joints[i].nv == 0:
+                mi = info["joints"][model.names[i]]["mimic"]
+                coupled[model.names[i]] = (mi["mimics"], mi["multiplier"], mi["offset"])
+        # G = d q_full / d q (constant), for C = G^T C_full(q_full, G qd) G
+        G = np.zeros((full.nv, model.nv))
+        for i in range(1, full.njoints):
+            n = full.names[i]
+            src, mult = (coupled[n][0], coupled[n][1]) if n in coupled else (n, 1.0)
+            G[full.joints[i].idx_v, model.joints[model.getJointId(src)].idx_v] = mult
+        full_data = full.createData()
     rng = np.random.default_rng(seed)
     nv = model.nv
     joints = []
@@ -225,6 +267,8 @@ def generate(case, src, urdf_file, opts, seed):
     for i in range(1, model.njoints):
         jm = model.joints[i]
         name = model.names[i]
+        if jm.nv == 0:
+            continue  # a coupled mimic joint is not a coordinate
         u = info["joints"][name]
         kind = u["type"]
         par = model.names[model.parents[i]] if model.parents[i] > 0 else "universe"
@@ -275,8 +319,22 @@ def generate(case, src, urdf_file, opts, seed):
         M = np.triu(M) + np.triu(M, 1).T
         g = pin.computeGeneralizedGravity(model, data, qp).copy()
         nle = pin.nonLinearEffects(model, data, qp, qd).copy()
-        C = pin.computeCoriolisMatrix(model, data, qp, qd).copy()
-        fd = pin.aba(model, data, qp, qd, tr).copy()
+        if coupled:
+            # Pinocchio 4.1's computeCoriolisMatrix on a mimic model violates C qd = nle - g
+            # (by ~1e-2 on the Panda) and aba does not support mimic joints: use the
+            # reduction of the full model, C = G^T C_full G, and M^-1 (tau - nle)
+            qf = full_q(full, model, coupled, q)
+            C = G.T @ pin.computeCoriolisMatrix(full, full_data, qf, G @ qd) @ G
+            fd = np.linalg.solve(M, tr - nle)
+            Mf = pin.crba(full, full_data, qf)
+            Mf = np.triu(Mf) + np.triu(Mf, 1).T
+            worst["reduction_residual_M"] = max(worst.get("reduction_residual_M", 0.0),
+                                            abs(G.T @ Mf @ G - M).max())
+            worst["reduction_residual_rnea"] = max(worst.get("reduction_residual_rnea", 0.0), abs(
+                G.T @ pin.rnea(full, full_data, qf, G @ qd, G @ qdd) - tau).max())
+        else:
+            C = pin.computeCoriolisMatrix(model, data, qp, qd).copy()
+            fd = pin.aba(model, data, qp, qd, tr).copy()
         pin.forwardKinematics(model, data, qp)
         pin.updateFramePlacements(model, data)
         tp = {t: pose(data.oMf[model.getFrameId(t, pin.BODY)]) for t in tips}
@@ -299,8 +357,9 @@ def generate(case, src, urdf_file, opts, seed):
         else:
             w["qdd_fd_vs_solve"] = max(w["qdd_fd_vs_solve"],
                                        abs(np.linalg.solve(M, tr - nle) - fd).max())
-            w["aba_of_rnea_vs_qdd"] = max(w["aba_of_rnea_vs_qdd"],
-                                          abs(pin.aba(model, data, qp, qd, tau) - qdd).max())
+            qdd_back = (np.linalg.solve(M, tau - nle) if coupled
+                        else pin.aba(model, data, qp, qd, tau))
+            w["aba_of_rnea_vs_qdd"] = max(w["aba_of_rnea_vs_qdd"], abs(qdd_back - qdd).max())
         w["M_min_eigenvalue"] = min(w["M_min_eigenvalue"], float(ev[0]))
         w["M_condition_number"] = max(w["M_condition_number"],
                                       float(ev[-1] / ev[0]) if ev[0] > 0 else math.inf)
@@ -329,8 +388,10 @@ def generate(case, src, urdf_file, opts, seed):
         kids.setdefault(model.names[model.parents[i]] if model.parents[i] > 0 else "universe",
                         []).append(model.names[i])
     branch = {k: v for k, v in kids.items() if len(v) > 1}
-    mimics = [dict(u["mimic"], treated_as="independent joint (buildModelFromUrdf mimic=False)"
-                   if u["type"] != "fixed" else "fixed joint (the mimic tag has no effect)")
+    mimics = [dict(u["mimic"], treated_as=(
+        "fixed joint (the mimic tag has no effect)" if u["type"] == "fixed" else
+        "coupled: q = multiplier q_mimicked + offset (buildModelFromUrdf mimic=True)"
+        if opts.get("mimic") else "independent joint (buildModelFromUrdf mimic=False)"))
               for u in info["joints"].values() if u["mimic"] and not any(
                   l["joint"] == u["mimic"]["joint"] for l in locked)]
     mm = [model.inertias[i].mass for i in range(1, model.njoints)]
@@ -381,6 +442,12 @@ def generate(case, src, urdf_file, opts, seed):
         "self_check_worst": worst,
         "samples": samples,
     }
+    if opts.get("mimic"):
+        out["model"]["enforce_mimic"] = True
+        out["note"] += (" Mimic joints coupled: C = G^T C_full(q_full, G qd) G and qdd_fd = "
+                        "M^-1 (tau_random - nle) (Pinocchio 4.1's computeCoriolisMatrix is not "
+                        "Christoffel-consistent on mimic models and its aba does not support "
+                        "them); the other quantities are Pinocchio's on the mimic model.")
     if opts.get("expected_error"):
         out["expected_error"] = opts["expected_error"]
     if chain:

@@ -2,7 +2,7 @@
 //!
 //! ```text
 //! ballast dynamics --urdf FILE [--lock JOINT=VALUE]... [--chain BASE,TIP] [--tip FRAME]
-//!                  [--gravity X,Y,Z] [--strict] --input SAMPLES.json|-
+//!                  [--gravity X,Y,Z] [--strict] [--enforce-mimic] --input SAMPLES.json|-
 //! ```
 //! Input: a JSON array of `{"q": [...], "qd": [...], "qdd": [...], "tau": [...]}` (missing
 //! vectors are zeros, order of `joints`). Output (stdout, one JSON object, f64 round-trip):
@@ -45,6 +45,10 @@ pub struct Args {
     /// Turn physically questionable inertias (triangle inequality) into errors.
     #[arg(long)]
     pub strict: bool,
+    /// Couple `<mimic>` joints (q = multiplier q_mimicked + offset): they leave `joints`
+    /// and the vectors. Default: independent joints with a warning.
+    #[arg(long)]
+    pub enforce_mimic: bool,
     /// JSON file with the samples, or `-` for stdin.
     #[arg(long, value_name = "SAMPLES.json")]
     pub input: String,
@@ -79,6 +83,7 @@ fn parse_f64(s: &str, what: &str) -> anyhow::Result<f64> {
 fn options(args: &Args) -> anyhow::Result<LoadOptions> {
     let mut opts = LoadOptions {
         strict: args.strict,
+        enforce_mimic: args.enforce_mimic,
         ..Default::default()
     };
     for l in &args.lock {
