@@ -25,6 +25,9 @@ pub enum PlantSpec {
         lock: Vec<(String, f64)>,
         /// Tip frame for tip errors and `target.tip_position`; `None`: the model's default tip.
         tip: Option<String>,
+        /// Base link of a base→tip chain (`plant.base`): the link welded to the world; joints off
+        /// the path to `tip` are locked. `None`: the URDF root.
+        base: Option<String>,
         /// World gravity, m/s² (default (0, 0, −9.81)).
         gravity: [f64; 3],
     },
@@ -173,6 +176,9 @@ pub struct ControllerSpec {
     pub on_failure: String,
     /// SDDRE route: `"closed-form"` (default) or `"integration"`.
     pub route: String,
+    /// After the horizon (`sddre`, `dsdre`): `"receding"` (default: the time-to-go is the full
+    /// horizon again) or `"hold"` (keep the terminal gain, K = F).
+    pub after_horizon: String,
 }
 
 /// Where the run ends up.
@@ -245,6 +251,50 @@ pub struct Scenario {
     pub target: TargetSpec,
     /// Simulation settings.
     pub sim: SimSpec,
+    /// Keys that are valid but have no effect with this plant and controller kind (one message
+    /// each, naming the key), e.g. `controller.F` with `kind = "sdre"`. `ballast run` prints them.
+    pub warnings: Vec<String>,
+}
+
+/// Controller keys and the kinds that read them; a key given with another kind has no effect.
+const KEY_KINDS: &[(&str, &[ControllerKind])] = {
+    use ControllerKind::*;
+    &[
+        ("Q", &[Lqr, Dlqr, Sdre, Sddre, Dsdre]),
+        ("R", &[Lqr, Dlqr, Sdre, Sddre, Dsdre]),
+        ("F", &[Sddre, Dsdre]),
+        ("horizon", &[Sddre, Dsdre]),
+        ("after_horizon", &[Sddre, Dsdre]),
+        ("sample_time", &[Dlqr, Dsdre]),
+        ("steps", &[Dsdre]),
+        ("kp", &[PdGravity, ComputedTorque]),
+        ("kd", &[PdGravity, ComputedTorque]),
+        ("on_failure", &[Sdre, Sddre, Dsdre]),
+        ("route", &[Sddre]),
+    ]
+};
+
+/// Messages for keys that `kind` does not read (and vehicle-only / arm-only inert keys).
+fn inert_keys(ctrl: &Table, kind: ControllerKind, vehicle: bool) -> Vec<String> {
+    let mut w = Vec::new();
+    for (k, kinds) in KEY_KINDS {
+        if ctrl.contains_key(*k) && !kinds.contains(&kind) {
+            let users: Vec<&str> = kinds.iter().map(|k| k.name()).collect();
+            w.push(format!(
+                "`controller.{k}` has no effect with kind {:?} (read by: {})",
+                kind.name(),
+                users.join(", ")
+            ));
+        }
+    }
+    if vehicle && ctrl.contains_key("input_limits") {
+        w.push(
+            "`controller.input_limits` has no effect on a vehicle (rotor limits act through the \
+             mixer: `plant.rotor_limits_rpm`)"
+                .into(),
+        );
+    }
+    w
 }
 
 /// Checks a vector's length against the plant, naming the key.
@@ -539,6 +589,7 @@ impl Scenario {
                 "vehicle",
                 "lock",
                 "tip",
+                "base",
                 "gravity",
                 "allocation",
                 "rotor_limits_rpm",
@@ -564,6 +615,13 @@ impl Scenario {
                     }
                 }
                 let tip = p.str_opt("tip")?;
+                let base_link = p.str_opt("base")?;
+                if base_link.is_some() && tip.is_none() {
+                    return Err(p.err(
+                        "base",
+                        "a base->tip chain needs `plant.tip` (the tip link) as well",
+                    ));
+                }
                 let gravity = match p.vec_opt("gravity")? {
                     None => [0.0, 0.0, -9.81],
                     Some(g) => {
@@ -580,11 +638,12 @@ impl Scenario {
                     urdf: base.join(u),
                     lock,
                     tip,
+                    base: base_link,
                     gravity,
                 }
             }
             (None, Some(v)) => {
-                for k in ["lock", "tip", "gravity"] {
+                for k in ["lock", "tip", "base", "gravity"] {
                     if p.table.contains_key(k) {
                         return Err(p.err(k, "only valid with `urdf`"));
                     }
@@ -636,6 +695,7 @@ impl Scenario {
                 "kd",
                 "on_failure",
                 "route",
+                "after_horizon",
             ],
         );
         let kind_s = c
@@ -702,6 +762,12 @@ impl Scenario {
         if route != "closed-form" && route != "integration" {
             return Err(c.err("route", "expected \"closed-form\" or \"integration\""));
         }
+        let after_horizon = c
+            .str_opt("after_horizon")?
+            .unwrap_or_else(|| "receding".into());
+        if after_horizon != "receding" && after_horizon != "hold" {
+            return Err(c.err("after_horizon", "expected \"receding\" or \"hold\""));
+        }
         for (k, v) in [("horizon", horizon), ("sample_time", sample_time)] {
             if let Some(v) = v {
                 if v <= 0.0 {
@@ -740,6 +806,7 @@ impl Scenario {
             kd,
             on_failure,
             route,
+            after_horizon,
         };
 
         // [initial]
@@ -857,6 +924,11 @@ impl Scenario {
             atol,
             divergence_limit,
         };
+        let warnings = inert_keys(
+            ctrl_t,
+            controller.kind,
+            matches!(plant, PlantSpec::Vehicle { .. }),
+        );
         Ok(Scenario {
             file: file.to_string(),
             name,
@@ -866,6 +938,7 @@ impl Scenario {
             initial_qd,
             target,
             sim,
+            warnings,
         })
     }
 }

@@ -13,9 +13,10 @@ use crate::sim::{Actuator, Saturation, SimOutcome, SimSettings};
 use crate::SimError;
 use ballast_control::arm::ArmPlant;
 use ballast_control::{
-    CommonOptions, ComputedTorque, Controller, DiscreteSdre, DiscreteSdreConfig, Dlqr, DlqrConfig,
-    FailurePolicy, GravityEvaluation, HorizonSpec, Lqr, LqrConfig, PdConfig, PdGravity, Plant,
-    Saturation as CtlSaturation, Sddre, SddreConfig, SddreRoute, Sdre, SdreConfig,
+    AfterHorizon, CommonOptions, ComputedTorque, Controller, DiscreteSdre, DiscreteSdreConfig,
+    Dlqr, DlqrConfig, FailurePolicy, GravityEvaluation, HorizonSpec, Lqr, LqrConfig, PdConfig,
+    PdGravity, Plant, Saturation as CtlSaturation, Sddre, SddreConfig, SddreRoute, Sdre,
+    SdreConfig,
 };
 use ballast_dynamics::{frame_placement, Data, FrameId, IkOptions, LoadOptions, Model};
 use ballast_multirotor::model::State;
@@ -263,6 +264,11 @@ pub fn build_controller(
     let gc = spec.gravity_compensation;
     let need = |v: Option<DMatrix<f64>>, k: &str| v.ok_or_else(|| scen_err(file, k, "missing"));
     let horizon = spec.horizon.unwrap_or(duration);
+    let after = if spec.after_horizon == "hold" {
+        AfterHorizon::HoldTerminal
+    } else {
+        AfterHorizon::Receding
+    };
     let c: Box<dyn Controller + Send> = match spec.kind {
         ControllerKind::Lqr => {
             let mut cfg = LqrConfig::new(
@@ -308,6 +314,7 @@ pub fn build_controller(
             let mut cfg = SddreConfig::new(q, need(r, "controller.R")?, f, horizon, x_des.clone());
             cfg.gravity_compensation = gc;
             cfg.common = common;
+            cfg.after_horizon = after;
             if spec.route == "integration" {
                 cfg.route = SddreRoute::Integration { rtol: 1e-9 };
             }
@@ -335,6 +342,7 @@ pub fn build_controller(
                 DiscreteSdreConfig::new(q, need(r, "controller.R")?, f, hs, x_des.clone());
             cfg.gravity_compensation = gc;
             cfg.common = common;
+            cfg.after_horizon = after;
             if gravity_at_sample {
                 cfg.gravity_evaluation = GravityEvaluation::AtSample;
             }
@@ -401,6 +409,7 @@ pub fn build(s: &Scenario) -> Result<Setup, SimError> {
             urdf,
             lock,
             tip,
+            base,
             gravity,
         } => {
             if !urdf.exists() {
@@ -412,12 +421,24 @@ pub fn build(s: &Scenario) -> Result<Setup, SimError> {
             }
             let opts = LoadOptions {
                 lock: lock.clone(),
+                chain: base.clone().zip(tip.clone()),
                 gravity: Vector3::new(gravity[0], gravity[1], gravity[2]),
                 ..LoadOptions::default()
             };
-            let loaded = Model::from_urdf_file(urdf, &opts)
-                .map_err(|e| scen_err(file, "plant.urdf", e.to_string()))?;
-            let warnings: Vec<String> = loaded.warnings.iter().map(|w| w.to_string()).collect();
+            let loaded = Model::from_urdf_file(urdf, &opts).map_err(|e| {
+                use ballast_dynamics::DynamicsError as D;
+                let key = match &e {
+                    D::UnknownLink { link } if Some(link) == tip.as_ref() => "plant.tip",
+                    D::UnknownLink { .. } | D::NoChain { .. } => "plant.base",
+                    D::UnknownJoint { joint, .. } if lock.iter().any(|(j, _)| j == joint) => {
+                        "plant.lock"
+                    }
+                    _ => "plant.urdf",
+                };
+                scen_err(file, key, e.to_string())
+            })?;
+            let mut warnings: Vec<String> = loaded.warnings.iter().map(|w| w.to_string()).collect();
+            warnings.extend(s.warnings.iter().cloned());
             let model = Arc::new(loaded.model);
             let nv = model.nv();
             let tip_id = match tip {
@@ -496,6 +517,15 @@ pub fn build(s: &Scenario) -> Result<Setup, SimError> {
                     )
                 }
             };
+            warnings.extend(arm_warnings(
+                &model,
+                &s.initial_q,
+                &q_des,
+                &lo,
+                &hi,
+                &s.controller,
+                &settings,
+            )?);
             let mut x0 = DVector::zeros(2 * nv);
             let mut x_des = DVector::zeros(2 * nv);
             for i in 0..nv {
@@ -586,6 +616,21 @@ pub fn build(s: &Scenario) -> Result<Setup, SimError> {
             };
             let vehicle = ActuatedVehicle::new(&params, strategy)
                 .map_err(|e| scen_err(file, "plant.vehicle", e.to_string()))?;
+            let cond = vehicle.mixer().conditioning();
+            if cond.rank < 6 {
+                return Err(scen_err(
+                    file,
+                    "plant.vehicle",
+                    format!(
+                        "the vehicle is not fully actuated: the allocation matrix M_X has rank {} \
+                         < 6 (rotor_count = {}, alpha = {}, beta = {}); the 6-input controllers \
+                         need 6 independent wrench directions (tilt the rotors, or use >= 6)",
+                        cond.rank, params.rotor_count, params.alpha, params.beta
+                    ),
+                ));
+            }
+            let mut warnings = s.warnings.clone();
+            warnings.extend(hover_warning(&vehicle, &params));
             let hover_rpm = hover_rpm(&vehicle, &params);
             let mut plant = HoverModel::new(&params)
                 .map_err(|e| scen_err(file, "plant.vehicle", e.to_string()))?;
@@ -613,7 +658,7 @@ pub fn build(s: &Scenario) -> Result<Setup, SimError> {
                 state_names: names,
                 settings,
                 info: PlantInfo::Vehicle { params, hover_rpm },
-                warnings: Vec::new(),
+                warnings,
             })
         }
     }
@@ -631,6 +676,101 @@ pub fn hover_rpm(vehicle: &ActuatedVehicle, p: &VehicleParams) -> f64 {
         .sum::<f64>()
         / n as f64;
     rad_s_to_rpm(mean)
+}
+
+/// Setup checks of an arm run that do not stop it:
+/// - with gravity compensation, a joint whose gravity torque g_i(q_des) at the target lies outside
+///   its input limits: the arm cannot be held at the target (it settles where the limit meets g);
+/// - an open-loop damping pole beyond explicit RK4's reach: the largest eigenvalue p of
+///   M(q0)⁻¹D (D = diag of the URDF `<dynamics damping>`; computed as the symmetric
+///   L⁻¹ D L⁻ᵀ with M = L Lᵀ) with p·h > 2.785 for the RK4 step h — the plant itself is too
+///   stiff for the step, whatever the controller.
+pub fn arm_warnings(
+    model: &Model,
+    q0: &[f64],
+    q_des: &[f64],
+    lo: &DVector<f64>,
+    hi: &DVector<f64>,
+    ctrl: &ControllerSpec,
+    settings: &SimSettings,
+) -> Result<Vec<String>, SimError> {
+    let mut w = Vec::new();
+    let mut data = Data::new(model);
+    let names = model.joint_names();
+    if ctrl.gravity_compensation {
+        let g = ballast_dynamics::gravity(model, &mut data, q_des)?;
+        let bad: Vec<String> = (0..g.len())
+            .filter(|&i| g[i] < lo[i] || g[i] > hi[i])
+            .map(|i| {
+                format!(
+                    "{} needs {:.4} but is limited to [{:.4}, {:.4}]",
+                    names[i], g[i], lo[i], hi[i]
+                )
+            })
+            .collect();
+        if !bad.is_empty() {
+            w.push(format!(
+                "the gravity torque at the target exceeds the input limits ({}): the arm cannot \
+                 be held at target.q and will settle short of it (controller.input_limits)",
+                bad.join("; ")
+            ));
+        }
+    }
+    if settings.integrator == IntegratorKind::Rk4 && model.damping().iter().any(|d| *d > 0.0) {
+        let m = ballast_dynamics::crba(model, &mut data, q0)?.clone();
+        if let Some(ch) = m.clone().cholesky() {
+            let l_inv = ch.l().try_inverse().unwrap_or_else(|| DMatrix::zeros(0, 0));
+            if l_inv.nrows() == m.nrows() {
+                let d = DMatrix::from_diagonal(model.damping());
+                let sym = &l_inv * d * l_inv.transpose();
+                let p = sym
+                    .symmetric_eigenvalues()
+                    .iter()
+                    .fold(0.0f64, |a, b| a.max(*b));
+                if p * settings.step > 2.785 {
+                    w.push(format!(
+                        "the URDF joint damping gives an open-loop pole of {p:.4e} rad/s at \
+                         initial.q; RK4 with sim.step = {:e} s is unstable beyond |lambda| h = \
+                         2.785: use sim.step < {:.3e} s or integrator = \"dopri5\"",
+                        settings.step,
+                        2.785 / p
+                    ));
+                }
+            }
+        }
+    }
+    Ok(w)
+}
+
+/// A warning when level hover is outside the rotor band: the unconstrained hover allocation
+/// ω²_h = M_X⁻¹ [0, 0, m g, 0, 0, 0] has a rotor below ω_min or above ω_max (or a negative ω²).
+/// Such a vehicle cannot hold its altitude at rest and, with `clip`, falls or climbs.
+pub fn hover_warning(vehicle: &ActuatedVehicle, p: &VehicleParams) -> Option<String> {
+    let inv = vehicle.mixer().inverse();
+    let w = p.mass * p.gravity;
+    let (lo, hi) = vehicle.mixer().omega_sq_bounds();
+    let bad: Vec<String> = (0..inv.nrows())
+        .filter_map(|i| {
+            let y = inv[(i, 2)] * w;
+            (y < lo || y > hi).then(|| {
+                if y < 0.0 {
+                    format!("rotor {} needs omega^2 = {y:.4e} < 0", i + 1)
+                } else {
+                    format!("rotor {} needs {:.1} rpm", i + 1, rad_s_to_rpm(y.sqrt()))
+                }
+            })
+        })
+        .collect();
+    if bad.is_empty() {
+        return None;
+    }
+    Some(format!(
+        "level hover is outside the rotor band [{:.1}, {:.1}] rpm ({}): the vehicle cannot hold \
+         itself at rest; widen plant.rotor_limits_rpm or the vehicle's omega_min/omega_max",
+        rad_s_to_rpm(lo.sqrt()),
+        rad_s_to_rpm(hi.sqrt()),
+        bad.join(", ")
+    ))
 }
 
 /// Rotor facts of a multirotor run.
@@ -689,6 +829,37 @@ pub struct RunSummary {
     pub failure: Option<String>,
     /// When, s.
     pub failure_time_s: Option<f64>,
+    /// Largest |λ|·h of a continuous-time law (see `SimOutcome::pole_hold_product`); null for
+    /// discrete controllers and adaptive continuous runs.
+    pub pole_hold_product: Option<f64>,
+    /// Things the user should know that did not stop the run: keys without effect for this kind,
+    /// a closed loop too fast for its control period or step (|λ|·h > 2), loader warnings.
+    pub warnings: Vec<String>,
+}
+
+/// |λ|·h beyond which a held (ZOH) continuous-time law is reported as too fast for its period:
+/// a gain k on an integrator held for h gives x⁺ = (1 − k h) x, unstable for k h > 2.
+pub const POLE_HOLD_LIMIT: f64 = 2.0;
+
+/// The warning for a closed loop too fast for its hold / RK4 step, if any.
+pub fn pole_hold_warning(s: &SimSettings, out: &SimOutcome) -> Option<String> {
+    let r = out.pole_hold_product;
+    if r.is_nan() || r <= POLE_HOLD_LIMIT {
+        return None;
+    }
+    let (what, h) = if s.control_period > 0.0 {
+        ("control period (sim.control_period)", s.control_period)
+    } else {
+        ("RK4 step (sim.step)", s.step)
+    };
+    Some(format!(
+        "fastest closed-loop pole {:.4e} rad/s x {what} {h:e} s = {r:.3} > {POLE_HOLD_LIMIT}: \
+         the held/integrated law is unstable or chatters at the input bounds; shorten the period \
+         below {:.3e} s, soften the law (larger R, smaller velocity weights or kd), or use a \
+         discrete controller (dlqr, dsdre)",
+        out.fastest_pole,
+        POLE_HOLD_LIMIT / out.fastest_pole.max(f64::MIN_POSITIVE)
+    ))
 }
 
 /// Tip position (world, m) at joint coordinates `q`.
@@ -768,6 +939,13 @@ pub fn summarize(setup: &Setup, out: &SimOutcome, wall_s: f64) -> RunSummary {
         rotors,
         failure: out.failure.as_ref().map(|e| e.to_string()),
         failure_time_s: out.failure.as_ref().and_then(|e| e.time()),
+        pole_hold_product: (out.pole_hold_product > 0.0).then_some(out.pole_hold_product),
+        warnings: setup
+            .warnings
+            .iter()
+            .cloned()
+            .chain(pole_hold_warning(&setup.settings, out))
+            .collect(),
     }
 }
 

@@ -167,8 +167,17 @@ pub struct SimOutcome {
     pub saturated_steps: usize,
     /// max over the run of |u_i| (applied), per input.
     pub peak_input: DVector<f64>,
-    /// Largest `fastest_closed_loop_pole` reported by the controller, rad/s.
+    /// Largest `fastest_closed_loop_pole` reported by the controller over the updates that are
+    /// applied for a non-zero time (the update at t = duration is excluded: a finite-horizon gain
+    /// there is K = F, whose pole is never flown), rad/s.
     pub fastest_pole: f64,
+    /// Largest product |λ|·h over the applied updates of a continuous-time law, where h is the
+    /// hold (control period) under sampled control, or the RK4 step under continuous control;
+    /// 0 for discrete controllers (designed for their sample time) and for continuous control
+    /// with dopri5 (adaptive). Beyond ~2 the held or integrated loop is unstable or chatters
+    /// between the input bounds (a continuous gain k on an integrator held for h is unstable
+    /// when k·h > 2; explicit RK4's real-axis limit is 2.785).
+    pub pole_hold_product: f64,
     /// Controller updates where the gain was held after a failed solve.
     pub held_gain_steps: usize,
     /// The failure that ended the run early, if any.
@@ -297,7 +306,8 @@ pub fn simulate(
     let mut rec = Recorder::new(names, rows);
     let mut row = vec![0.0; rec.width()];
 
-    let held_output = ctrl.sample_time().is_some() && !act.holds_commands();
+    let ctrl_is_discrete = ctrl.sample_time().is_some();
+    let held_output = ctrl_is_discrete && !act.holds_commands();
     ctrl.reset();
     let mut lp = Loop {
         plant,
@@ -327,6 +337,14 @@ pub fn simulate(
     );
     let mut peak = DVector::zeros(m);
     let mut fastest = 0.0f64;
+    let mut pole_hold = 0.0f64;
+    // The interval a continuous-time law's output is held (sampled) or integrated over (RK4).
+    let hold = match (ctrl_is_discrete, continuous, s.integrator) {
+        (true, _, _) => 0.0,
+        (false, false, _) => period,
+        (false, true, IntegratorKind::Rk4) => s.step,
+        (false, true, IntegratorKind::Dopri5) => 0.0,
+    };
     let (mut control_steps, mut saturated_steps, mut held_steps) = (0usize, 0usize, 0usize);
     let eps = 1e-9 * s.step.min(if continuous { s.step } else { period });
     // Segment boundaries: sample instants (sampled control) and record instants.
@@ -375,8 +393,9 @@ pub fn simulate(
                         held_steps += 1;
                     }
                 }
-                if lp.pole.is_finite() {
+                if lp.pole.is_finite() && t < s.duration - eps {
                     fastest = fastest.max(lp.pole);
+                    pole_hold = pole_hold.max(lp.pole * hold);
                 }
             }
             for (p, v) in peak.iter_mut().zip(lp.act.applied().iter()) {
@@ -458,6 +477,7 @@ pub fn simulate(
         saturated_steps,
         peak_input: peak,
         fastest_pole: fastest,
+        pole_hold_product: pole_hold,
         held_gain_steps: held_steps,
         failure,
     })

@@ -33,7 +33,7 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     let scen =
         Scenario::from_file(&args.scenario, &args.set).map_err(|e| anyhow::anyhow!("{e}"))?;
     let (setup, out, summary) = run_scenario(&scen).map_err(|e| anyhow::anyhow!("{e}"))?;
-    for w in &setup.warnings {
+    for w in &summary.warnings {
         eprintln!("warning: {w}");
     }
     let dir = args
