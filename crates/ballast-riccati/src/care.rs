@@ -17,8 +17,8 @@
 //! closed loop is stable with margin `√eps ‖H‖` and the relative residual is at most
 //! [`CARE_RESIDUAL_THRESHOLD`].
 use crate::dense::{
-    cholesky, fold_cross_term, fro, gemm, lu_factor, lu_solve, lu_solve_t, mm, set_identity,
-    symmetrize, transpose,
+    cholesky, fold_cross_term, fro, gemm, lu_factor, lu_solve, lu_solve_t, mm, scale_problem,
+    set_identity, solution_scaling, symmetrize, transpose, unscale_solution,
 };
 use crate::lyap::SchurLyap;
 use crate::validate::check_riccati_inputs;
@@ -34,6 +34,10 @@ pub const CARE_RESIDUAL_THRESHOLD: f64 = 1e-8;
 const MAX_SDA: usize = 60;
 /// ‖E_k‖_F below which a stalled doubling step counts as converged (see [`doubling`]).
 const SDA_E_SMALL: f64 = 1e-6;
+/// ‖E_k‖_F below which doubling is past its slow phase, and the number of steps without a new
+/// minimum of ‖E_k‖ after which it counts as stalled at the rounding floor (see [`doubling`]).
+const SDA_E_STALL: f64 = 1e-4;
+const SDA_STALL: usize = 8;
 const MAX_NEWTON: usize = 10;
 /// Step limit of the warm iteration before falling back to a cold solve.
 const MAX_WARM: usize = 8;
@@ -203,9 +207,65 @@ impl Care {
         s: Option<&DMatrix<f64>>,
     ) -> Result<&CareSolution, RiccatiError> {
         self.load(a, b, q, r, s, 1.0)?;
-        self.cold()?;
-        self.finish(false)?;
+        self.cold_checked(a, b, q, r, s)?;
         Ok(&self.sol)
+    }
+
+    /// Cold solve of the loaded data with the final checks; on a failure after which an
+    /// approximate X is available (non-stabilizing or inaccurate result of a badly scaled
+    /// problem), one retry on the diagonally rescaled problem (see [`Care::solve_rescaled`]).
+    fn cold_checked(
+        &mut self,
+        a: &DMatrix<f64>,
+        b: &DMatrix<f64>,
+        q: &DMatrix<f64>,
+        r: &DMatrix<f64>,
+        s: Option<&DMatrix<f64>>,
+    ) -> Result<(), RiccatiError> {
+        match self.cold().and_then(|_| self.finish(false)) {
+            Ok(()) => Ok(()),
+            Err(e) => {
+                if self.solve_rescaled(a, b, q, r, s) {
+                    Ok(())
+                } else {
+                    Err(e)
+                }
+            }
+        }
+    }
+
+    /// Retry with the state scaled by `D = diag(d)` from [`solution_scaling`] of the failed
+    /// attempt's X: the CARE for `(D⁻¹AD, D⁻¹B, DQD, R, DS)` has the solution `DXD` with a
+    /// unit diagonal, which balances problems whose solution entries span many orders of
+    /// magnitude (CAREX 4.1, Laub's Ex. 6). The scaled solution is mapped back,
+    /// refined by Newton on the original data and must pass the same checks. Powers of two make
+    /// the scaling exact. Allocates (a fallback path only); true if it succeeded, else the
+    /// original data are reloaded and the caller reports its error.
+    fn solve_rescaled(
+        &mut self,
+        a: &DMatrix<f64>,
+        b: &DMatrix<f64>,
+        q: &DMatrix<f64>,
+        r: &DMatrix<f64>,
+        s: Option<&DMatrix<f64>>,
+    ) -> bool {
+        let Some(d) = solution_scaling(&self.sol.x) else {
+            return false;
+        };
+        let (as_, bs, qs, ss) = scale_problem(&d, a, b, q, s);
+        let iters = self.sol.iterations;
+        let ok = self.load(&as_, &bs, &qs, r, ss.as_ref(), 1.0).is_ok()
+            && self.cold().is_ok()
+            && self.finish(false).is_ok();
+        let xs = self.sol.x.clone();
+        let iters = iters + self.sol.iterations;
+        if self.load(a, b, q, r, s, 1.0).is_err() || !ok {
+            return false;
+        }
+        self.sol.iterations = iters;
+        unscale_solution(&d, &xs, &mut self.sol.x);
+        self.residual();
+        self.newton().is_ok() && self.finish(false).is_ok()
     }
 
     /// As [`Care::solve`], starting from `x0` (e.g. the previous solution of an SDRE loop).
@@ -255,8 +315,7 @@ impl Care {
                 None => self.sol.iterations = 0,
             }
         }
-        self.cold()?;
-        self.finish(false)?;
+        self.cold_checked(a, b, q, r, s)?;
         Ok(&self.sol)
     }
 
@@ -802,29 +861,16 @@ impl Care {
         if self.polish() {
             self.ws.eigenvalues(&self.acl)?;
         }
-        // each closed-loop eigenvalue must lie off the imaginary axis by more than its
-        // numerical uncertainty: 8 √eps |λ| (a defective pair on the axis is perturbed by
-        // O(√eps |λ|)) plus eps ‖H‖ (absolute rounding level)
-        let floor = f64::EPSILON * self.hnorm;
-        let tol = 8.0 * f64::EPSILON.sqrt();
-        let mut worst: Option<(f64, f64)> = None;
-        for k in 0..self.n {
-            let (re, im) = (self.ws.wr[k], self.ws.wi[k]);
-            let mut margin = tol * re.hypot(im) + floor;
-            let mut ok = if anti { re > margin } else { re < -margin };
-            if !ok && re.abs() <= margin {
-                // A near-axis pair created by feedback (a defective Hamiltonian pair) needs
-                // control authority on the mode; a nearly uncontrollable mode keeps an
-                // eigenvalue determined by A to O(eps). Weight the margin by the mode's
-                // controllability c = |zᵀB| / (‖z‖ ‖B‖), z the eigenvector of Aclᵀ (CAREX 2.8:
-                // c = 3.5e-7 at Re λ = −5e-13; CAREX 2.5 with ε = 0: c = 0.71).
-                let c = mode_controllability(self.n, self.m, &self.acl, &self.b, re, im);
-                margin = tol * re.hypot(im) * c + floor;
-                ok = if anti { re > margin } else { re < -margin };
+        let mut worst = self.stability_violation(anti);
+        if worst.is_some() && !anti && self.reflect_unstable() {
+            // a non-stabilizing solution was found (doubling inaccurate on a badly scaled or
+            // nearly axis-bound problem): its unstable closed-loop modes have been reflected
+            // (Bernoulli correction) and Newton re-run from the stabilizing iterate
+            self.ws.eigenvalues(&self.acl)?;
+            if self.polish() {
+                self.ws.eigenvalues(&self.acl)?;
             }
-            if !ok {
-                worst = Some((re, margin));
-            }
+            worst = self.stability_violation(anti);
         }
         self.sol.closed_loop_max_real_part = self.ws.max_real();
         if let Some((re, margin)) = worst {
@@ -849,6 +895,94 @@ impl Care {
         }
         Ok(())
     }
+
+    /// The closed-loop eigenvalue (real part, margin) on the wrong side of, or too close to, the
+    /// imaginary axis, if any (`ws` holds the eigenvalues of `acl`).
+    fn stability_violation(&self, anti: bool) -> Option<(f64, f64)> {
+        // each closed-loop eigenvalue must lie off the imaginary axis by more than its
+        // numerical uncertainty: 8 √eps |λ| (a defective pair on the axis is perturbed by
+        // O(√eps |λ|)) plus eps ‖H‖ (absolute rounding level)
+        let floor = f64::EPSILON * self.hnorm;
+        let tol = 8.0 * f64::EPSILON.sqrt();
+        let mut worst: Option<(f64, f64)> = None;
+        for k in 0..self.n {
+            let (re, im) = (self.ws.wr[k], self.ws.wi[k]);
+            let mut margin = tol * re.hypot(im) + floor;
+            let mut ok = if anti { re > margin } else { re < -margin };
+            if !ok && re.abs() <= margin {
+                // A near-axis pair created by feedback (a defective Hamiltonian pair) needs
+                // control authority on the mode; a nearly uncontrollable mode keeps an
+                // eigenvalue determined by A to O(eps). Weight the margin by the mode's
+                // controllability c = |zᵀB| / (‖z‖ ‖B‖), z the eigenvector of Aclᵀ (CAREX 2.8:
+                // c = 3.5e-7 at Re λ = −5e-13; CAREX 2.5 with ε = 0: c = 0.71).
+                let c = mode_controllability(self.n, self.m, &self.acl, &self.b, re, im);
+                margin = tol * re.hypot(im) * c + floor;
+                ok = if anti { re > margin } else { re < -margin };
+            }
+            if !ok {
+                worst = Some((re, margin));
+            }
+        }
+        worst
+    }
+
+    /// Bernoulli correction of a non-stabilizing solution `X₁` (closed loop `Acl₁` with
+    /// eigenvalues in the right half plane): with `W` an orthonormal basis of the left invariant
+    /// subspace of `Acl₁` for those eigenvalues (`Wᵀ Acl₁ = L Wᵀ`, from the spectral projector
+    /// `(I + sign(Acl₁))/2`, the sign by the scaled Newton iteration), `D = W P⁻¹ Wᵀ` with
+    /// `L P + P Lᵀ = Wᵀ G W` solves `Acl₁ᵀ D + D Acl₁ − D G D = 0`, and `X₁ + D` is the
+    /// stabilizing solution (the unstable modes are reflected, `λ → −λ̄`). Applied to the
+    /// computed X, then Newton is re-run. Returns false (X unchanged) when the correction is
+    /// not defined (`P` not positive definite: an unstable mode is not controllable) — the
+    /// eigenvalue test then reports the failure. Allocates (a fallback path only).
+    fn reflect_unstable(&mut self) -> bool {
+        let n = self.n;
+        let acl = DMatrix::from_column_slice(n, n, &self.acl);
+        let Some(sign) = matrix_sign(&acl) else {
+            return false;
+        };
+        let proj_t = (DMatrix::identity(n, n) + sign).transpose() * 0.5;
+        let svd = proj_t.svd(true, false);
+        let Some(u) = svd.u else {
+            return false;
+        };
+        // nonzero singular values of a projector are >= 1
+        let idx: Vec<usize> = (0..n).filter(|&i| svd.singular_values[i] > 0.5).collect();
+        let k = idx.len();
+        if k == 0 {
+            return false;
+        }
+        let w = DMatrix::from_fn(n, k, |i, j| u[(i, idx[j])]);
+        let l = w.transpose() * &acl * &w;
+        let g = DMatrix::from_column_slice(n, n, &self.g);
+        let mut gw = w.transpose() * g * &w;
+        gw = (&gw + gw.transpose()) * 0.5;
+        let Ok(p) = crate::lyap::lyap(&l, &(-gw)) else {
+            return false;
+        };
+        let mut p = p.x;
+        p = (&p + p.transpose()) * 0.5;
+        let pn = p.norm();
+        let Some(ch) = p.clone().cholesky() else {
+            return false;
+        };
+        // P must be safely positive definite (an uncontrollable unstable mode gives P ≈ 0)
+        let dmin = (0..k).map(|i| ch.l()[(i, i)]).fold(f64::INFINITY, f64::min);
+        if !(dmin * dmin > 1e-12 * pn) {
+            return false;
+        }
+        let d = &w * ch.inverse() * w.transpose();
+        if !d.iter().all(|v| v.is_finite()) {
+            return false;
+        }
+        let xs = self.sol.x.as_mut_slice();
+        for (x, dv) in xs.iter_mut().zip(d.as_slice()) {
+            *x += dv;
+        }
+        symmetrize(n, self.sol.x.as_mut_slice());
+        self.residual();
+        self.newton().is_ok()
+    }
 }
 
 #[inline]
@@ -866,6 +1000,36 @@ fn dd_fma(hi: &mut f64, lo: &mut f64, a: f64, b: f64) {
     let (s, es) = two_sum(*hi, p);
     *hi = s;
     *lo += ep + es;
+}
+
+/// Matrix sign function by the Newton iteration `Z ← (cZ + (cZ)⁻¹)/2` with the Frobenius-norm
+/// scaling `c = (‖Z⁻¹‖/‖Z‖)^½` while far from convergence (Higham 2008, ch. 5); `None` if an
+/// iterate is singular or it does not converge in 100 steps (eigenvalues on the axis).
+fn matrix_sign(a: &DMatrix<f64>) -> Option<DMatrix<f64>> {
+    let mut z = a.clone();
+    let mut scale = true;
+    for _ in 0..100 {
+        let lu = z.clone().lu();
+        let zi = lu.try_inverse()?;
+        let c = if scale {
+            (zi.norm() / z.norm()).sqrt()
+        } else {
+            1.0
+        };
+        let zn = (&z * c + zi / c) * 0.5;
+        let change = (&zn - &z).norm() / zn.norm();
+        z = zn;
+        if !change.is_finite() {
+            return None;
+        }
+        if change < 1e-2 {
+            scale = false;
+        }
+        if change < 1e-13 {
+            return Some(z);
+        }
+    }
+    None
 }
 
 /// `|zᵀB| / (‖z‖ ‖B‖)` for `z` an eigenvector of `Aclᵀ` at `λ = re + i im` (inverse iteration on
@@ -925,6 +1089,7 @@ pub(crate) fn doubling(
 ) -> Result<usize, RiccatiError> {
     let nn = n * n;
     let mut prev_delta = f64::INFINITY;
+    let (mut min_e, mut since_min) = (f64::INFINITY, 0usize);
     for it in 1..=MAX_SDA {
         // W = I + G H
         mm(n, 1.0, gk, hk, 0.0, w);
@@ -972,6 +1137,20 @@ pub(crate) fn doubling(
         if delta <= 1e-15 * hn
             || (delta <= 1e-9 * hn && delta >= 0.5 * prev_delta && fro(e) <= SDA_E_SMALL)
         {
+            return Ok(it);
+        }
+        // Rounding floor: E has decayed (past any plateau) but stopped decreasing for
+        // SDA_STALL steps, so H changes only by noise (CAREX 2.5 with ε = 1e-7: nearly
+        // defective pairs −ε ± i, E stalls at 2e-6). H is then as accurate as doubling can make
+        // it; Newton and the final checks take over.
+        let ne = fro(e);
+        if ne < min_e {
+            min_e = ne;
+            since_min = 0;
+        } else {
+            since_min += 1;
+        }
+        if min_e <= SDA_E_STALL && since_min >= SDA_STALL && delta <= 1e-5 * hn {
             return Ok(it);
         }
         prev_delta = delta;

@@ -17,7 +17,8 @@
 //! Bartels–Stewart Stein solver polish the result on the original data.
 use crate::care::doubling;
 use crate::dense::{
-    cholesky, fold_cross_term, fro, gemm, lu_factor, lu_solve, mm, symmetrize, transpose,
+    cholesky, fold_cross_term, fro, gemm, lu_factor, lu_solve, mm, scale_problem, solution_scaling,
+    symmetrize, transpose, unscale_solution,
 };
 use crate::lyap::SchurLyap;
 use crate::validate::check_riccati_inputs;
@@ -151,9 +152,52 @@ impl Dare {
         s: Option<&DMatrix<f64>>,
     ) -> Result<&DareSolution, RiccatiError> {
         self.load(a, b, q, r, s)?;
-        self.cold()?;
-        self.finish()?;
+        self.cold_checked(a, b, q, r, s)?;
         Ok(&self.sol)
+    }
+
+    /// Cold solve with the final checks; on failure with a finite approximate X, one retry on
+    /// the diagonally rescaled problem (as [`crate::Care`]: `D = diag(d)` from the failed X,
+    /// data `(D⁻¹AD, D⁻¹B, DQD, R, DS)`, solution `DXD`, mapped back and Newton-refined on the
+    /// original data; e.g. a nearly uncontrollable unstable mode, whose X entries are
+    /// `O(1/δ²)`). Allocates on the retry only.
+    fn cold_checked(
+        &mut self,
+        a: &DMatrix<f64>,
+        b: &DMatrix<f64>,
+        q: &DMatrix<f64>,
+        r: &DMatrix<f64>,
+        s: Option<&DMatrix<f64>>,
+    ) -> Result<(), RiccatiError> {
+        let err = match self.cold().and_then(|_| self.finish()) {
+            Ok(()) => return Ok(()),
+            Err(e) => e,
+        };
+        if matches!(err, RiccatiError::InvalidR { .. }) {
+            return Err(err);
+        }
+        let Some(d) = solution_scaling(&self.sol.x) else {
+            return Err(err);
+        };
+        let (as_, bs, qs, ss) = scale_problem(&d, a, b, q, s);
+        let iters = self.sol.iterations;
+        let ok = self.load(&as_, &bs, &qs, r, ss.as_ref()).is_ok()
+            && self.cold().is_ok()
+            && self.finish().is_ok();
+        let xs = self.sol.x.clone();
+        let iters = iters + self.sol.iterations;
+        self.load(a, b, q, r, s)?;
+        if !ok {
+            return Err(err);
+        }
+        unscale_solution(&d, &xs, &mut self.sol.x);
+        self.sol.iterations = iters;
+        self.residual();
+        if self.newton().is_ok() && self.finish().is_ok() {
+            Ok(())
+        } else {
+            Err(err)
+        }
     }
 
     /// As [`Dare::solve`], starting Newton (Hewer) from `x0`; cold fallback when `x0` does not
@@ -183,8 +227,7 @@ impl Dare {
                 }
             }
         }
-        self.cold()?;
-        self.finish()?;
+        self.cold_checked(a, b, q, r, s)?;
         Ok(&self.sol)
     }
 

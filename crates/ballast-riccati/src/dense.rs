@@ -723,6 +723,66 @@ pub(crate) fn fold_cross_term(
     symmetrize(n, qr);
 }
 
+/// State scaling `dᵢ` = the power of two nearest to `|Xᵢᵢ|^(−½)` (1 where `Xᵢᵢ = 0`) from an
+/// approximate Riccati solution X, so that `DXD` has a diagonal near one; `None` if X is not
+/// finite or already balanced (spread of `d` below 16). Powers of two keep the scaling exact.
+pub(crate) fn solution_scaling(x: &nalgebra::DMatrix<f64>) -> Option<Vec<f64>> {
+    if !x.iter().all(|v| v.is_finite()) {
+        return None;
+    }
+    let d: Vec<f64> = (0..x.nrows())
+        .map(|i| {
+            let xi = x[(i, i)].abs();
+            if xi > 0.0 {
+                (-0.5 * xi.log2()).round().clamp(-500.0, 500.0).exp2()
+            } else {
+                1.0
+            }
+        })
+        .collect();
+    let hi = d.iter().copied().fold(0.0, f64::max);
+    let lo = d.iter().copied().fold(f64::INFINITY, f64::min);
+    (hi / lo >= 16.0).then_some(d)
+}
+
+/// Data of the Riccati equation for the scaled state `D⁻¹x`, `D = diag(d)`:
+/// `(D⁻¹AD, D⁻¹B, DQD, DS)`; its solution is `DXD` (CARE and DARE alike, R unchanged).
+#[allow(clippy::type_complexity)]
+pub(crate) fn scale_problem(
+    d: &[f64],
+    a: &nalgebra::DMatrix<f64>,
+    b: &nalgebra::DMatrix<f64>,
+    q: &nalgebra::DMatrix<f64>,
+    s: Option<&nalgebra::DMatrix<f64>>,
+) -> (
+    nalgebra::DMatrix<f64>,
+    nalgebra::DMatrix<f64>,
+    nalgebra::DMatrix<f64>,
+    Option<nalgebra::DMatrix<f64>>,
+) {
+    let n = d.len();
+    (
+        nalgebra::DMatrix::from_fn(n, n, |i, j| a[(i, j)] * d[j] / d[i]),
+        nalgebra::DMatrix::from_fn(n, b.ncols(), |i, j| b[(i, j)] / d[i]),
+        nalgebra::DMatrix::from_fn(n, n, |i, j| q[(i, j)] * d[i] * d[j]),
+        s.map(|s| nalgebra::DMatrix::from_fn(n, s.ncols(), |i, j| s[(i, j)] * d[i])),
+    )
+}
+
+/// `X = D⁻¹ Xs D⁻¹`: the solution of the original problem from that of [`scale_problem`]'s.
+pub(crate) fn unscale_solution(
+    d: &[f64],
+    xs: &nalgebra::DMatrix<f64>,
+    x: &mut nalgebra::DMatrix<f64>,
+) {
+    let n = d.len();
+    for j in 0..n {
+        for i in 0..n {
+            x[(i, j)] = xs[(i, j)] / (d[i] * d[j]);
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

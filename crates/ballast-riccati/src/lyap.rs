@@ -7,7 +7,7 @@
 //! `λi λj ≠ 1` (discrete) for all eigenvalues of `A`; otherwise the operator is singular and
 //! [`RiccatiError::SingularOperator`] is returned.
 use crate::dense::{fro, gemm, hessenberg, mm, schur_hqr, transpose};
-use crate::validate::{check_finite, check_shape};
+use crate::validate::{check_finite, check_shape, check_symmetric};
 use crate::RiccatiError;
 use nalgebra::DMatrix;
 
@@ -25,6 +25,9 @@ pub(crate) struct SchurLyap {
     pub(crate) wr: Vec<f64>,
     pub(crate) wi: Vec<f64>,
     tnorm: f64,
+    /// largest magnitude inside the diagonal blocks of `t` (the entries of the small Kronecker
+    /// systems of the Stein solve)
+    tdiag: f64,
 }
 
 impl SchurLyap {
@@ -42,6 +45,7 @@ impl SchurLyap {
             wr: vec![0.0; n],
             wi: vec![0.0; n],
             tnorm: 0.0,
+            tdiag: 0.0,
         }
     }
 
@@ -64,6 +68,18 @@ impl SchurLyap {
         }
         transpose(n, n, &self.u, &mut self.ut);
         self.tnorm = fro(&self.t);
+        let mut tdiag = 0.0f64;
+        let mut i = 0;
+        while i < n {
+            let p = block_size(n, &self.t, i);
+            for c in i..i + p {
+                for r in i..i + p {
+                    tdiag = tdiag.max(self.t[r + c * n].abs());
+                }
+            }
+            i += p;
+        }
+        self.tdiag = tdiag;
         Ok(())
     }
 
@@ -145,7 +161,10 @@ impl SchurLyap {
     ) -> Result<(), RiccatiError> {
         self.load_schur_coords(cin);
         let n = self.n;
-        let tol = 8.0 * f64::EPSILON * (1.0 + self.tnorm * self.tnorm);
+        // the pivots of the small Kronecker systems are `tᵢᵢ tⱼⱼ − 1`-like: their rounding is
+        // relative to the diagonal blocks, not to ‖T‖ (a strongly non-normal closed loop, e.g.
+        // a nearly uncontrollable mode, has ‖T‖ ≫ its eigenvalues)
+        let tol = 8.0 * f64::EPSILON * (1.0 + self.tdiag * self.tdiag);
         quasi_sylvester(n, &self.t, &mut self.c, true, tol, &mut self.wrow)?;
         self.back_from_schur_coords(out);
         Ok(())
@@ -427,6 +446,9 @@ struct LyapCore {
     negq: Vec<f64>,
     t1: Vec<f64>,
     t2: Vec<f64>,
+    /// X before the refinement step (restored when the step does not reduce the residual;
+    /// `t2` cannot serve, the residual evaluation overwrites it)
+    x0: Vec<f64>,
     sol: LyapSolution,
 }
 
@@ -439,6 +461,7 @@ impl LyapCore {
             negq: vec![0.0; n * n],
             t1: vec![0.0; n * n],
             t2: vec![0.0; n * n],
+            x0: vec![0.0; n * n],
             sol: LyapSolution {
                 x: DMatrix::zeros(n, n),
                 rel_residual: 0.0,
@@ -457,6 +480,9 @@ impl LyapCore {
         check_shape("Q", q, n, n)?;
         check_finite("A", a)?;
         check_finite("Q", q)?;
+        // Q must be symmetric (as in every equation of the crate): a non-symmetric Q is an
+        // input error, not a request for a non-symmetric X
+        check_symmetric("Q", q)?;
         // M = Aᵀ so that Mᵀ X + X M = A X + X Aᵀ
         transpose(n, n, a.as_slice(), &mut self.mt);
         for (d, s) in self.negq.iter_mut().zip(q.as_slice()) {
@@ -482,16 +508,14 @@ impl LyapCore {
                 self.ws.solve_continuous(t1, t2)?;
             }
             let x = self.sol.x.as_mut_slice();
+            self.x0.copy_from_slice(x);
             for (xi, d) in x.iter_mut().zip(self.t2.iter()) {
                 *xi += d;
             }
             let res2 = self.residual(a.as_slice(), q.as_slice(), discrete).0;
-            if res2 > res {
-                // undo
-                let x = self.sol.x.as_mut_slice();
-                for (xi, d) in x.iter_mut().zip(self.t2.iter()) {
-                    *xi -= d;
-                }
+            if !(res2 <= res) {
+                // undo (restore the saved X: the residual evaluation overwrote t2)
+                self.sol.x.as_mut_slice().copy_from_slice(&self.x0);
                 self.sol.rel_residual = res;
             } else {
                 self.sol.rel_residual = res2;
