@@ -22,7 +22,7 @@ fn every_shipped_scenario_runs() {
         assert!((sum.final_time_s - 0.3).abs() < 1e-9);
         n += 1;
     }
-    assert!(n >= 4, "expected the four shipped scenarios, found {n}");
+    assert!(n >= 7, "expected the seven shipped scenarios, found {n}");
 }
 
 #[test]
@@ -47,4 +47,58 @@ fn ur5_tip_target_is_reached() {
     assert!(out.failure.is_none(), "{:?}", out.failure);
     let e = sum.final_tip_error_to_point_mm.unwrap();
     assert!(e < 1.0, "tip error to the asked point {e} mm");
+}
+
+/// Runs a shipped scenario as written (plus `overrides`) and returns its summary.
+fn shipped(file: &str, overrides: &[&str]) -> ballast_sim::setup::RunSummary {
+    let p = repo_root().join("scenarios").join(file);
+    let ov: Vec<String> = overrides.iter().map(|s| s.to_string()).collect();
+    let s = Scenario::from_file(&p, &ov).unwrap();
+    let (_, out, sum) = run_scenario(&s).unwrap();
+    assert!(out.failure.is_none(), "{file}: {:?}", out.failure);
+    sum
+}
+
+#[test]
+fn z1_tip_target_is_reached_and_missed_without_compensation() {
+    // 0.024 mm from the IK point at 3 s (measured); without g the wrist sags by ~0.5 m.
+    let sum = shipped("z1-tip.toml", &[]);
+    let e = sum.final_tip_error_to_point_mm.unwrap();
+    assert!(e < 0.1, "tip error to the asked point {e} mm");
+    assert!(sum.warnings.is_empty(), "{:?}", sum.warnings);
+    let sum = shipped("z1-tip.toml", &["controller.gravity_compensation=false"]);
+    assert!(sum.final_tip_error_to_point_mm.unwrap() > 100.0);
+}
+
+#[test]
+fn so101_discrete_sdre_keeps_regulating_after_its_horizon() {
+    // t_f = 1 s of a 2 s run, receding afterwards: 1.9e-9 rad at 2 s (measured).
+    let sum = shipped("so101-dsdre.toml", &[]);
+    assert!(
+        sum.max_abs_joint_error_rad < 1e-6,
+        "{:?}",
+        sum.final_joint_error_rad
+    );
+    let sum = shipped(
+        "so101-dsdre.toml",
+        &["controller.gravity_compensation=false"],
+    );
+    assert!(sum.max_abs_joint_error_rad > 0.05);
+}
+
+#[test]
+fn tilted_hexacopter_variant_reaches_its_pose() {
+    // 1.17 mm at 10 s through the bounded least-squares mixer, no rotor at a bound (measured).
+    let sum = shipped("hexacopter-tilt20.toml", &[]);
+    let e = sum.position_error_mm.unwrap();
+    assert!(e < 5.0, "position error {e} mm");
+    let r = sum.rotors.as_ref().unwrap();
+    assert!(r.rotor_rpm_min.unwrap() > 1500.0 && r.rotor_rpm_max.unwrap() < 4500.0);
+    assert!(sum.warnings.is_empty(), "{:?}", sum.warnings);
+    // Without g the vehicle cannot hold its altitude: it ends metres away.
+    let sum = shipped(
+        "hexacopter-tilt20.toml",
+        &["controller.gravity_compensation=false"],
+    );
+    assert!(sum.position_error_mm.unwrap() > 1000.0);
 }
