@@ -1,5 +1,6 @@
-//! `ballast riccati` on reference cases (repo copy): solutions match the reference, error cases
-//! print one `error: <category>: ...` line with empty stdout and a non-zero exit.
+//! `ballast riccati` on reference cases (repo copies of the shared set and of the extra set
+//! `tests/data/riccati-extra`): solutions match the reference within each case's tolerance,
+//! error cases print one `error: <category>: ...` line with empty stdout and a non-zero exit.
 use serde_json::Value;
 use std::io::Write;
 use std::path::PathBuf;
@@ -122,4 +123,108 @@ fn error_cases_print_one_line_and_fail() {
         assert_eq!(err.lines().count(), 1, "{file}: {err}");
         assert!(err.starts_with(&format!("error: {cat}: ")), "{file}: {err}");
     }
+}
+
+fn extra_case(name: &str) -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../../tests/data/riccati-extra")
+        .join(name)
+}
+
+/// Checks one case file run through the binary against its reference: solution cases meet the
+/// case's own error tolerance (`rel_error_X`, `rel_error_F`, `rel_error_K`, `rel_error_L`; the
+/// relative residual where the binary reports it), error cases fail with their category.
+fn check_case_through_cli(p: &std::path::Path) -> Result<(), String> {
+    let r: Value = serde_json::from_str(&std::fs::read_to_string(p).unwrap()).unwrap();
+    let (code, out, err) = run(p.to_str().unwrap(), None);
+    let name = p.file_name().unwrap().to_string_lossy().to_string();
+    if r["expect"] == "error" {
+        let cat = r["error_category"].as_str().unwrap();
+        if code == 0 || !out.is_empty() || err.lines().count() != 1 {
+            return Err(format!(
+                "{name}: expected one error line, got code {code}: {err}"
+            ));
+        }
+        if !err.starts_with(&format!("error: {cat}: ")) {
+            return Err(format!("{name}: want {cat}, got {err}"));
+        }
+        return Ok(());
+    }
+    if code != 0 {
+        return Err(format!("{name}: failed: {err}"));
+    }
+    let v: Value = serde_json::from_str(&out).unwrap();
+    let tol = &r["tolerance"];
+    let worst = |key: &str| -> f64 {
+        match (&v[key], &r[key]) {
+            (Value::Array(a), Value::Array(b)) if a.first().is_some_and(|x| x[0].is_array()) => {
+                assert_eq!(a.len(), b.len(), "{name}: {key} count");
+                a.iter()
+                    .zip(b)
+                    .map(|(x, y)| rel_err(&mat(x), &mat(y)))
+                    .fold(0.0, f64::max)
+            }
+            (x, y) => rel_err(&mat(x), &mat(y)),
+        }
+    };
+    let checks: Vec<(&str, &str)> = match r["kind"].as_str().unwrap() {
+        "care" | "dare" | "lyap_c" | "lyap_d" => vec![("X", "rel_error_X")],
+        "expm" => vec![("expA", "rel_error_F")],
+        "dre_c" => vec![("K", "rel_error_K")],
+        "dre_d" => vec![("K", "rel_error_K"), ("L", "rel_error_L")],
+        k => return Err(format!("{name}: unknown kind {k}")),
+    };
+    for (key, tkey) in checks {
+        let e = worst(key);
+        let t = tol[tkey].as_f64().unwrap();
+        if !(e <= t) {
+            return Err(format!("{name}: {key} error {e:e} above {t:e}"));
+        }
+    }
+    if let (Some(res), Some(t)) = (v["rel_residual"].as_f64(), tol["rel_residual"].as_f64()) {
+        if !(res <= t) {
+            return Err(format!("{name}: residual {res:e} above {t:e}"));
+        }
+    }
+    Ok(())
+}
+
+#[test]
+fn extra_cases_solution_and_error_through_the_binary() {
+    // a handful of the unseen-input cases: badly scaled CAREX 2.6, DAREX 1.4 (singular R),
+    // a non-normal Stein equation, a stiff DRE, and one error case of each category
+    for file in [
+        "carex_2_6_eps1e+06.json",
+        "carex_4_1_n21.json",
+        "darex_1_4.json",
+        "lyap_d_nonnormal_n6_s98015.json",
+        "expm_rotation_large_n2.json",
+        "dre_c_very_stiff_n4.json",
+        "dre_d_singularR_n4_N20.json",
+        "edge_care_inf_in_B.json",
+        "edge_care_R_nonsymmetric.json",
+        "edge_care_R_zero.json",
+        "edge_care_A_not_square.json",
+        "edge_dare_uncontrollable_rotation.json",
+        "edge_lyap_d_singular_reciprocal.json",
+    ] {
+        check_case_through_cli(&extra_case(file)).unwrap();
+    }
+}
+
+#[test]
+fn every_reference_case_through_the_binary() {
+    // both sets: the shared copy (94 cases) and the extra one
+    let mut failures = Vec::new();
+    for dir in [case(""), extra_case("")] {
+        let manifest: Value =
+            serde_json::from_str(&std::fs::read_to_string(dir.join("manifest.json")).unwrap())
+                .unwrap();
+        for c in manifest["cases"].as_array().unwrap() {
+            if let Err(e) = check_case_through_cli(&dir.join(c["file"].as_str().unwrap())) {
+                failures.push(e);
+            }
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
