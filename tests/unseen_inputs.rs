@@ -344,3 +344,28 @@ fn a_vehicle_that_cannot_hover_in_its_band_is_reported() {
         sum.warnings
     );
 }
+
+#[test]
+fn controller_config_errors_name_the_scenario_key() {
+    // Refusals from the controller constructors carry the field; the scenario error names the
+    // key a user edits, not just `controller`.
+    for (ov, key) in [
+        (
+            vec!["controller.Q=[1, 1, -1, 0.5, 0.5, 0.5]"],
+            "controller.Q",
+        ),
+        (vec!["controller.R=[0.1, 0.0, 0.1]"], "controller.R"),
+        (vec!["controller.F=[1, 1, 1, 1, 1, -1]"], "controller.F"),
+        (
+            vec!["controller.kind=\"dsdre\"", "controller.sample_time=0.7"],
+            "controller.sample_time",
+        ),
+        (
+            vec!["controller.kind=\"pd-gravity\"", "controller.kp=-5"],
+            "controller.kp/kd",
+        ),
+    ] {
+        let (k, r) = err_key(run_scenario(&paper_arm(&ov).unwrap()));
+        assert_eq!(k, key, "{ov:?}: {r}");
+    }
+}

@@ -81,7 +81,24 @@ fn scen_err(file: &str, key: &str, reason: impl Into<String>) -> SimError {
     }
 }
 
+/// A controller construction error, under the scenario key of the refused field when there is
+/// one (`InvalidConfig { field: "Q" }` → `controller.Q`, `points` → `controller.steps`,
+/// `x_des` → `target.q`), else under `key`.
 fn ctl_err(file: &str, key: &str, e: ballast_control::ControlError) -> SimError {
+    let key = match &e {
+        ballast_control::ControlError::InvalidConfig { field, .. } => match *field {
+            "Q" => "controller.Q",
+            "R" => "controller.R",
+            "F" => "controller.F",
+            "horizon" => "controller.horizon",
+            "sample_time" => "controller.sample_time",
+            "points" => "controller.steps",
+            "kp/kd" => "controller.kp/kd",
+            "x_des" => "target.q",
+            _ => key,
+        },
+        _ => key,
+    };
     scen_err(file, key, e.to_string())
 }
 

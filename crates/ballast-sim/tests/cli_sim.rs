@@ -106,6 +106,8 @@ fn valid_scenario_runs_and_prints_json() {
         "wall_s",
         "failure",
         "failure_time_s",
+        "pole_hold_product",
+        "warnings",
     ] {
         assert!(v.get(k).is_some(), "missing key {k}");
     }
@@ -245,6 +247,12 @@ fn sweep_writes_a_csv_of_summaries() {
     let lines: Vec<&str> = csv.lines().collect();
     assert_eq!(lines.len(), 3, "{csv}");
     assert!(lines[0].starts_with("controller.kind,max_abs_joint_error_rad"));
+    // Extended at the end only: the new columns follow `failure_time_s`.
+    assert!(
+        lines[0].ends_with("failure,failure_time_s,pole_hold_product,warnings"),
+        "{}",
+        lines[0]
+    );
     std::fs::remove_dir_all(&d).ok();
 }
 

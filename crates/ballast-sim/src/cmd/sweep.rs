@@ -116,6 +116,8 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         "wall_s",
         "failure",
         "failure_time_s",
+        "pole_hold_product",
+        "warnings",
     ] {
         header.push(h.into());
     }
@@ -147,13 +149,15 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
                     format!("{}", s.wall_s),
                     s.failure.clone().unwrap_or_default(),
                     o(s.failure_time_s),
+                    o(s.pole_hold_product),
+                    s.warnings.join(" | "),
                 ]);
             }
             Err(e) => {
                 failed += 1;
                 rec.extend(std::iter::repeat_n(String::new(), 8));
                 rec.push(e.clone());
-                rec.push(String::new());
+                rec.extend(std::iter::repeat_n(String::new(), 3));
             }
         }
         w.write_record(&rec)?;
