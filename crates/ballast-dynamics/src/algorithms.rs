@@ -80,7 +80,7 @@ fn take_full(
 
 /// `out = Gᵀ full G` for a body-indexed square matrix.
 fn contract_matrix(c: &Coupling, full: &DMatrix<f64>, out: &mut DMatrix<f64>) {
-    out.fill(0.0);
+    out.as_mut_slice().fill(0.0);
     let n = full.nrows();
     for j in 0..n {
         let (cj, mj) = (c.coord[j], c.mult[j]);
@@ -311,7 +311,7 @@ fn crba_any(m: &Model, d: &mut Data, q: &[f64]) -> Result<(), DynamicsError> {
 fn crba_inner(m: &Model, d: &mut Data, q: &[f64]) {
     world_quantities(m, d, q);
     let n = m.bodies.len();
-    d.m.fill(0.0);
+    d.m.as_mut_slice().fill(0.0);
     for i in (0..n).rev() {
         let f = d.ic[i].mul_motion(&d.sw[i]);
         d.m[(i, i)] = d.sw[i].dot(&f);
@@ -387,7 +387,7 @@ fn coriolis_inner(m: &Model, d: &mut Data, q: &[f64], qd: &[f64]) {
         b22 -= crate::spatial::skew(&h0.n);
         d.b22[i] = b22 * 0.5;
     }
-    d.cor.fill(0.0);
+    d.cor.as_mut_slice().fill(0.0);
     for i in (0..n).rev() {
         let s = d.sw[i];
         let ic = d.ic[i];
@@ -530,7 +530,7 @@ pub fn mass_matrix_inverse<'d>(
     // minv = L^-T L^-1: first L^-1 into minv's lower triangle (column by column)
     let l = &d.chol;
     let x = &mut d.minv;
-    x.fill(0.0);
+    x.as_mut_slice().fill(0.0);
     for j in 0..n {
         x[(j, j)] = 1.0 / l[(j, j)];
         for i in j + 1..n {
@@ -565,7 +565,7 @@ fn cholesky_in_place(m: &Model, d: &mut Data) -> Result<(), DynamicsError> {
     let n = m.nv();
     let a = &d.m;
     let l = &mut d.chol;
-    l.fill(0.0);
+    l.as_mut_slice().fill(0.0);
     let mut maxdiag: f64 = 0.0;
     for i in 0..n {
         maxdiag = maxdiag.max(a[(i, i)]);
@@ -705,7 +705,7 @@ pub fn frame_jacobian<'d>(
     std::mem::swap(&mut d.jac, &mut full.jac);
     jacobian_inner(m, d, body, &pose);
     std::mem::swap(&mut d.jac, &mut full.jac);
-    d.jac.fill(0.0);
+    d.jac.as_mut_slice().fill(0.0);
     for k in 0..m.bodies.len() {
         for r in 0..6 {
             d.jac[(r, c.coord[k])] += c.mult[k] * full.jac[(r, k)];
@@ -717,7 +717,7 @@ pub fn frame_jacobian<'d>(
 
 /// Body-indexed Jacobian columns of the bodies from `body` to the root, at `pose`.
 fn jacobian_inner(m: &Model, d: &mut Data, body: Option<usize>, pose: &Pose) {
-    d.jac.fill(0.0);
+    d.jac.as_mut_slice().fill(0.0);
     let mut j = body;
     while let Some(k) = j {
         let b = &m.bodies[k];
