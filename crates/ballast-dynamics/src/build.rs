@@ -73,16 +73,10 @@ pub(crate) fn build(
         }
         check_finite(&[j.damping], el, "dynamics damping")?;
         check_finite(&[j.friction], el, "dynamics friction")?;
-        match j.joint_type {
-            JointType::Floating | JointType::Planar | JointType::Spherical => {
-                return Err(DynamicsError::UnsupportedJointType {
-                    joint: j.name.clone(),
-                    joint_type: j.joint_type.as_str().into(),
-                })
-            }
-            _ => {}
-        }
-        if j.joint_type != JointType::Fixed {
+        if matches!(
+            j.joint_type,
+            JointType::Revolute | JointType::Continuous | JointType::Prismatic
+        ) {
             let n = (j.axis[0] * j.axis[0] + j.axis[1] * j.axis[1] + j.axis[2] * j.axis[2]).sqrt();
             if n < 1e-12 {
                 return Err(DynamicsError::ZeroAxis {
@@ -371,7 +365,14 @@ pub(crate) fn build(
             let kind = match j.joint_type {
                 JointType::Prismatic => Some(Kind::Prismatic),
                 JointType::Revolute | JointType::Continuous => Some(Kind::Revolute),
-                _ => None,
+                JointType::Fixed => None,
+                // fixed base only; such a joint above a chain's base is never visited
+                JointType::Floating | JointType::Planar | JointType::Spherical => {
+                    return Err(DynamicsError::UnsupportedJointType {
+                        joint: j.name.clone(),
+                        joint_type: j.joint_type.as_str().into(),
+                    })
+                }
             };
             match (kind, locked[ji]) {
                 (Some(_), None) => stack.push((c, body, origin, Some(ji), true)),

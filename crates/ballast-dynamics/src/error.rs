@@ -50,7 +50,8 @@ pub enum DynamicsError {
     /// A URDF joint type this crate does not support (fixed base only).
     #[error(
         "UnsupportedJointType: joint '{joint}' is of type '{joint_type}'; only revolute, \
-         continuous, prismatic and fixed joints are supported (fixed base)"
+         continuous, prismatic and fixed joints are supported (fixed base; a floating or \
+         planar base can be cut off with a chain from a link below it)"
     )]
     UnsupportedJointType { joint: String, joint_type: String },
     /// A moving joint whose axis has zero length.

@@ -58,13 +58,10 @@ fn pre_scan(xml: &str) -> Result<(), DynamicsError> {
                         });
                     };
                     match ty.as_str() {
-                        "revolute" | "continuous" | "prismatic" | "fixed" => {}
-                        "floating" | "planar" | "spherical" => {
-                            return Err(DynamicsError::UnsupportedJointType {
-                                joint: name,
-                                joint_type: ty,
-                            })
-                        }
+                        // floating, planar and spherical joints are rejected by the builder
+                        // only if they are part of the model (not above a chain's base)
+                        "revolute" | "continuous" | "prismatic" | "fixed" | "floating"
+                        | "planar" | "spherical" => {}
                         _ => {
                             return Err(DynamicsError::UnknownJointType {
                                 joint: name,

@@ -674,3 +674,32 @@ fn default_tip_of_serial_arms_chains_and_trees() {
         "AmbiguousTip"
     );
 }
+
+/// A floating (or planar) base is an `UnsupportedJointType` error, unless a chain starts
+/// below it: `z1_floating.urdf` (z1 on a floating joint) loads as the chain
+/// link00 -> gripperMover (compared with Pinocchio in `reference.rs`).
+#[test]
+fn floating_and_planar_joints_above_a_chain_base_are_cut_off() {
+    let f = extra("z1_floating.urdf");
+    let e = Model::from_urdf_file(&f, &LoadOptions::default()).unwrap_err();
+    assert_eq!(e.variant_name(), "UnsupportedJointType");
+    assert!(e.to_string().contains("base_static_joint"), "{e}");
+    let chain = LoadOptions {
+        chain: Some(("link00".into(), "gripperMover".into())),
+        ..Default::default()
+    };
+    assert_eq!(Model::from_urdf_file(&f, &chain).unwrap().model.nv(), 7);
+    // planar joint1 of the paper arm: cut off by a chain from link1, an error otherwise
+    let s = replace_once(
+        ARM,
+        r#"<joint name="joint1" type="continuous">"#,
+        r#"<joint name="joint1" type="planar">"#,
+    );
+    expect(&s, "UnsupportedJointType", &["joint1", "planar"]);
+    let chain = LoadOptions {
+        chain: Some(("link1".into(), "tip".into())),
+        ..Default::default()
+    };
+    let m = Model::from_urdf_str(&s, &chain).unwrap().model;
+    assert_eq!(m.joint_names(), &["joint2", "joint3"]);
+}

@@ -4,7 +4,7 @@
 //! One runner over two directories:
 //! * `tests/data/dynamics/*.json` (the five shared files: Panda, Panda arm, UR5, double
 //!   pendulum, SO-100), one test each;
-//! * `tests/data/dynamics-extra/*.json` (26 cases on URDFs of example-robot-data 6.0 and a
+//! * `tests/data/dynamics-extra/*.json` (27 cases on URDFs of example-robot-data 6.0 and a
 //!   synthetic "traps" URDF, written by `generate.py` there), one test over all files that
 //!   reports every failing quantity of every file at once. These add optional keys:
 //!   `tip_jacobians` (6 x nv LOCAL_WORLD_ALIGNED frame Jacobians, compared with
@@ -311,8 +311,8 @@ fn extra_robots() {
         .filter(|n| n.ends_with(".json"))
         .collect();
     files.sort();
-    // generate.py writes 26 cases; a missing file must not pass silently
-    assert!(files.len() >= 26, "only {} reference files", files.len());
+    // generate.py writes 27 cases; a missing file must not pass silently
+    assert!(files.len() >= 27, "only {} reference files", files.len());
     let mut failures = Vec::new();
     let mut worst: BTreeMap<&'static str, f64> = BTreeMap::new();
     let mut checks = 0;

@@ -347,6 +347,26 @@ fn error_paths() {
         "InvalidArgument",
         "BASE,TIP",
     );
+    // a floating base: an error, unless a chain starts below it (see the tiago test)
+    let floating = "tests/data/dynamics-extra/z1_floating.urdf";
+    expect_error(
+        &["--urdf", floating, "--input", s],
+        None,
+        "UnsupportedJointType",
+        "base_static_joint",
+    );
+    let (code, _, err) = ballast(
+        &[
+            "--urdf",
+            floating,
+            "--chain",
+            "link00,gripperMover",
+            "--input",
+            "-",
+        ],
+        Some("[{}]"),
+    );
+    assert_eq!(code, 0, "{err}");
     expect_error(
         &["--urdf", arm, "--chain", "link2,link1", "--input", s],
         None,
