@@ -307,6 +307,17 @@ fn a_vehicle_that_is_not_fully_actuated_is_refused() {
             "{r}"
         );
     }
+    // Computed torque needs M(q), h(q, q̇): refused at setup on a vehicle, naming the kind.
+    let v = repo_root().join("models/hexacopter.toml");
+    let s = Scenario::parse_str(
+        &vehicle_scenario(&v),
+        "t.toml",
+        &d,
+        &["controller.kind=\"computed-torque\"".into()],
+    )
+    .unwrap();
+    let (k, r) = err_key(run_scenario(&s));
+    assert_eq!(k, "controller.kind", "{r}");
     // Eight tilted rotors are fully actuated (pseudo-inverse allocation) and fly.
     let v = vehicle_file(&d, "octo.toml", &[("rotor_count", "8")]);
     let s = Scenario::parse_str(

@@ -157,12 +157,22 @@ impl ComputedTorque {
         }
         core.l_valid = true;
         let m = core.m;
+        // Refuse a plant without M(q) and h(q, q̇) now rather than at the first step.
+        let mut mass = DMatrix::zeros(nq, nq);
+        let mut bias = DVector::zeros(nq);
+        if !plant.mechanical(&cfg.x_des, &mut mass, &mut bias)? {
+            return Err(invalid(
+                "plant",
+                "computed torque needs M(q) and the bias h(q, qd) (a mechanical plant such as \
+                 ArmPlant); this plant does not provide them (use pd-gravity or a Riccati law)",
+            ));
+        }
         Ok(ComputedTorque {
             core,
             kp: cfg.kp,
             kd: cfg.kd,
-            mass: DMatrix::zeros(nq, nq),
-            bias: DVector::zeros(nq),
+            mass,
+            bias,
             v: DVector::zeros(m),
             nq,
             pole,

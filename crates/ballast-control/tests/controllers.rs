@@ -614,6 +614,24 @@ fn baselines_reach_the_target_with_gravity_and_miss_without() {
 }
 
 #[test]
+fn computed_torque_refuses_a_plant_without_mechanical_terms_at_construction() {
+    // A linear plant has no M(q), h(q, q̇): refused when built (it used to fail at the first
+    // step with NotMechanical, after a simulation had started).
+    let mut plant = LinearPlant::double_integrator_chain(1);
+    let r = ComputedTorque::new(
+        PdConfig::new(dvector![25.0], dvector![10.0], dvector![0.0, 0.0]),
+        &mut plant,
+    );
+    match r {
+        Err(ballast_control::ControlError::InvalidConfig { field, .. }) => {
+            assert_eq!(field, "plant")
+        }
+        Err(other) => panic!("{other:?}"),
+        Ok(_) => panic!("a linear plant was accepted"),
+    }
+}
+
+#[test]
 fn invalid_configurations_are_refused() {
     let mut plant = LinearPlant::double_integrator_chain(1);
     let bad_r = LqrConfig::new(DMatrix::identity(2, 2), dmatrix![0.0], dvector![0.0, 0.0]);

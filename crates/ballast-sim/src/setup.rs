@@ -95,6 +95,7 @@ fn ctl_err(file: &str, key: &str, e: ballast_control::ControlError) -> SimError 
             "points" => "controller.steps",
             "kp/kd" => "controller.kp/kd",
             "x_des" => "target.q",
+            "plant" => "controller.kind",
             _ => key,
         },
         _ => key,

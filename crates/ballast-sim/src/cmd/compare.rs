@@ -57,6 +57,14 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
             let label = format!("{kind}{}", if gc { "+gc" } else { " no-gc" });
             let (setup, out, sum) =
                 run_scenario(&s).map_err(|e| anyhow::anyhow!("{label}: {e}"))?;
+            // Keys meant for other kinds are expected here (one file, several kinds).
+            for w in sum
+                .warnings
+                .iter()
+                .filter(|w| !w.contains("has no effect with kind"))
+            {
+                eprintln!("warning: {label}: {w}");
+            }
             let file = dir.join(format!("{kind}_{}.csv", if gc { "gc" } else { "nogc" }));
             out.record
                 .write_csv(&file)
