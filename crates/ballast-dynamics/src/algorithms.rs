@@ -103,12 +103,12 @@ fn fk_any(m: &Model, d: &mut Data, q: &[f64]) -> Result<(), DynamicsError> {
     Ok(())
 }
 
-/// Relative and world placements `li`, `o`.
+/// World placements `o` (the relative ones are not needed by the callers: `rnea`, `gravity`
+/// and `aba` compute theirs).
 #[inline(always)]
 fn forward_kinematics_inner(m: &Model, d: &mut Data, q: &[f64]) {
     for (i, b) in m.bodies.iter().enumerate() {
         let li = body_placement(&b.tree, b.kind, &b.axis, q[i]);
-        d.li[i] = li;
         d.o[i] = match b.parent {
             Some(p) => d.o[p].compose(&li),
             None => li,
