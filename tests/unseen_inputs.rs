@@ -341,11 +341,40 @@ fn a_vehicle_that_cannot_hover_in_its_band_is_reported() {
     assert!(
         sum.warnings
             .iter()
-            .any(|w| w.contains("level hover is outside the rotor band")),
+            .any(|w| w.contains("hover at the initial attitude") && w.contains("4473")),
         "{:?}",
         sum.warnings
     );
-    // The paper's own vehicle hovers inside its band (2829 rpm in [2700.8, 2970]): no warning.
+    // The paper's vehicle in its own band [2700.8, 2970] rpm cannot hold the paper's target
+    // attitude (0.1, 0.05, -0.05) rad: it needs 2318 to 3226 rpm (docs/multirotor.md works this
+    // out by hand); the warning names those speeds.
+    let paper = repo_root().join("scenarios/paper-hexacopter.toml");
+    let s = Scenario::from_file(
+        &paper,
+        &[
+            "plant.rotor_limits_rpm=\"vehicle\"".into(),
+            "sim.duration=0.5".into(),
+        ],
+    )
+    .unwrap();
+    let (_, _, sum) = run_scenario(&s).unwrap();
+    let w = sum
+        .warnings
+        .iter()
+        .find(|w| w.contains("hover at the target attitude"))
+        .unwrap_or_else(|| panic!("{:?}", sum.warnings));
+    assert!(w.contains("2318.0 rpm") && w.contains("3226.1 rpm"), "{w}");
+    // A target at the ZYX gimbal lock is refused, naming the pitch entry.
+    let (k, r) = err_key(run_scenario(
+        &Scenario::from_file(
+            &paper,
+            &["target.q=[0, 0, 1, 0, 1.5707963267948966, 0]".into()],
+        )
+        .unwrap(),
+    ));
+    assert_eq!(k, "target.q[4]", "{r}");
+    // The paper's own vehicle hovers level inside its band (2829 rpm in [2700.8, 2970]) and the
+    // small target attitude of this scenario is within it too: no warning.
     let v = repo_root().join("models/hexacopter.toml");
     let s = Scenario::parse_str(&vehicle_scenario(&v), "t.toml", &d, &[]).unwrap();
     let (_, _, sum) = run_scenario(&s).unwrap();

@@ -627,6 +627,19 @@ pub fn build(s: &Scenario) -> Result<Setup, SimError> {
                     ))
                 }
             };
+            for (key, q) in [("initial.q[4]", &s.initial_q), ("target.q[4]", &q_des)] {
+                if q[4].cos().abs() < 1e-6 {
+                    return Err(scen_err(
+                        file,
+                        key,
+                        format!(
+                            "pitch theta = {} rad is at the ZYX gimbal lock (|cos theta| < 1e-6): \
+                             the Euler-rate map and the SDC model are singular there",
+                            q[4]
+                        ),
+                    ));
+                }
+            }
             let strategy = if allocation == "desaturate" {
                 AllocationStrategy::BoundedLeastSquares
             } else {
@@ -648,7 +661,22 @@ pub fn build(s: &Scenario) -> Result<Setup, SimError> {
                 ));
             }
             let mut warnings = s.warnings.clone();
-            warnings.extend(hover_warning(&vehicle, &params));
+            let eta0 = [s.initial_q[3], s.initial_q[4], s.initial_q[5]];
+            let eta_des = [q_des[3], q_des[4], q_des[5]];
+            warnings.extend(hover_warning(
+                &vehicle,
+                &params,
+                eta0,
+                "the initial attitude",
+            ));
+            if eta_des != eta0 {
+                warnings.extend(hover_warning(
+                    &vehicle,
+                    &params,
+                    eta_des,
+                    "the target attitude",
+                ));
+            }
             let hover_rpm = hover_rpm(&vehicle, &params);
             let mut plant = HoverModel::new(&params)
                 .map_err(|e| scen_err(file, "plant.vehicle", e.to_string()))?;
@@ -760,16 +788,24 @@ pub fn arm_warnings(
     Ok(w)
 }
 
-/// A warning when level hover is outside the rotor band: the unconstrained hover allocation
-/// ω²_h = M_X⁻¹ [0, 0, m g, 0, 0, 0] has a rotor below ω_min or above ω_max (or a negative ω²).
-/// Such a vehicle cannot hold its altitude at rest and, with `clip`, falls or climbs.
-pub fn hover_warning(vehicle: &ActuatedVehicle, p: &VehicleParams) -> Option<String> {
+/// A warning when hovering at attitude η = (φ, θ, ψ) is outside the rotor band: the
+/// unconstrained allocation of the weight, ω²_h = M_X⁻¹ [R(η)ᵀ m g e3; 0] (R = Rz(ψ)Ry(θ)Rx(φ),
+/// body force, no torque), has a rotor below ω_min or above ω_max (or a negative ω²). Such a
+/// vehicle cannot hold itself at rest in that attitude: with `clip` it falls, climbs or tumbles.
+/// `what` names the pose in the message ("the initial attitude", "the target attitude").
+pub fn hover_warning(
+    vehicle: &ActuatedVehicle,
+    p: &VehicleParams,
+    eta: [f64; 3],
+    what: &str,
+) -> Option<String> {
     let inv = vehicle.mixer().inverse();
-    let w = p.mass * p.gravity;
+    let rot = nalgebra::Rotation3::from_euler_angles(eta[0], eta[1], eta[2]);
+    let f_b = rot.inverse() * Vector3::new(0.0, 0.0, p.mass * p.gravity);
     let (lo, hi) = vehicle.mixer().omega_sq_bounds();
     let bad: Vec<String> = (0..inv.nrows())
         .filter_map(|i| {
-            let y = inv[(i, 2)] * w;
+            let y = inv[(i, 0)] * f_b.x + inv[(i, 1)] * f_b.y + inv[(i, 2)] * f_b.z;
             (y < lo || y > hi).then(|| {
                 if y < 0.0 {
                     format!("rotor {} needs omega^2 = {y:.4e} < 0", i + 1)
@@ -783,10 +819,14 @@ pub fn hover_warning(vehicle: &ActuatedVehicle, p: &VehicleParams) -> Option<Str
         return None;
     }
     Some(format!(
-        "level hover is outside the rotor band [{:.1}, {:.1}] rpm ({}): the vehicle cannot hold \
-         itself at rest; widen plant.rotor_limits_rpm or the vehicle's omega_min/omega_max",
+        "hover at {what} (phi, theta, psi = {:.4}, {:.4}, {:.4} rad) is outside the rotor band \
+         [{:.1}, {:.1}] rpm ({}): the vehicle cannot hold itself at rest there; widen \
+         plant.rotor_limits_rpm or the vehicle's omega_min/omega_max, or use a milder attitude",
+        eta[0],
+        eta[1],
+        eta[2],
         rad_s_to_rpm(lo.sqrt()),
-        rad_s_to_rpm(hi.sqrt()),
+        rad_s_to_rpm(hi.max(0.0).sqrt()),
         bad.join(", ")
     ))
 }
