@@ -17,10 +17,11 @@
 //! closed loop is stable with margin `√eps ‖H‖` and the relative residual is at most
 //! [`CARE_RESIDUAL_THRESHOLD`].
 use crate::dense::{
-    cholesky, fold_cross_term, fro, gemm, lu_factor, lu_solve, lu_solve_t, mm, scale_problem,
-    set_identity, solution_scaling, symmetrize, transpose, unscale_solution,
+    balance_scaling, cholesky, fold_cross_term, fro, gemm, lu_factor, lu_solve, lu_solve_t, mm,
+    set_identity, symmetrize, transpose,
 };
 use crate::lyap::SchurLyap;
+use crate::rescale::{retry_rescaled, Rescalable};
 use crate::validate::check_riccati_inputs;
 use crate::RiccatiError;
 use nalgebra::DMatrix;
@@ -211,9 +212,8 @@ impl Care {
         Ok(&self.sol)
     }
 
-    /// Cold solve of the loaded data with the final checks; on a failure after which an
-    /// approximate X is available (non-stabilizing or inaccurate result of a badly scaled
-    /// problem), one retry on the diagonally rescaled problem (see [`Care::solve_rescaled`]).
+    /// Cold solve of the loaded data with the final checks; on failure, retries on the
+    /// diagonally rescaled problem ([`crate::rescale`]).
     fn cold_checked(
         &mut self,
         a: &DMatrix<f64>,
@@ -222,50 +222,15 @@ impl Care {
         r: &DMatrix<f64>,
         s: Option<&DMatrix<f64>>,
     ) -> Result<(), RiccatiError> {
-        match self.cold().and_then(|_| self.finish(false)) {
-            Ok(()) => Ok(()),
-            Err(e) => {
-                if self.solve_rescaled(a, b, q, r, s) {
-                    Ok(())
-                } else {
-                    Err(e)
-                }
-            }
-        }
-    }
-
-    /// Retry with the state scaled by `D = diag(d)` from [`solution_scaling`] of the failed
-    /// attempt's X: the CARE for `(D⁻¹AD, D⁻¹B, DQD, R, DS)` has the solution `DXD` with a
-    /// unit diagonal, which balances problems whose solution entries span many orders of
-    /// magnitude (CAREX 4.1, Laub's Ex. 6). The scaled solution is mapped back,
-    /// refined by Newton on the original data and must pass the same checks. Powers of two make
-    /// the scaling exact. Allocates (a fallback path only); true if it succeeded, else the
-    /// original data are reloaded and the caller reports its error.
-    fn solve_rescaled(
-        &mut self,
-        a: &DMatrix<f64>,
-        b: &DMatrix<f64>,
-        q: &DMatrix<f64>,
-        r: &DMatrix<f64>,
-        s: Option<&DMatrix<f64>>,
-    ) -> bool {
-        let Some(d) = solution_scaling(&self.sol.x) else {
-            return false;
+        let err = match self.cold().and_then(|_| self.finish(false)) {
+            Ok(()) => return Ok(()),
+            Err(e) => e,
         };
-        let (as_, bs, qs, ss) = scale_problem(&d, a, b, q, s);
-        let iters = self.sol.iterations;
-        let ok = self.load(&as_, &bs, &qs, r, ss.as_ref(), 1.0).is_ok()
-            && self.cold().is_ok()
-            && self.finish(false).is_ok();
-        let xs = self.sol.x.clone();
-        let iters = iters + self.sol.iterations;
-        if self.load(a, b, q, r, s, 1.0).is_err() || !ok {
-            return false;
+        if retry_rescaled(self, a, b, q, r, s) {
+            Ok(())
+        } else {
+            Err(err)
         }
-        self.sol.iterations = iters;
-        unscale_solution(&d, &xs, &mut self.sol.x);
-        self.residual();
-        self.newton().is_ok() && self.finish(false).is_ok()
     }
 
     /// As [`Care::solve`], starting from `x0` (e.g. the previous solution of an SDRE loop).
@@ -938,43 +903,10 @@ impl Care {
     fn reflect_unstable(&mut self) -> bool {
         let n = self.n;
         let acl = DMatrix::from_column_slice(n, n, &self.acl);
-        let Some(sign) = matrix_sign(&acl) else {
-            return false;
-        };
-        let proj_t = (DMatrix::identity(n, n) + sign).transpose() * 0.5;
-        let svd = proj_t.svd(true, false);
-        let Some(u) = svd.u else {
-            return false;
-        };
-        // nonzero singular values of a projector are >= 1
-        let idx: Vec<usize> = (0..n).filter(|&i| svd.singular_values[i] > 0.5).collect();
-        let k = idx.len();
-        if k == 0 {
-            return false;
-        }
-        let w = DMatrix::from_fn(n, k, |i, j| u[(i, idx[j])]);
-        let l = w.transpose() * &acl * &w;
         let g = DMatrix::from_column_slice(n, n, &self.g);
-        let mut gw = w.transpose() * g * &w;
-        gw = (&gw + gw.transpose()) * 0.5;
-        let Ok(p) = crate::lyap::lyap(&l, &(-gw)) else {
+        let Some(d) = reflection_correction(&acl, &acl, &g, false) else {
             return false;
         };
-        let mut p = p.x;
-        p = (&p + p.transpose()) * 0.5;
-        let pn = p.norm();
-        let Some(ch) = p.clone().cholesky() else {
-            return false;
-        };
-        // P must be safely positive definite (an uncontrollable unstable mode gives P ≈ 0)
-        let dmin = (0..k).map(|i| ch.l()[(i, i)]).fold(f64::INFINITY, f64::min);
-        if !(dmin * dmin > 1e-12 * pn) {
-            return false;
-        }
-        let d = &w * ch.inverse() * w.transpose();
-        if !d.iter().all(|v| v.is_finite()) {
-            return false;
-        }
         let xs = self.sol.x.as_mut_slice();
         for (x, dv) in xs.iter_mut().zip(d.as_slice()) {
             *x += dv;
@@ -982,6 +914,42 @@ impl Care {
         symmetrize(n, self.sol.x.as_mut_slice());
         self.residual();
         self.newton().is_ok()
+    }
+}
+
+impl Rescalable for Care {
+    fn x_mut(&mut self) -> &mut DMatrix<f64> {
+        &mut self.sol.x
+    }
+    fn data_balance(&self) -> Option<Vec<f64>> {
+        balance_scaling(self.n, &self.a, &self.g, &self.qr)
+    }
+    fn load_data(
+        &mut self,
+        a: &DMatrix<f64>,
+        b: &DMatrix<f64>,
+        q: &DMatrix<f64>,
+        r: &DMatrix<f64>,
+        s: Option<&DMatrix<f64>>,
+    ) -> Result<(), RiccatiError> {
+        self.load(a, b, q, r, s, 1.0)
+    }
+    fn cold_and_checks(&mut self) -> Result<(), RiccatiError> {
+        self.cold()?;
+        self.finish(false)
+    }
+    fn polish_and_checks(&mut self) -> bool {
+        self.residual();
+        self.newton().is_ok() && self.finish(false).is_ok()
+    }
+    fn residual_acceptable(&mut self) -> bool {
+        self.residual().rel <= CARE_RESIDUAL_THRESHOLD
+    }
+    fn iterations_mut(&mut self) -> &mut usize {
+        &mut self.sol.iterations
+    }
+    fn closed_loop_mut(&mut self) -> &mut f64 {
+        &mut self.sol.closed_loop_max_real_part
     }
 }
 
@@ -1000,6 +968,52 @@ fn dd_fma(hi: &mut f64, lo: &mut f64, a: f64, b: f64) {
     let (s, es) = two_sum(*hi, p);
     *hi = s;
     *lo += ep + es;
+}
+
+/// Bernoulli correction `D = W P⁻¹ Wᵀ` that reflects the unstable modes of a closed loop `acl`
+/// (see [`Care::reflect_unstable`] and `Dare::reflect_unstable`). `W` spans the left invariant
+/// subspace of `acl` for the eigenvalues with `Re μ > 0` of `sel` (`sel = acl` for the CARE, the
+/// Cayley transform `(acl − I)⁻¹(acl + I)` for the DARE: `|λ| > 1 ⇔ Re μ > 0`), from the
+/// spectral projector `(I + sign(sel))/2`; with `L = Wᵀ acl W`, `Gw = Wᵀ g W`, `P` solves
+/// `L P + P Lᵀ = Gw` (continuous) or `L P Lᵀ − P = Gw` (discrete). `None` when the sign
+/// iteration fails or `P` is not safely positive definite (an uncontrollable unstable mode).
+pub(crate) fn reflection_correction(
+    sel: &DMatrix<f64>,
+    acl: &DMatrix<f64>,
+    g: &DMatrix<f64>,
+    discrete: bool,
+) -> Option<DMatrix<f64>> {
+    let n = acl.nrows();
+    let sign = matrix_sign(sel)?;
+    let proj_t = (DMatrix::identity(n, n) + sign).transpose() * 0.5;
+    let svd = proj_t.svd(true, false);
+    let u = svd.u?;
+    // nonzero singular values of a projector are >= 1
+    let idx: Vec<usize> = (0..n).filter(|&i| svd.singular_values[i] > 0.5).collect();
+    let k = idx.len();
+    if k == 0 {
+        return None;
+    }
+    let w = DMatrix::from_fn(n, k, |i, j| u[(i, idx[j])]);
+    let l = w.transpose() * acl * &w;
+    let mut gw = w.transpose() * g * &w;
+    gw = (&gw + gw.transpose()) * 0.5;
+    let p = if discrete {
+        crate::lyap::dlyap(&l, &(-gw))
+    } else {
+        crate::lyap::lyap(&l, &(-gw))
+    }
+    .ok()?;
+    let p = (&p.x + p.x.transpose()) * 0.5;
+    let pn = p.norm();
+    let ch = p.cholesky()?;
+    // P must be safely positive definite (an uncontrollable unstable mode gives P ≈ 0)
+    let dmin = (0..k).map(|i| ch.l()[(i, i)]).fold(f64::INFINITY, f64::min);
+    if !(dmin * dmin > 1e-12 * pn) {
+        return None;
+    }
+    let d = &w * ch.inverse() * w.transpose();
+    d.iter().all(|v| v.is_finite()).then_some(d)
 }
 
 /// Matrix sign function by the Newton iteration `Z ← (cZ + (cZ)⁻¹)/2` with the Frobenius-norm

@@ -15,12 +15,13 @@
 //! `R̃ = R + c BᵀB ≻ 0`, `S̃ = S + c AᵀB`, `Q̃ = Q + c AᵀA − cI` (same closed loop, same gain),
 //! so `R` is never inverted. Newton (Hewer 1971) steps `Aclᵀ Δ Acl − Δ = −Res(X)` with a
 //! Bartels–Stewart Stein solver polish the result on the original data.
-use crate::care::doubling;
+use crate::care::{doubling, reflection_correction};
 use crate::dense::{
-    cholesky, fold_cross_term, fro, gemm, lu_factor, lu_solve, mm, scale_problem, solution_scaling,
-    symmetrize, transpose, unscale_solution,
+    balance_scaling, cholesky, fold_cross_term, fro, gemm, lu_factor, lu_solve, mm, symmetrize,
+    transpose,
 };
 use crate::lyap::SchurLyap;
+use crate::rescale::{retry_rescaled, Rescalable};
 use crate::validate::check_riccati_inputs;
 use crate::RiccatiError;
 use nalgebra::DMatrix;
@@ -156,11 +157,8 @@ impl Dare {
         Ok(&self.sol)
     }
 
-    /// Cold solve with the final checks; on failure with a finite approximate X, one retry on
-    /// the diagonally rescaled problem (as [`crate::Care`]: `D = diag(d)` from the failed X,
-    /// data `(D⁻¹AD, D⁻¹B, DQD, R, DS)`, solution `DXD`, mapped back and Newton-refined on the
-    /// original data; e.g. a nearly uncontrollable unstable mode, whose X entries are
-    /// `O(1/δ²)`). Allocates on the retry only.
+    /// Cold solve with the final checks; on failure (other than an invalid R), retries on the
+    /// diagonally rescaled problem ([`crate::rescale`]).
     fn cold_checked(
         &mut self,
         a: &DMatrix<f64>,
@@ -176,24 +174,7 @@ impl Dare {
         if matches!(err, RiccatiError::InvalidR { .. }) {
             return Err(err);
         }
-        let Some(d) = solution_scaling(&self.sol.x) else {
-            return Err(err);
-        };
-        let (as_, bs, qs, ss) = scale_problem(&d, a, b, q, s);
-        let iters = self.sol.iterations;
-        let ok = self.load(&as_, &bs, &qs, r, ss.as_ref()).is_ok()
-            && self.cold().is_ok()
-            && self.finish().is_ok();
-        let xs = self.sol.x.clone();
-        let iters = iters + self.sol.iterations;
-        self.load(a, b, q, r, s)?;
-        if !ok {
-            return Err(err);
-        }
-        unscale_solution(&d, &xs, &mut self.sol.x);
-        self.sol.iterations = iters;
-        self.residual();
-        if self.newton().is_ok() && self.finish().is_ok() {
+        if retry_rescaled(self, a, b, q, r, s) {
             Ok(())
         } else {
             Err(err)
@@ -483,7 +464,13 @@ impl Dare {
             });
         }
         self.ws.eigenvalues(&self.acl)?;
-        let rho = self.ws.spectral_radius();
+        let mut rho = self.ws.spectral_radius();
+        if !(rho < 1.0 - margin()) && rho > 1.0 + margin() && self.reflect_unstable() {
+            // a non-stabilizing solution was found: its modes outside the unit circle were
+            // reflected and Newton re-run (see `Dare::reflect_unstable`)
+            self.ws.eigenvalues(&self.acl)?;
+            rho = self.ws.spectral_radius();
+        }
         self.sol.closed_loop_spectral_radius = rho;
         if !(rho < 1.0 - margin()) {
             return Err(RiccatiError::NoStabilizingSolution {
@@ -501,6 +488,81 @@ impl Dare {
             });
         }
         Ok(())
+    }
+}
+
+impl Dare {
+    /// Discrete Bernoulli correction of a non-stabilizing solution `X₁` (closed loop `Acl₁` with
+    /// eigenvalues outside the unit circle): `D = X₊ − X₁` solves the DARE with `A = Acl₁`,
+    /// `Q = 0`, `R̂ = R + BᵀX₁B`; on the left invariant subspace `W` of the outside eigenvalues
+    /// (`Wᵀ Acl₁ = L Wᵀ`) it is `D = W P⁻¹ Wᵀ` with `L P Lᵀ − P = Wᵀ B R̂⁻¹ Bᵀ W` (from
+    /// `M = Lᵀ(M⁻¹ + Gw)⁻¹L`, `P = M⁻¹`), which reflects those eigenvalues to `1/λ̄`. `W` from the
+    /// Cayley transform `(Acl₁ − I)⁻¹(Acl₁ + I)` (see [`crate::care::reflection_correction`]).
+    /// Then Newton is re-run. Allocates (a fallback path only); false if not applicable.
+    fn reflect_unstable(&mut self) -> bool {
+        let (n, m) = (self.n, self.m);
+        let acl = DMatrix::from_column_slice(n, n, &self.acl);
+        let b = DMatrix::from_column_slice(n, m, &self.b);
+        let r = DMatrix::from_column_slice(m, m, &self.r);
+        let rhat = &r + b.transpose() * &self.sol.x * &b;
+        let Some(rhat_inv) = rhat.try_inverse() else {
+            return false;
+        };
+        let g = &b * rhat_inv * b.transpose();
+        let eye = DMatrix::<f64>::identity(n, n);
+        let Some(cayley) = (&acl - &eye)
+            .lu()
+            .solve(&(&acl + &eye))
+            .filter(|c| c.iter().all(|v| v.is_finite()))
+        else {
+            return false;
+        };
+        let Some(d) = reflection_correction(&cayley, &acl, &g, true) else {
+            return false;
+        };
+
+        for (x, dv) in self.sol.x.as_mut_slice().iter_mut().zip(d.as_slice()) {
+            *x += dv;
+        }
+        symmetrize(n, self.sol.x.as_mut_slice());
+        self.residual();
+        self.newton().is_ok()
+    }
+}
+
+impl Rescalable for Dare {
+    fn x_mut(&mut self) -> &mut DMatrix<f64> {
+        &mut self.sol.x
+    }
+    fn data_balance(&self) -> Option<Vec<f64>> {
+        balance_scaling(self.n, &self.a, &self.g, &self.qr)
+    }
+    fn load_data(
+        &mut self,
+        a: &DMatrix<f64>,
+        b: &DMatrix<f64>,
+        q: &DMatrix<f64>,
+        r: &DMatrix<f64>,
+        s: Option<&DMatrix<f64>>,
+    ) -> Result<(), RiccatiError> {
+        self.load(a, b, q, r, s)
+    }
+    fn cold_and_checks(&mut self) -> Result<(), RiccatiError> {
+        self.cold()?;
+        self.finish()
+    }
+    fn polish_and_checks(&mut self) -> bool {
+        self.residual();
+        self.newton().is_ok() && self.finish().is_ok()
+    }
+    fn residual_acceptable(&mut self) -> bool {
+        self.residual() <= DARE_RESIDUAL_THRESHOLD && self.wm_rcond > 1e-14
+    }
+    fn iterations_mut(&mut self) -> &mut usize {
+        &mut self.sol.iterations
+    }
+    fn closed_loop_mut(&mut self) -> &mut f64 {
+        &mut self.sol.closed_loop_spectral_radius
     }
 }
 

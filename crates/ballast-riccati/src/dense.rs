@@ -783,6 +783,44 @@ pub(crate) fn unscale_solution(
     }
 }
 
+/// Diagonal state scaling that balances the Hamiltonian-like matrix `[[A, −G], [−Q, −Aᵀ]]`
+/// under the symplectic similarity `diag(D, D⁻¹)` (Benner 2001; as LAPACK's `gebal` with radix
+/// 2 on the pairs `(i, n + i)`): `dᵢ` is multiplied by the power of two `f` nearest
+/// `√(rᵢ/cᵢ)`, `cᵢ` = `Σₖ≠ᵢ |A'ₖᵢ| + Σₖ |Q'ₖᵢ|` and `rᵢ` = `Σₖ≠ᵢ |A'ᵢₖ| + Σₖ |G'ᵢₖ|` of the
+/// scaled data, while that lowers `cᵢ + rᵢ` by 5 % (at most 20 sweeps). `a`, `g`, `q` are
+/// column-major n x n. `None` when the data are already balanced (spread of `d` below 16).
+pub(crate) fn balance_scaling(n: usize, a: &[f64], g: &[f64], q: &[f64]) -> Option<Vec<f64>> {
+    let mut d = vec![1.0f64; n];
+    for _ in 0..20 {
+        let mut changed = false;
+        for i in 0..n {
+            let (mut c, mut r) = (0.0, 0.0);
+            for k in 0..n {
+                if k != i {
+                    c += a[k + i * n].abs() * d[i] / d[k];
+                    r += a[i + k * n].abs() * d[k] / d[i];
+                }
+                c += q[k + i * n].abs() * d[k] * d[i];
+                r += g[i + k * n].abs() / (d[i] * d[k]);
+            }
+            if !(c > 0.0 && r > 0.0 && c.is_finite() && r.is_finite()) {
+                continue;
+            }
+            let f = (0.5 * (r / c).log2()).round().clamp(-60.0, 60.0).exp2();
+            if f != 1.0 && c * f + r / f < 0.95 * (c + r) {
+                d[i] *= f;
+                changed = true;
+            }
+        }
+        if !changed {
+            break;
+        }
+    }
+    let hi = d.iter().copied().fold(0.0, f64::max);
+    let lo = d.iter().copied().fold(f64::INFINITY, f64::min);
+    (hi / lo >= 16.0 && hi.is_finite() && lo > 0.0).then_some(d)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -46,6 +46,7 @@ mod error;
 mod expm;
 mod finite;
 mod lyap;
+mod rescale;
 mod residual;
 mod validate;
 

@@ -1056,6 +1056,27 @@ def gen_special():
         B = rng.standard_normal((4, 2))
         riccati_case(name, kind, "special", A, B, np.zeros((4, 4)), np.eye(2), None, seed=95000,
                      X_exact=np.zeros((4, 4)), notes=["Q = 0 and A stable: X = 0"])
+    # found by a randomized stress run against scipy/SLICOT: state scaled by 10^[-7, 7]
+    # (entries up to 1e14 apart) and a DARE with a tiny Q (X ~ 1e-12) whose doubling result was
+    # a non-stabilizing solution; same construction as that run (seeded)
+    for kind, n, m, seed, how in (("care", 7, 4, 970264672, "scale"), ("care", 21, 6, 496873435, "scale"),
+                                  ("dare", 22, 11, 322163309, "scale"), ("dare", 24, 11, 605056253, "scale"),
+                                  ("dare", 32, 12, 411092986, "tinyQ")):
+        name = f"special_{kind}_{'extremescale' if how == 'scale' else 'tinyQ'}_n{n}_s{seed}"
+        if not want(name):
+            continue
+        rng = np.random.default_rng(seed)
+        A, B, Q, R, S = rand_system(rng, n, m, kind, False, unstable=int(rng.integers(0, n + 1)))
+        if how == "scale":
+            d = 10.0 ** rng.uniform(-7, 7, n)
+            A = np.diag(d) @ A @ np.diag(1 / d)
+            B = np.diag(d) @ B
+            Q = np.diag(1 / d) @ Q @ np.diag(1 / d)
+            note = "state scaled by diag(10^u), u uniform in [-7, 7]"
+        else:
+            Q = Q * 10.0 ** rng.uniform(-14, -6)
+            note = "Q scaled by 10^u, u uniform in [-14, -6]: X tiny, closed loop near the circle"
+        riccati_case(name, kind, "special", A, B, (Q + Q.T) / 2, R, S, seed=seed, notes=[note])
     # singular R in the DARE with B^T X B + R nonsingular, with a cross term
     name = "special_dare_Rsingular_S_n5"
     if want(name):

@@ -1,0 +1,82 @@
+//! Retry of a failed CARE/DARE solve on a diagonally rescaled problem (shared by both drivers).
+//!
+//! For the scaled state `D⁻¹x`, `D = diag(d)`, the data become `(D⁻¹AD, D⁻¹B, DQD, R, DS)` and
+//! the solution `DXD` (CARE and DARE alike). `d` is tried first from the failed attempt's X
+//! ([`solution_scaling`]: `DXD` gets a unit diagonal, which balances problems whose solution
+//! entries span many orders of magnitude, CAREX 4.1), then from the data (`balance_scaling`:
+//! a badly scaled state whose failed X is unusable). The scaled problem must pass every check of
+//! a cold solve; its solution is mapped back and Newton-polished on the original data, and if
+//! that polish fails its checks the mapped-back X is kept when its residual on the original data
+//! is below the threshold (its closed loop is similar to the scaled one, whose eigenvalues
+//! passed; recomputing them from a badly scaled matrix without eigenvalue balancing can fail).
+//! Powers of two make the scaling exact. Allocates (a fallback path only).
+use crate::dense::{scale_problem, solution_scaling, unscale_solution};
+use crate::RiccatiError;
+use nalgebra::DMatrix;
+
+/// What the retry needs from a solver object.
+pub(crate) trait Rescalable {
+    /// Current solution X.
+    fn x_mut(&mut self) -> &mut DMatrix<f64>;
+    /// `balance_scaling` of the loaded (folded) data.
+    fn data_balance(&self) -> Option<Vec<f64>>;
+    /// Validate and load data.
+    fn load_data(
+        &mut self,
+        a: &DMatrix<f64>,
+        b: &DMatrix<f64>,
+        q: &DMatrix<f64>,
+        r: &DMatrix<f64>,
+        s: Option<&DMatrix<f64>>,
+    ) -> Result<(), RiccatiError>;
+    /// Cold solve of the loaded data with the final checks.
+    fn cold_and_checks(&mut self) -> Result<(), RiccatiError>;
+    /// Residual of X on the loaded data, Newton, final checks.
+    fn polish_and_checks(&mut self) -> bool;
+    /// Residual of X on the loaded data; true if below the acceptance threshold.
+    fn residual_acceptable(&mut self) -> bool;
+    /// Iteration counter.
+    fn iterations_mut(&mut self) -> &mut usize;
+    /// Closed-loop stability measure reported with the solution.
+    fn closed_loop_mut(&mut self) -> &mut f64;
+}
+
+/// Retry of a failed solve of `(a, b, q, r, s)` (loaded, X of the failed attempt in place); true
+/// if a rescaled solve succeeded (solution in place), else the original data are reloaded.
+pub(crate) fn retry_rescaled<T: Rescalable>(
+    t: &mut T,
+    a: &DMatrix<f64>,
+    b: &DMatrix<f64>,
+    q: &DMatrix<f64>,
+    r: &DMatrix<f64>,
+    s: Option<&DMatrix<f64>>,
+) -> bool {
+    let candidates = [solution_scaling(t.x_mut()), t.data_balance()];
+    for d in candidates.into_iter().flatten() {
+        let (sa, sb, sq, ss) = scale_problem(&d, a, b, q, s);
+        let iters = *t.iterations_mut();
+        let ok = t.load_data(&sa, &sb, &sq, r, ss.as_ref()).is_ok() && t.cold_and_checks().is_ok();
+        let xs = t.x_mut().clone();
+        let iters = iters + *t.iterations_mut();
+        let closed_loop = *t.closed_loop_mut();
+        if t.load_data(a, b, q, r, s).is_err() {
+            return false;
+        }
+        if !ok {
+            continue;
+        }
+        *t.iterations_mut() = iters;
+        unscale_solution(&d, &xs, t.x_mut());
+        let x_mapped = t.x_mut().clone();
+        if t.polish_and_checks() {
+            return true;
+        }
+        t.x_mut().copy_from(&x_mapped);
+        let accept = t.residual_acceptable();
+        *t.closed_loop_mut() = closed_loop;
+        if accept {
+            return true;
+        }
+    }
+    false
+}
