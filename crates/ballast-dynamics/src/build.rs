@@ -613,13 +613,6 @@ fn finish(
             sub_mass[p] += sub_mass[i];
         }
     }
-    for i in 0..n {
-        if sub_mass[i] == 0.0 {
-            warnings.push(Warning::MasslessSubtree {
-                joint: jnames[i].clone(),
-            });
-        }
-    }
     let coupling = if opts.enforce_mimic {
         couple(b, &jnames, &mimic)?
     } else {
@@ -635,6 +628,14 @@ fn finish(
     };
     // per-coordinate vectors: drop the coupled bodies
     let keep = |i: usize| coupling.as_ref().is_none_or(|c| c.source[i].is_none());
+    // a massless coupled body moves with its source: only coordinates make M singular
+    for i in 0..n {
+        if sub_mass[i] == 0.0 && keep(i) {
+            warnings.push(Warning::MasslessSubtree {
+                joint: jnames[i].clone(),
+            });
+        }
+    }
     fn filter<T: Clone>(v: Vec<T>, keep: &dyn Fn(usize) -> bool) -> Vec<T> {
         v.into_iter()
             .enumerate()

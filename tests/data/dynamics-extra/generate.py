@@ -9,12 +9,16 @@ from the example-robot-data installation (or, for the synthetic `traps` case, wr
 this script from z1.urdf). Run with the venv that has `pin` and `example-robot-data`:
 
     /work/venv-dyn/bin/python tests/data/dynamics-extra/generate.py
+    /work/venv-dyn/bin/python tests/data/dynamics-extra/generate.py --sweep [--mimic]  # all URDFs
+    /work/venv-dyn/bin/python tests/data/dynamics-extra/generate.py --clean   # remove them
 """
+import glob
 import json
 import math
 import os
 import re
 import shutil
+import sys
 import xml.etree.ElementTree as ET
 
 import numpy as np
@@ -481,7 +485,38 @@ def generate(case, src, urdf_file, opts, seed):
         case, model.nq, nv, tips, {k: "%.1e" % v if v is not None else None for k, v in worst.items()}))
 
 
+def sweep():
+    """Every distinct URDF of example-robot-data, 2 samples each, as `sweep_*.json` (and
+    `sweep_*.urdf`) in this directory (with `--mimic`: mimic joints coupled); `cargo test -p ballast-dynamics --test reference
+    extra_robots` then checks them all; `--clean` removes them. Not committed."""
+    global N_SAMPLES
+    N_SAMPLES = 2
+    done = set()
+    for k, f in enumerate(sorted(glob.glob(ERD + "/**/*.urdf", recursive=True))):
+        rp = os.path.realpath(f)
+        if rp in done:
+            continue
+        done.add(rp)
+        src = os.path.relpath(f, ERD)
+        mimic = "--mimic" in sys.argv
+        name = ("sweep_mimic_" if mimic else "sweep_") + src.replace("/", "_").replace(".urdf", "")
+        try:
+            generate(name, src, name + ".urdf", {"mimic": mimic}, 5000 + k)
+        except Exception as e:  # empty file, no moving joint, ...
+            print("SKIP", src, str(e)[:100])
+            for ext in (".urdf", ".json"):
+                if os.path.exists(os.path.join(HERE, name + ext)):
+                    os.remove(os.path.join(HERE, name + ext))
+
+
 def main():
+    if "--clean" in sys.argv:
+        for f in glob.glob(os.path.join(HERE, "sweep_*")):
+            os.remove(f)
+        return
+    if "--sweep" in sys.argv:
+        sweep()
+        return
     for k, (case, src, urdf, opts) in enumerate(CASES):
         if opts.get("synthetic"):
             make_traps()
