@@ -409,3 +409,39 @@ fn controller_config_errors_name_the_scenario_key() {
         assert_eq!(k, key, "{ov:?}: {r}");
     }
 }
+
+#[test]
+fn mimic_joints_can_be_coupled() {
+    // models/panda.urdf: panda_finger_joint2 mimics panda_finger_joint1. Independent (default):
+    // 9 coordinates; `plant.enforce_mimic = true`: 8, the second finger follows the first.
+    let text = r#"
+[plant]
+urdf = "../models/panda.urdf"
+tip = "panda_hand"
+enforce_mimic = true
+[controller]
+kind = "computed-torque"
+[initial]
+q = [0.0, -0.7854, 0.0, -2.3562, 0.0, 1.5708, 0.7854, 0.01]
+[target]
+q = [0.1, -0.6854, 0.0, -2.2562, 0.0, 1.5708, 0.7854, 0.02]
+[sim]
+duration = 0.5
+"#;
+    let (setup, out, sum) = run_scenario(&scen(text, &[]).unwrap()).unwrap();
+    assert!(out.failure.is_none(), "{:?}", out.failure);
+    assert_eq!(setup.x0.len(), 16);
+    assert!(sum.max_abs_joint_error_rad < 1e-2, "{:?}", sum);
+    let (k, r) = err_key(run_scenario(
+        &scen(text, &["plant.enforce_mimic=false"]).unwrap(),
+    ));
+    assert_eq!(k, "initial.q", "{r}");
+    assert!(r.contains("expected 9 values"), "{r}");
+    // An arm-only key on a vehicle is an error naming it.
+    let v = vehicle_scenario(&repo_root().join("models/hexacopter.toml")).replace(
+        "rotor_limits_rpm = \"vehicle\"",
+        "rotor_limits_rpm = \"vehicle\"\nenforce_mimic = true",
+    );
+    let (k, _) = err_key(scen(&v, &[]));
+    assert_eq!(k, "plant.enforce_mimic");
+}

@@ -28,6 +28,8 @@ pub enum PlantSpec {
         /// Base link of a base→tip chain (`plant.base`): the link welded to the world; joints off
         /// the path to `tip` are locked. `None`: the URDF root.
         base: Option<String>,
+        /// Couple `<mimic>` joints (`plant.enforce_mimic`, default false: independent joints).
+        enforce_mimic: bool,
         /// World gravity, m/s² (default (0, 0, −9.81)).
         gravity: [f64; 3],
     },
@@ -590,6 +592,7 @@ impl Scenario {
                 "lock",
                 "tip",
                 "base",
+                "enforce_mimic",
                 "gravity",
                 "allocation",
                 "rotor_limits_rpm",
@@ -616,6 +619,7 @@ impl Scenario {
                 }
                 let tip = p.str_opt("tip")?;
                 let base_link = p.str_opt("base")?;
+                let enforce_mimic = p.bool_opt("enforce_mimic")?.unwrap_or(false);
                 if base_link.is_some() && tip.is_none() {
                     return Err(p.err(
                         "base",
@@ -639,11 +643,12 @@ impl Scenario {
                     lock,
                     tip,
                     base: base_link,
+                    enforce_mimic,
                     gravity,
                 }
             }
             (None, Some(v)) => {
-                for k in ["lock", "tip", "base", "gravity"] {
+                for k in ["lock", "tip", "base", "enforce_mimic", "gravity"] {
                     if p.table.contains_key(k) {
                         return Err(p.err(k, "only valid with `urdf`"));
                     }

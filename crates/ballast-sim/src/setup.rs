@@ -428,6 +428,7 @@ pub fn build(s: &Scenario) -> Result<Setup, SimError> {
             lock,
             tip,
             base,
+            enforce_mimic,
             gravity,
         } => {
             if !urdf.exists() {
@@ -440,6 +441,7 @@ pub fn build(s: &Scenario) -> Result<Setup, SimError> {
             let opts = LoadOptions {
                 lock: lock.clone(),
                 chain: base.clone().zip(tip.clone()),
+                enforce_mimic: *enforce_mimic,
                 gravity: Vector3::new(gravity[0], gravity[1], gravity[2]),
                 ..LoadOptions::default()
             };
