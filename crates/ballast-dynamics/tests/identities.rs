@@ -35,6 +35,10 @@ fn models() -> Vec<(String, Model)> {
         ],
         ..Default::default()
     };
+    let mimic = LoadOptions {
+        enforce_mimic: true,
+        ..Default::default()
+    };
     for (f, o) in [
         ("tests/data/dynamics/panda.urdf", LoadOptions::default()),
         ("tests/data/dynamics/panda.urdf", lock),
@@ -46,6 +50,14 @@ fn models() -> Vec<(String, Model)> {
         ("tests/data/dynamics/so100.urdf", LoadOptions::default()),
         ("models/paper_arm.urdf", LoadOptions::default()),
         ("models/paper_arm_consistent.urdf", LoadOptions::default()),
+        // coupled mimic joints (the reduction G^T M G, G^T C G, ... must keep every identity)
+        ("tests/data/dynamics/panda.urdf", mimic.clone()),
+        ("tests/data/dynamics-extra/pr2.urdf", mimic),
+        // non-unit and skewed axes, rotated inertia frames, a continuous joint
+        (
+            "tests/data/dynamics-extra/traps.urdf",
+            LoadOptions::default(),
+        ),
     ] {
         v.push((
             f.to_string(),
