@@ -260,7 +260,11 @@ pub(crate) fn build(
             l = link_index[b.joints[pj].parent.as_str()];
         }
         for (ji, j) in b.joints.iter().enumerate() {
-            if !on_path[ji] && j.joint_type != JointType::Fixed && locked[ji].is_none() {
+            // a coupled mimic joint is not a coordinate: it follows its mimicked joint (or is
+            // locked with it, below)
+            let coupled = opts.enforce_mimic && j.mimic.is_some();
+            if !on_path[ji] && j.joint_type != JointType::Fixed && locked[ji].is_none() && !coupled
+            {
                 locked[ji] = Some(0.0);
             }
         }
