@@ -101,18 +101,10 @@ impl Controller for PdGravity {
                 }
             }
         }
-        c.feedback(u);
-        c.add_gravity(t, x, plant, u)?;
-        c.saturate(t, x, u)?;
-        c.poles(None);
-        Ok(&c.diag)
+        c.apply_law(t, x, plant, u, false, true)
     }
     fn name(&self) -> &str {
-        if self.core.gravity_compensation {
-            "pd+g"
-        } else {
-            "pd"
-        }
+        self.core.label("pd", "pd+g")
     }
     fn reset(&mut self) {}
     fn diagnostics(&self) -> &Diagnostics {
@@ -230,11 +222,7 @@ impl Controller for ComputedTorque {
         Ok(&c.diag)
     }
     fn name(&self) -> &str {
-        if self.core.gravity_compensation {
-            "computed-torque"
-        } else {
-            "computed-torque-no-g"
-        }
+        self.core.label("computed-torque-no-g", "computed-torque")
     }
     fn reset(&mut self) {}
     fn diagnostics(&self) -> &Diagnostics {

@@ -415,6 +415,39 @@ impl Core {
         Ok(())
     }
 
+    /// The common tail of a continuous law at a control update: u = −L e, plus g(q) with
+    /// compensation, saturation; then V = eᵀKe when `lyapunov` and the fastest continuous
+    /// closed-loop pole when `poles`. Returns the diagnostics.
+    pub fn apply_law(
+        &mut self,
+        t: f64,
+        x: &DVector<f64>,
+        plant: &mut dyn Plant,
+        u: &mut DVector<f64>,
+        lyapunov: bool,
+        poles: bool,
+    ) -> Result<&Diagnostics, ControlError> {
+        self.feedback(u);
+        self.add_gravity(t, x, plant, u)?;
+        self.saturate(t, x, u)?;
+        if lyapunov {
+            self.diag.v = self.lyapunov();
+        }
+        if poles {
+            self.poles(None);
+        }
+        Ok(&self.diag)
+    }
+
+    /// `with_g` when gravity compensation is on, else `plain` (controller names).
+    pub fn label(&self, plain: &'static str, with_g: &'static str) -> &'static str {
+        if self.gravity_compensation {
+            with_g
+        } else {
+            plain
+        }
+    }
+
     /// Fastest closed-loop pole of self.a − self.b · L (continuous), or of the discrete pair
     /// when `ts` is Some (self.a, self.b then hold A_d, B_d).
     pub fn poles(&mut self, ts: Option<f64>) {

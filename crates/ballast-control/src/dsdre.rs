@@ -359,11 +359,7 @@ impl Controller for DiscreteSdre {
         held_output(&mut self.core, self.eval, &self.u_fb, t, x, plant, u)
     }
     fn name(&self) -> &str {
-        if self.core.gravity_compensation {
-            "dsdre+gc"
-        } else {
-            "dsdre"
-        }
+        self.core.label("dsdre", "dsdre+gc")
     }
     fn reset(&mut self) {
         self.core.reset();

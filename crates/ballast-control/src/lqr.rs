@@ -111,20 +111,11 @@ impl Controller for Lqr {
         plant: &mut dyn Plant,
         u: &mut DVector<f64>,
     ) -> Result<&Diagnostics, ControlError> {
-        let c = &mut self.core;
-        c.begin(t, x, u)?;
-        c.feedback(u);
-        c.add_gravity(t, x, plant, u)?;
-        c.saturate(t, x, u)?;
-        c.diag.v = c.lyapunov();
-        Ok(&c.diag)
+        self.core.begin(t, x, u)?;
+        self.core.apply_law(t, x, plant, u, true, false)
     }
     fn name(&self) -> &str {
-        if self.core.gravity_compensation {
-            "lqr+gc"
-        } else {
-            "lqr"
-        }
+        self.core.label("lqr", "lqr+gc")
     }
     fn reset(&mut self) {}
     fn diagnostics(&self) -> &Diagnostics {
@@ -249,11 +240,7 @@ impl Controller for Dlqr {
         held_output(&mut self.core, self.eval, &self.u_fb, t, x, plant, u)
     }
     fn name(&self) -> &str {
-        if self.core.gravity_compensation {
-            "dlqr+gc"
-        } else {
-            "dlqr"
-        }
+        self.core.label("dlqr", "dlqr+gc")
     }
     fn reset(&mut self) {
         self.u_fb.fill(0.0);

@@ -137,20 +137,10 @@ impl Controller for Sdre {
         if let Err(e) = self.solve(t, x, plant) {
             self.core.on_failure(e)?;
         }
-        let c = &mut self.core;
-        c.feedback(u);
-        c.add_gravity(t, x, plant, u)?;
-        c.saturate(t, x, u)?;
-        c.diag.v = c.lyapunov();
-        c.poles(None);
-        Ok(&c.diag)
+        self.core.apply_law(t, x, plant, u, true, true)
     }
     fn name(&self) -> &str {
-        if self.core.gravity_compensation {
-            "sdre+gc"
-        } else {
-            "sdre"
-        }
+        self.core.label("sdre", "sdre+gc")
     }
     fn reset(&mut self) {
         self.core.reset();
@@ -419,20 +409,10 @@ impl Controller for Sddre {
         if let Err(e) = self.solve(t, x, plant) {
             self.core.on_failure(e)?;
         }
-        let c = &mut self.core;
-        c.feedback(u);
-        c.add_gravity(t, x, plant, u)?;
-        c.saturate(t, x, u)?;
-        c.diag.v = c.lyapunov();
-        c.poles(None);
-        Ok(&c.diag)
+        self.core.apply_law(t, x, plant, u, true, true)
     }
     fn name(&self) -> &str {
-        if self.core.gravity_compensation {
-            "sddre+gc"
-        } else {
-            "sddre"
-        }
+        self.core.label("sddre", "sddre+gc")
     }
     fn reset(&mut self) {
         self.core.reset();
