@@ -496,15 +496,37 @@ fn random_mutations_never_panic() {
         "<joint>",
         "<!--",
         "]]>",
+        // mimic couplings (chains, self, fixed, missing) and cut-off bases
+        "<mimic joint=\"joint2\" multiplier=\"-2\" offset=\"0.1\"/>",
+        "<mimic joint=\"joint1\"/>",
+        "<mimic joint=\"payload_joint\"/>",
+        "planar",
     ];
     let strat = proptest::collection::vec(
         (0usize..ARM.len(), 0usize..40, 0usize..tokens.len(), 0u8..4),
         1..6,
     );
-    let bytes = ARM.as_bytes();
-    for _ in 0..cfg.cases {
+    // half of the cases mutate the arm with joint3 mimicking joint2, so that the coupled
+    // paths are reached
+    let mimic_arm = replace_once(
+        ARM,
+        r#"<joint name="joint3" type="continuous">"#,
+        r#"<joint name="joint3" type="continuous"><mimic joint="joint2" multiplier="-1.5"/>"#,
+    );
+    let enforce = LoadOptions {
+        enforce_mimic: true,
+        ..Default::default()
+    };
+    let chain = LoadOptions {
+        enforce_mimic: true,
+        chain: Some(("link1".into(), "tip".into())),
+        ..Default::default()
+    };
+    let mut coupled_seen = 0;
+    for case in 0..cfg.cases {
         let muts = strat.new_tree(&mut runner).unwrap().current();
-        let mut s: Vec<u8> = bytes.to_vec();
+        let base = if case % 2 == 0 { ARM } else { &mimic_arm };
+        let mut s: Vec<u8> = base.as_bytes().to_vec();
         for (pos, len, tok, kind) in muts {
             let pos = pos.min(s.len());
             let end = (pos + len).min(s.len());
@@ -533,8 +555,31 @@ fn random_mutations_never_panic() {
         let text = String::from_utf8_lossy(&s);
         let t = Instant::now();
         let _ = load(&text);
+        // the coupled-mimic and chain paths, and the algorithms on what loads
+        for opts in [&enforce, &chain] {
+            if let Ok(l) = Model::from_urdf_str(&text, opts) {
+                let m = l.model;
+                coupled_seen += usize::from(!m.coupled_mimic_joints().is_empty());
+                let mut d = Data::new(&m);
+                let z = vec![0.1; m.nv()];
+                let _ = rnea(&m, &mut d, &z, &z, &z);
+                let _ = crba(&m, &mut d, &z);
+                let _ = coriolis_matrix(&m, &mut d, &z, &z);
+                let _ = aba(&m, &mut d, &z, &z, &z);
+                let _ = mass_matrix_inverse(&m, &mut d, &z);
+                if let Ok(f) = m.default_tip_frame() {
+                    let _ = frame_jacobian(&m, &mut d, &z, f);
+                }
+            }
+        }
         assert!(t.elapsed() < Duration::from_secs(10));
     }
+    // the mutations do reach coupled models
+    assert!(
+        coupled_seen > 0,
+        "no mutation produced a coupled mimic model"
+    );
+    eprintln!("coupled mimic models among the mutations: {coupled_seen}");
 }
 
 #[test]
