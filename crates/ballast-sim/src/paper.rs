@@ -141,6 +141,33 @@ pub struct PaperRun<T> {
     pub run: Option<(Setup, SimOutcome)>,
 }
 
+impl<T> PaperRun<T> {
+    /// A run that could not be built or started: only the record (with its `failure`).
+    fn failed(result: T) -> Self {
+        PaperRun {
+            result,
+            summary: None,
+            run: None,
+        }
+    }
+}
+
+/// Builds and runs the paper scenario `text` as `name`, with gravity compensation `gc` and extra
+/// overrides; a scenario or setup error is returned as its message.
+fn start(
+    text: &str,
+    name: &str,
+    root: &Path,
+    gc: bool,
+    overrides: &[String],
+) -> Result<(Setup, SimOutcome, RunSummary), String> {
+    let mut ov = vec![format!("controller.gravity_compensation={gc}")];
+    ov.extend_from_slice(overrides);
+    paper_scenario(text, name, root, &ov)
+        .and_then(|s| run_scenario(&s))
+        .map_err(|e| e.to_string())
+}
+
 fn arm_empty(failure: String) -> ArmResult {
     ArmResult {
         ee_error_mm: None,
@@ -158,35 +185,13 @@ fn arm_empty(failure: String) -> ArmResult {
 
 /// Runs the paper arm (gravity compensation on or off) with extra overrides.
 pub fn run_arm(root: &Path, gc: bool, overrides: &[String]) -> PaperRun<ArmResult> {
-    let mut ov = vec![format!("controller.gravity_compensation={gc}")];
-    ov.extend_from_slice(overrides);
     let name = if gc { "arm" } else { "arm_no_gc" };
-    let s = match paper_scenario(ARM_SCENARIO, name, root, &ov) {
-        Ok(s) => s,
-        Err(e) => {
-            return PaperRun {
-                result: arm_empty(e.to_string()),
-                summary: None,
-                run: None,
-            }
-        }
-    };
-    let (setup, out, sum) = match run_scenario(&s) {
+    let (setup, out, sum) = match start(ARM_SCENARIO, name, root, gc, overrides) {
         Ok(r) => r,
-        Err(e) => {
-            return PaperRun {
-                result: arm_empty(e.to_string()),
-                summary: None,
-                run: None,
-            }
-        }
+        Err(e) => return PaperRun::failed(arm_empty(e)),
     };
     let PlantInfo::Arm { model, tip, .. } = &setup.info else {
-        return PaperRun {
-            result: arm_empty("not an arm".into()),
-            summary: None,
-            run: None,
-        };
+        return PaperRun::failed(arm_empty("not an arm".into()));
     };
     let nq = setup.x0.len() / 2;
     let q_des: Vec<f64> = setup.x_des.iter().take(nq).copied().collect();
@@ -246,28 +251,10 @@ fn hexa_empty(failure: String) -> HexaResult {
 
 /// Runs the paper hexacopter (gravity compensation on or off) with extra overrides.
 pub fn run_hexa(root: &Path, gc: bool, overrides: &[String]) -> PaperRun<HexaResult> {
-    let mut ov = vec![format!("controller.gravity_compensation={gc}")];
-    ov.extend_from_slice(overrides);
     let name = if gc { "hexacopter" } else { "hexacopter_no_gc" };
-    let s = match paper_scenario(HEXA_SCENARIO, name, root, &ov) {
-        Ok(s) => s,
-        Err(e) => {
-            return PaperRun {
-                result: hexa_empty(e.to_string()),
-                summary: None,
-                run: None,
-            }
-        }
-    };
-    let (setup, out, sum) = match run_scenario(&s) {
+    let (setup, out, sum) = match start(HEXA_SCENARIO, name, root, gc, overrides) {
         Ok(r) => r,
-        Err(e) => {
-            return PaperRun {
-                result: hexa_empty(e.to_string()),
-                summary: None,
-                run: None,
-            }
-        }
+        Err(e) => return PaperRun::failed(hexa_empty(e)),
     };
     let rot = sum.rotors.clone();
     let z = out.record.column_by_name("z");

@@ -43,14 +43,30 @@ duration = 0.05
 step = 0.001
 "#;
 
+/// `ballast SUB SCENARIO ARGS... --out <d>/out`.
+fn ballast(sub: &str, scenario: &Path, args: &[&str], d: &Path) -> Output {
+    bin()
+        .arg(sub)
+        .arg(scenario)
+        .args(args)
+        .arg("--out")
+        .arg(d.join("out"))
+        .output()
+        .unwrap()
+}
+
+fn assert_ok(out: &Output) {
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
 fn run_scen(text: &str, name: &str) -> Output {
     let d = tmp(name);
     let p = write_scenario(&d, name, text);
-    let out = bin()
-        .args(["run", p.to_str().unwrap(), "--no-figures", "--out"])
-        .arg(d.join("out"))
-        .output()
-        .unwrap();
+    let out = ballast("run", &p, &["--no-figures"], &d);
     std::fs::remove_dir_all(&d).ok();
     out
 }
@@ -79,22 +95,8 @@ fn assert_one_error(out: &Output, needles: &[&str]) {
 fn valid_scenario_runs_and_prints_json() {
     let d = tmp("ok");
     let p = write_scenario(&d, "ok", ARM);
-    let out = bin()
-        .args([
-            "run",
-            p.to_str().unwrap(),
-            "--json",
-            "--no-figures",
-            "--out",
-        ])
-        .arg(d.join("out"))
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let out = ballast("run", &p, &["--json", "--no-figures"], &d);
+    assert_ok(&out);
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("stdout is only JSON");
     for k in [
         "final_joint_error_rad",
@@ -117,64 +119,80 @@ fn valid_scenario_runs_and_prints_json() {
     std::fs::remove_dir_all(&d).ok();
 }
 
-#[test]
-fn missing_key_is_named() {
-    let out = run_scen(&ARM.replace("duration = 0.05\n", ""), "missing");
-    assert_one_error(&out, &["sim.duration", "missing"]);
-    let out = run_scen(
-        &ARM.replace("[initial]\nq = [-1.5708, 0.2419, 2.1235]\n", ""),
+/// A hostile edit of `ARM`: (case name, text replaced, replacement, what the error line names).
+type Hostile = (
+    &'static str,
+    &'static str,
+    &'static str,
+    &'static [&'static str],
+);
+
+/// Each hostile file gives one error line naming the key (and a non-zero exit): missing and
+/// unknown keys, wrong sizes, NaN, a URDF that does not exist, a target outside the workspace.
+const HOSTILE: &[Hostile] = &[
+    (
+        "missing",
+        "duration = 0.05\n",
+        "",
+        &["sim.duration", "missing"],
+    ),
+    (
         "missing2",
-    );
-    assert_one_error(&out, &["[initial]", "missing"]);
-}
-
-#[test]
-fn unknown_key_is_named() {
-    let out = run_scen(&ARM.replace("step = 0.001", "stepsize = 0.001"), "unknown");
-    assert_one_error(&out, &["sim.stepsize", "unknown key"]);
-}
-
-#[test]
-fn wrong_sizes_are_named() {
-    let out = run_scen(
-        &ARM.replace("R = [0.1, 0.1, 0.1]", "R = [0.1, 0.1]"),
+        "[initial]\nq = [-1.5708, 0.2419, 2.1235]\n",
+        "",
+        &["[initial]", "missing"],
+    ),
+    (
+        "unknown",
+        "step = 0.001",
+        "stepsize = 0.001",
+        &["sim.stepsize", "unknown key"],
+    ),
+    (
         "size_r",
-    );
-    assert_one_error(&out, &["controller.R", "expected 3"]);
-    let out = run_scen(
-        &ARM.replace("q = [0.6747, -0.9529, 0.4510]", "q = [0.6747]"),
+        "R = [0.1, 0.1, 0.1]",
+        "R = [0.1, 0.1]",
+        &["controller.R", "expected 3"],
+    ),
+    (
         "size_q",
-    );
-    assert_one_error(&out, &["target.q", "expected 3", "joint1"]);
-    let out = run_scen(
-        &ARM.replace("Q = [1, 1, 1, 0.5, 0.5, 0.5]", "Q = [[1, 0], [0, 1]]"),
+        "q = [0.6747, -0.9529, 0.4510]",
+        "q = [0.6747]",
+        &["target.q", "expected 3", "joint1"],
+    ),
+    (
         "size_rows",
-    );
-    assert_one_error(&out, &["controller.Q", "rows"]);
-}
-
-#[test]
-fn nan_is_refused() {
-    let out = run_scen(&ARM.replace("q = [-1.5708,", "q = [nan,"), "nan");
-    assert_one_error(&out, &["initial.q[0]", "finite"]);
-}
-
-#[test]
-fn missing_urdf_is_reported() {
-    let out = run_scen(&ARM.replace("paper_arm.urdf", "no_such_arm.urdf"), "nourdf");
-    assert_one_error(&out, &["plant.urdf", "does not exist"]);
-}
-
-#[test]
-fn target_outside_workspace_is_reported() {
-    let out = run_scen(
-        &ARM.replace(
-            "q = [0.6747, -0.9529, 0.4510]",
-            "tip_position = [3.0, 3.0, 3.0]",
-        ),
+        "Q = [1, 1, 1, 0.5, 0.5, 0.5]",
+        "Q = [[1, 0], [0, 1]]",
+        &["controller.Q", "rows"],
+    ),
+    (
+        "nan",
+        "q = [-1.5708,",
+        "q = [nan,",
+        &["initial.q[0]", "finite"],
+    ),
+    (
+        "nourdf",
+        "paper_arm.urdf",
+        "no_such_arm.urdf",
+        &["plant.urdf", "does not exist"],
+    ),
+    (
         "reach",
-    );
-    assert_one_error(&out, &["target.tip_position", "Unreachable"]);
+        "q = [0.6747, -0.9529, 0.4510]",
+        "tip_position = [3.0, 3.0, 3.0]",
+        &["target.tip_position", "Unreachable"],
+    ),
+];
+
+#[test]
+fn hostile_scenarios_give_one_error_line_naming_the_key() {
+    for (name, from, to, needles) in HOSTILE {
+        assert!(ARM.contains(from), "{name}: {from:?} is not in ARM");
+        let out = run_scen(&ARM.replace(from, to), name);
+        assert_one_error(&out, needles);
+    }
 }
 
 #[test]
@@ -195,18 +213,7 @@ fn unstable_setting_diverges_with_time() {
 fn bad_override_is_named() {
     let d = tmp("ovr");
     let p = write_scenario(&d, "ovr", ARM);
-    let out = bin()
-        .args([
-            "run",
-            p.to_str().unwrap(),
-            "--no-figures",
-            "--set",
-            "sim.bogus=1",
-            "--out",
-        ])
-        .arg(d.join("out"))
-        .output()
-        .unwrap();
+    let out = ballast("run", &p, &["--no-figures", "--set", "sim.bogus=1"], &d);
     assert_one_error(&out, &["sim.bogus"]);
     std::fs::remove_dir_all(&d).ok();
 }
@@ -225,24 +232,8 @@ fn every_subcommand_has_help() {
 fn sweep_writes_a_csv_of_summaries() {
     let d = tmp("sweep");
     let p = write_scenario(&d, "sw", ARM);
-    let out = bin()
-        .args([
-            "sweep",
-            p.to_str().unwrap(),
-            "--param",
-            "controller.kind=sdre,lqr",
-            "--jobs",
-            "2",
-        ])
-        .arg("--out")
-        .arg(d.join("out"))
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let args = ["--param", "controller.kind=sdre,lqr", "--jobs", "2"];
+    assert_ok(&ballast("sweep", &p, &args, &d));
     let csv = std::fs::read_to_string(d.join("out/sweep.csv")).unwrap();
     let lines: Vec<&str> = csv.lines().collect();
     assert_eq!(lines.len(), 3, "{csv}");
@@ -260,23 +251,13 @@ fn sweep_writes_a_csv_of_summaries() {
 fn compare_runs_each_controller_with_both_gravity_settings() {
     let d = tmp("cmp");
     let p = write_scenario(&d, "cmp", ARM);
-    let out = bin()
-        .args([
-            "compare",
-            p.to_str().unwrap(),
-            "--controllers",
-            "sdre,pd-gravity",
-            "--json",
-        ])
-        .arg("--out")
-        .arg(d.join("out"))
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
+    let out = ballast(
+        "compare",
+        &p,
+        &["--controllers", "sdre,pd-gravity", "--json"],
+        &d,
     );
+    assert_ok(&out);
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(v.as_array().unwrap().len(), 4);
     assert!(d.join("out/compare_q0.png").exists() && d.join("out/compare_u2.svg").exists());
