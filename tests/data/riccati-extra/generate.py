@@ -714,6 +714,7 @@ def gen_carex():
                                               "beta": [0.2, 0.3], "gamma": [0.2, 0.3]}),
         ("4.3", (5, 4.0, 4.0, 1.0), "carex_4_3_l5", {"l": 5, "mu": 4.0, "delta": 4.0, "kappa": 1.0}),
         ("4.3", (15, 4.0, 4.0, 1.0), "carex_4_3_l15", {"l": 15, "mu": 4.0, "delta": 4.0, "kappa": 1.0}),
+        ("4.3", (30, 4.0, 4.0, 1.0), "carex_4_3_l30", {"l": 30, "mu": 4.0, "delta": 4.0, "kappa": 1.0}),
     ]
     hard_ex = {"2.1", "2.2", "2.3", "2.4", "2.5", "2.6", "2.7", "2.8", "4.1"}
     for no, par, name, params in sweeps:
@@ -878,6 +879,7 @@ def gen_darex():
         ("2.5", (1e8, 1.0, 1.0, 0.25), "darex_2_5_tau1e+08", {"tau": 1e8, "D": 1.0, "K": 1.0, "r": 0.25}, True),
         ("4.1", (10, 1.0), "darex_4_1_n10", {"n": 10, "r": 1.0}, False),
         ("4.1", (40, 1.0), "darex_4_1_n40", {"n": 40, "r": 1.0}, False),
+        ("4.1", (100, 1.0), "darex_4_1_n100", {"n": 100, "r": 1.0}, False),
     ]
     for no, par, name, params, hard in sweeps:
         if ONLY and not any(o in name for o in ONLY):
@@ -1517,7 +1519,7 @@ def gen_dre():
         write_case(d)
     specs = [("dre_d_random_n8_S_N40", 8, 3, 40, True, 99201),
              ("dre_d_singularR_n4_N20", 4, 2, 20, False, 99202),
-             ("dre_d_n12_N60", 12, 4, 60, False, 99203)]
+             ("dre_d_n12_N30", 12, 4, 30, False, 99203)]
     for name, n, m, N, with_S, seed in specs:
         if ONLY and not any(o in name for o in ONLY):
             continue
