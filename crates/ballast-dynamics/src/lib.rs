@@ -15,6 +15,13 @@
 //! A [`Model`] is immutable (`Send + Sync`); a [`Data`] is the preallocated workspace: after
 //! `Data::new`, no algorithm allocates.
 //!
+//! Loading ([`LoadOptions`]): joints can be locked, a base→tip chain kept (which also cuts off
+//! a floating or planar base above the chain's base), and `<mimic>` joints either kept as
+//! independent coordinates (default, as Pinocchio's default) or coupled
+//! (`enforce_mimic`, as Pinocchio's `mimic=True`; `nv` shrinks). Validated against Pinocchio
+//! 4.1 on the shared references and on 27 cases from example-robot-data
+//! (`tests/data/dynamics-extra/`).
+//!
 //! ```
 //! use ballast_dynamics::{gravity, crba, Data, LoadOptions, Model};
 //! let urdf = r#"<robot name="pendulum">
