@@ -21,7 +21,7 @@ use crate::dense::{
     set_identity, symmetrize, transpose,
 };
 use crate::lyap::SchurLyap;
-use crate::rescale::{retry_rescaled, Rescalable};
+use crate::rescale::{newton_from_reflected_zero, retry_rescaled, Rescalable};
 use crate::validate::check_riccati_inputs;
 use crate::RiccatiError;
 use nalgebra::DMatrix;
@@ -226,7 +226,7 @@ impl Care {
             Ok(()) => return Ok(()),
             Err(e) => e,
         };
-        if retry_rescaled(self, a, b, q, r, s) {
+        if retry_rescaled(self, a, b, q, r, s) || newton_from_reflected_zero(self) {
             Ok(())
         } else {
             Err(err)
@@ -938,9 +938,17 @@ impl Rescalable for Care {
         self.cold()?;
         self.finish(false)
     }
-    fn polish_and_checks(&mut self) -> bool {
+    fn residual_only(&mut self) {
         self.residual();
-        self.newton().is_ok() && self.finish(false).is_ok()
+    }
+    fn newton_ok(&mut self) -> bool {
+        self.newton().is_ok()
+    }
+    fn checks_ok(&mut self) -> bool {
+        self.finish(false).is_ok()
+    }
+    fn reflect_unstable_modes(&mut self) -> bool {
+        self.reflect_unstable()
     }
     fn residual_acceptable(&mut self) -> bool {
         self.residual().rel <= CARE_RESIDUAL_THRESHOLD

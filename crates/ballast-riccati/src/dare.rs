@@ -21,7 +21,7 @@ use crate::dense::{
     transpose,
 };
 use crate::lyap::SchurLyap;
-use crate::rescale::{retry_rescaled, Rescalable};
+use crate::rescale::{newton_from_reflected_zero, retry_rescaled, Rescalable};
 use crate::validate::check_riccati_inputs;
 use crate::RiccatiError;
 use nalgebra::DMatrix;
@@ -174,7 +174,7 @@ impl Dare {
         if matches!(err, RiccatiError::InvalidR { .. }) {
             return Err(err);
         }
-        if retry_rescaled(self, a, b, q, r, s) {
+        if retry_rescaled(self, a, b, q, r, s) || newton_from_reflected_zero(self) {
             Ok(())
         } else {
             Err(err)
@@ -551,9 +551,17 @@ impl Rescalable for Dare {
         self.cold()?;
         self.finish()
     }
-    fn polish_and_checks(&mut self) -> bool {
+    fn residual_only(&mut self) {
         self.residual();
-        self.newton().is_ok() && self.finish().is_ok()
+    }
+    fn newton_ok(&mut self) -> bool {
+        self.newton().is_ok()
+    }
+    fn checks_ok(&mut self) -> bool {
+        self.finish().is_ok()
+    }
+    fn reflect_unstable_modes(&mut self) -> bool {
+        self.reflect_unstable()
     }
     fn residual_acceptable(&mut self) -> bool {
         self.residual() <= DARE_RESIDUAL_THRESHOLD && self.wm_rcond > 1e-14

@@ -31,8 +31,20 @@ pub(crate) trait Rescalable {
     ) -> Result<(), RiccatiError>;
     /// Cold solve of the loaded data with the final checks.
     fn cold_and_checks(&mut self) -> Result<(), RiccatiError>;
+    /// Residual (with gain and closed loop) of X on the loaded data.
+    fn residual_only(&mut self);
+    /// Newton refinement from X (residual evaluated); false on failure.
+    fn newton_ok(&mut self) -> bool;
+    /// The final checks of a cold solve (closed-loop stability, residual threshold).
+    fn checks_ok(&mut self) -> bool;
+    /// Bernoulli reflection of the unstable closed-loop modes, then Newton; false if not
+    /// applicable (X unchanged then, or Newton failed).
+    fn reflect_unstable_modes(&mut self) -> bool;
     /// Residual of X on the loaded data, Newton, final checks.
-    fn polish_and_checks(&mut self) -> bool;
+    fn polish_and_checks(&mut self) -> bool {
+        self.residual_only();
+        self.newton_ok() && self.checks_ok()
+    }
     /// Residual of X on the loaded data; true if below the acceptance threshold.
     fn residual_acceptable(&mut self) -> bool;
     /// Iteration counter.
@@ -79,4 +91,22 @@ pub(crate) fn retry_rescaled<T: Rescalable>(
         }
     }
     false
+}
+
+/// Last resort after a failed cold solve and rescaled retry: Newton from `X₀ = D`, the
+/// stabilizing solution of the equation with `Q = 0` (the Bernoulli reflection of the unstable
+/// modes of the closed loop at `X = 0`), or from `X₀ = 0` when that closed loop is stable — the
+/// classical stabilizing start of Newton–Kleinman / Hewer. Close to the solution when Q is tiny
+/// or when doubling broke down (CAREX 2.4 at ε = 1e-8). The result must pass the usual checks.
+pub(crate) fn newton_from_reflected_zero<T: Rescalable>(t: &mut T) -> bool {
+    t.x_mut().fill(0.0);
+    t.residual_only();
+    if !t.reflect_unstable_modes() {
+        t.x_mut().fill(0.0);
+        t.residual_only();
+        if !t.newton_ok() {
+            return false;
+        }
+    }
+    t.checks_ok()
 }
