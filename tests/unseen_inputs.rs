@@ -445,3 +445,29 @@ duration = 0.5
     let (k, _) = err_key(scen(&v, &[]));
     assert_eq!(k, "plant.enforce_mimic");
 }
+
+#[test]
+fn a_run_saturated_most_of_the_time_is_reported() {
+    // Paper arm with ±1 N m on every joint: gravity alone (~3.6 N m on joint 2) keeps joint 2 at
+    // its bound at every step.
+    let s = paper_arm(&[
+        "controller.input_limits=[[-1, 1], [-1, 1], [-1, 1]]",
+        "sim.duration=0.5",
+    ])
+    .unwrap();
+    let (_, out, sum) = run_scenario(&s).unwrap();
+    assert!(2 * out.saturated_steps > out.control_steps);
+    assert!(
+        sum.warnings
+            .iter()
+            .any(|w| w.contains("inputs at their limits in")),
+        "{:?}",
+        sum.warnings
+    );
+    // The unsaturated paper case is not flagged.
+    let (_, _, sum) = run_scenario(&paper_arm(&["sim.duration=0.5"]).unwrap()).unwrap();
+    assert!(!sum
+        .warnings
+        .iter()
+        .any(|w| w.contains("inputs at their limits")));
+}

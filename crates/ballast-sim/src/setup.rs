@@ -897,6 +897,20 @@ pub struct RunSummary {
     pub warnings: Vec<String>,
 }
 
+/// A warning when the actuators sat at a bound in more than half of the control steps (at
+/// least 10): the optimal laws' guarantees do not cover saturated intervals, and a run that
+/// saturates this much chatters, limit-cycles or cannot reach its target within the limits.
+pub fn saturation_warning(out: &SimOutcome) -> Option<String> {
+    let (sat, all) = (out.saturated_steps, out.control_steps);
+    (sat >= 10 && 2 * sat > all).then(|| {
+        format!(
+            "inputs at their limits in {sat} of {all} control steps: the law is not optimal \
+             (nor proven stable) while saturated; check controller.input_limits against the \
+             torques the move needs, or soften the weights"
+        )
+    })
+}
+
 /// |λ|·h beyond which a held (ZOH) continuous-time law is reported as too fast for its period:
 /// a gain k on an integrator held for h gives x⁺ = (1 − k h) x, unstable for k h > 2.
 pub const POLE_HOLD_LIMIT: f64 = 2.0;
@@ -1005,6 +1019,7 @@ pub fn summarize(setup: &Setup, out: &SimOutcome, wall_s: f64) -> RunSummary {
             .iter()
             .cloned()
             .chain(pole_hold_warning(&setup.settings, out))
+            .chain(saturation_warning(out))
             .collect(),
     }
 }
