@@ -455,7 +455,12 @@ pub fn build(s: &Scenario) -> Result<Setup, SimError> {
                     }
                     _ => "plant.urdf",
                 };
-                scen_err(file, key, e.to_string())
+                let hint = if matches!(e, D::UnknownLink { .. }) {
+                    " (a base->tip chain runs between links: give link names, not joint names)"
+                } else {
+                    ""
+                };
+                scen_err(file, key, format!("{e}{hint}"))
             })?;
             let mut warnings: Vec<String> = loaded.warnings.iter().map(|w| w.to_string()).collect();
             warnings.extend(s.warnings.iter().cloned());
