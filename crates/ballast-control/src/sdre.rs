@@ -58,7 +58,11 @@ pub struct Sdre {
     r: DMatrix<f64>,
     s: Option<DMatrix<f64>>,
     warm: bool,
-    /// Number of steps on which the warm solve failed and a cold solve was used.
+    /// Number of steps on which `Care::solve_warm` returned an error and a second, cold solve
+    /// was tried here. `solve_warm` already falls back to a cold solve internally when the warm
+    /// iteration is refused, so its error means that cold solve failed too; the retry here then
+    /// fails the same way (deterministic) and the failure policy applies. Warm-to-cold
+    /// fallbacks inside the riccati crate are not counted.
     pub cold_fallbacks: usize,
 }
 
