@@ -472,12 +472,12 @@ impl Dare {
             rho = self.ws.spectral_radius();
         }
         self.sol.closed_loop_spectral_radius = rho;
-        if !(rho < 1.0 - margin()) {
+        let margin = self.stability_margin();
+        if !(rho < 1.0 - margin) {
             return Err(RiccatiError::NoStabilizingSolution {
                 reason: format!(
-                    "closed-loop spectral radius {rho} is not below 1 − {:e} (symplectic \
-                     eigenvalues on or near the unit circle, or an unstabilizable mode)",
-                    margin()
+                    "closed-loop spectral radius {rho} is not below 1 − {margin:e} (symplectic \
+                     eigenvalues on or near the unit circle, or an unstabilizable mode)"
                 ),
             });
         }
@@ -492,6 +492,23 @@ impl Dare {
 }
 
 impl Dare {
+    /// Margin below 1 that the closed-loop spectral radius must keep: `√eps` (a defective
+    /// symplectic pair on the unit circle is perturbed by `O(√eps)` in floating point), weighted
+    /// by how much the feedback can move eigenvalues at all, `φ = ‖B‖_F‖K‖_F/‖Acl‖_F` (at most
+    /// 1), plus the rounding floor `64 eps (1 + ‖Acl‖_F)`. A mode that the data put close to the
+    /// circle and a tiny feedback leaves there is accepted (DAREX 2.5 with τ = 1e9: `B = 1e-9`,
+    /// `φ ≈ 6e-10`, spectral radius `1 − 2.2e-9`); with an O(1) feedback the margin is `√eps`.
+    fn stability_margin(&self) -> f64 {
+        let nacl = fro(&self.acl);
+        let phi = if nacl > 0.0 {
+            (fro(&self.b) * fro(self.sol.gain.as_slice()) / nacl).min(1.0)
+        } else {
+            1.0
+        };
+        let phi = if phi.is_finite() { phi } else { 1.0 };
+        margin() * phi + 64.0 * f64::EPSILON * (1.0 + nacl)
+    }
+
     /// Discrete Bernoulli correction of a non-stabilizing solution `X₁` (closed loop `Acl₁` with
     /// eigenvalues outside the unit circle): `D = X₊ − X₁` solves the DARE with `A = Acl₁`,
     /// `Q = 0`, `R̂ = R + BᵀX₁B`; on the left invariant subspace `W` of the outside eigenvalues
