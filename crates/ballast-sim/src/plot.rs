@@ -74,8 +74,10 @@ pub struct Path3dFigure {
 const W: u32 = 900;
 const H: u32 = 560;
 
+/// Series colours: 14 distinct ones (robots with up to 14 joints, vehicles with up to 14 rotors
+/// get one each); beyond that they repeat.
 fn palette(i: usize) -> RGBColor {
-    const C: [RGBColor; 8] = [
+    const C: [RGBColor; 14] = [
         RGBColor(31, 119, 180),
         RGBColor(214, 39, 40),
         RGBColor(44, 160, 44),
@@ -84,6 +86,12 @@ fn palette(i: usize) -> RGBColor {
         RGBColor(140, 86, 75),
         RGBColor(227, 119, 194),
         RGBColor(23, 190, 207),
+        RGBColor(127, 127, 127),
+        RGBColor(188, 189, 34),
+        RGBColor(0, 0, 0),
+        RGBColor(174, 199, 232),
+        RGBColor(255, 187, 120),
+        RGBColor(152, 223, 138),
     ];
     C[i % C.len()]
 }

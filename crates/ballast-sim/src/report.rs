@@ -242,7 +242,8 @@ pub fn write_run(
                 let hi = ballast_multirotor::rad_s_to_rpm(params.omega_max);
                 fig.hlines.push((format!("limits {lo:.0}-{hi:.0} rpm"), lo));
                 fig.hlines.push((String::new(), hi));
-            } else {
+            } else if is_paper_vehicle(params) {
+                // Unbounded run of the paper's vehicle: its Figure 12 band, for comparison.
                 fig.hlines.push(("paper band 2700-2970 rpm".into(), 2700.0));
                 fig.hlines.push((String::new(), 2970.0));
             }
@@ -250,4 +251,16 @@ pub fn write_run(
         }
     }
     Ok(files)
+}
+
+/// The paper's vehicle (Table 1: mass, rotors, geometry, lift), whatever its rotor band: only its
+/// rotor figure carries the paper's [2700, 2970] rpm reference lines.
+fn is_paper_vehicle(p: &ballast_multirotor::VehicleParams) -> bool {
+    let d = ballast_multirotor::VehicleParams::default();
+    p.mass == d.mass
+        && p.rotor_count == d.rotor_count
+        && p.arm_length == d.arm_length
+        && p.alpha == d.alpha
+        && p.beta == d.beta
+        && p.lift_k == d.lift_k
 }
