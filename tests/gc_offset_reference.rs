@@ -4,7 +4,8 @@
 //! static equilibrium (`tests/support/gc_offset_ref.py`, output pasted below).
 //!
 //! Without compensation the LQR law u = −K e rests where −K_q e = g(q_des + e) (q̇ = 0: only the
-//! position block of K acts); with compensation it rests at e = 0 holding u = g(q_des).
+//! position block of K acts); with compensation it rests at e = 0 holding u = g(q_des). The
+//! discrete LQR (ZOH at Ts = 0.01 s) obeys the same static relation with its gain L_q.
 use ballast_integration_tests::repo_root;
 use ballast_sim::scenario::Scenario;
 use ballast_sim::setup::run_scenario;
@@ -47,17 +48,45 @@ const G_DES_REF: [f64; 6] = [
     8.51571089e-03,
 ];
 
-fn run(gc: bool) -> ballast_sim::setup::RunSummary {
-    let s = Scenario::parse_str(
-        Z1,
-        "z1.toml",
-        &repo_root().join("scenarios"),
-        &[format!("controller.gravity_compensation={gc}")],
-    )
-    .unwrap();
+/// The same with the discrete LQR at Ts = 0.01 s (scipy `cont2discrete` ZOH + python-control
+/// `dlqr`; at rest the held input is −L_q e).
+const E_SS_DLQR_REF: [f64; 6] = [
+    9.30900226e-04,
+    1.03152436e+00,
+    5.28512388e-02,
+    -5.21891210e-02,
+    -1.25578094e-02,
+    1.41480538e-04,
+];
+
+fn run_with(gc: bool, extra: &[&str]) -> ballast_sim::setup::RunSummary {
+    let mut ov = vec![format!("controller.gravity_compensation={gc}")];
+    ov.extend(extra.iter().map(|s| s.to_string()));
+    let s = Scenario::parse_str(Z1, "z1.toml", &repo_root().join("scenarios"), &ov).unwrap();
     let (_, out, sum) = run_scenario(&s).unwrap();
     assert!(out.failure.is_none(), "{:?}", out.failure);
     sum
+}
+
+fn run(gc: bool) -> ballast_sim::setup::RunSummary {
+    run_with(gc, &[])
+}
+
+#[test]
+fn uncompensated_dlqr_offset_matches_the_static_equilibrium() {
+    let sum = run_with(
+        false,
+        &["controller.kind=\"dlqr\"", "controller.sample_time=0.01"],
+    );
+    // Measured agreement ~2e-6 rad (the run's slow tail); tolerance 1e-5 rad.
+    for (i, (e, r)) in sum
+        .final_joint_error_rad
+        .iter()
+        .zip(E_SS_DLQR_REF)
+        .enumerate()
+    {
+        assert!((e - r).abs() < 1e-5, "joint {i}: {e} vs reference {r}");
+    }
 }
 
 #[test]

@@ -26,3 +26,12 @@ print("g(q_des)", repr(g(qd)))
 print("e_ss", repr(e))
 print("u_ss", repr(g(qd + e)))
 print("fastest pole", max(abs(np.real(E))))
+# Discrete LQR (dlqr, Ts = 0.01 s): ZOH of the same (A, B) by scipy, gain by python-control
+# `dlqr`; at rest the held input is u = -L_q e, so the equilibrium is again -L_q e = g(q_des + e).
+import scipy.signal as ss
+Ts = 0.01
+Ad, Bd, _, _, _ = ss.cont2discrete((A, B, np.eye(2 * nv), np.zeros((2 * nv, nv))), Ts, method="zoh")
+L, _, _ = control.dlqr(Ad, Bd, Qw, Rw)
+Lq = L[:, :nv]
+ed = so.fsolve(lambda e: Lq @ e + g(qd + e), np.zeros(nv), xtol=1e-12)
+print("e_ss dlqr", repr(ed))
