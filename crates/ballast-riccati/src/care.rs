@@ -17,8 +17,8 @@
 //! closed loop is stable with margin `√eps ‖H‖` and the relative residual is at most
 //! [`CARE_RESIDUAL_THRESHOLD`].
 use crate::dense::{
-    balance_scaling, cholesky, fold_cross_term, fro, gemm, lu_factor, lu_solve, lu_solve_t, mm,
-    set_identity, symmetrize, transpose,
+    balance_scaling, cholesky, dd_fma, dd_product, dd_refined_gain, fold_cross_term, fro, gemm,
+    lu_factor, lu_solve, lu_solve_t, mm, set_identity, symmetrize, transpose,
 };
 use crate::lyap::SchurLyap;
 use crate::rescale::{newton_from_reflected_zero, retry_rescaled, Rescalable};
@@ -548,32 +548,35 @@ impl Care {
         self.residual();
         let x = self.sol.x.as_slice();
         // XBS = X B + S in double-double (hi in xbs, lo in xbs_lo)
-        for k in 0..m {
-            for i in 0..n {
-                let (mut hi, mut lo) = (self.s[i + k * n], 0.0);
-                for p in 0..n {
-                    dd_fma(&mut hi, &mut lo, x[i + p * n], self.b[p + k * n]);
-                }
-                let (h, l) = two_sum(hi, lo);
-                self.xbs[i + k * n] = h;
-                self.xbs_lo[i + k * n] = l;
-            }
-        }
+        dd_product(
+            n,
+            m,
+            n,
+            x,
+            false,
+            &self.b,
+            None,
+            Some(&self.s),
+            &mut self.xbs,
+            &mut self.xbs_lo,
+        );
         // gain = R⁻¹ XBSᵀ with one step of refinement: g0 (gain), g1 (gain_lo)
         let gain = self.sol.gain.as_mut_slice();
-        transpose(n, m, &self.xbs, gain);
-        lu_solve(m, &self.rlu, &self.pivr, gain, n);
-        for j in 0..n {
-            for k in 0..m {
-                // r = XBSᵀ − R g0
-                let (mut hi, mut lo) = (self.xbs[j + k * n], self.xbs_lo[j + k * n]);
-                for l in 0..m {
-                    dd_fma(&mut hi, &mut lo, -self.r_copy[k + l * m], gain[l + j * m]);
-                }
-                self.gain_lo[k + j * m] = hi + lo;
-            }
-        }
-        lu_solve(m, &self.rlu, &self.pivr, &mut self.gain_lo, n);
+        let (f, lu) = (
+            (&self.xbs[..], &self.xbs_lo[..]),
+            (&self.rlu[..], &self.pivr[..]),
+        );
+        dd_refined_gain(
+            n,
+            m,
+            f.0,
+            f.1,
+            &self.r_copy,
+            None,
+            lu,
+            gain,
+            &mut self.gain_lo,
+        );
         // Res = AᵀX + XA − XBS gain + Q
         for j in 0..n {
             for i in 0..n {
@@ -959,23 +962,6 @@ impl Rescalable for Care {
     fn closed_loop_mut(&mut self) -> &mut f64 {
         &mut self.sol.closed_loop_max_real_part
     }
-}
-
-#[inline]
-fn two_sum(a: f64, b: f64) -> (f64, f64) {
-    let s = a + b;
-    let bb = s - a;
-    (s, (a - (s - bb)) + (b - bb))
-}
-
-/// `(hi, lo) += a b` with an error-free product (FMA) and an error-free sum.
-#[inline]
-fn dd_fma(hi: &mut f64, lo: &mut f64, a: f64, b: f64) {
-    let p = a * b;
-    let ep = a.mul_add(b, -p);
-    let (s, es) = two_sum(*hi, p);
-    *hi = s;
-    *lo += ep + es;
 }
 
 /// Bernoulli correction `D = W P⁻¹ Wᵀ` that reflects the unstable modes of a closed loop `acl`

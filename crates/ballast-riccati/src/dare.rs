@@ -17,8 +17,8 @@
 //! Bartels–Stewart Stein solver polish the result on the original data.
 use crate::care::{doubling, reflection_correction};
 use crate::dense::{
-    balance_scaling, cholesky, fold_cross_term, fro, gemm, lu_factor, lu_solve, mm, symmetrize,
-    transpose,
+    balance_scaling, cholesky, dd_fma, dd_product, dd_refined_gain, fold_cross_term, fro, gemm,
+    lu_factor, lu_solve, mm, symmetrize, transpose, two_sum,
 };
 use crate::lyap::SchurLyap;
 use crate::rescale::{newton_from_reflected_zero, retry_rescaled, Rescalable};
@@ -88,6 +88,16 @@ pub struct Dare {
     wm_rcond: f64,
     dx: Vec<f64>,
     xprev: Vec<f64>,
+    // double-double residual (low parts); size of a rejected Newton correction
+    xa_lo: Vec<f64>,
+    xb_lo: Vec<f64>,
+    axbs_lo: Vec<f64>,
+    wdd: Vec<f64>,
+    wdd_lo: Vec<f64>,
+    gain_lo: Vec<f64>,
+    stalled_dx_rel: f64,
+    newton_err_est: f64,
+    res_den: f64,
     ws: SchurLyap,
     sol: DareSolution,
 }
@@ -132,6 +142,15 @@ impl Dare {
             wm_rcond: 0.0,
             dx: z(n * n),
             xprev: z(n * n),
+            xa_lo: z(n * n),
+            xb_lo: z(n * m),
+            axbs_lo: z(n * m),
+            wdd: z(m * m),
+            wdd_lo: z(m * m),
+            gain_lo: z(m * n),
+            stalled_dx_rel: 0.0,
+            newton_err_est: 0.0,
+            res_den: f64::INFINITY,
             ws: SchurLyap::new(n),
             sol: DareSolution {
                 x: DMatrix::zeros(n, n),
@@ -401,6 +420,7 @@ impl Dare {
             self.res[i] = self.t2[i] - x[i] - self.t3[i] + self.q[i];
         }
         let den = naxa + nx + nquad + nq;
+        self.res_den = if den > 0.0 { den } else { f64::INFINITY };
         let rel = if den > 0.0 { fro(&self.res) / den } else { 0.0 };
         self.acl.copy_from_slice(&self.a);
         gemm(n, n, m, -1.0, &self.b, n, gain, m, 1.0, &mut self.acl, n);
@@ -416,6 +436,8 @@ impl Dare {
                 reason: "initial solution is not finite (BᵀXB + R singular?)".into(),
             });
         }
+        self.stalled_dx_rel = 0.0;
+        self.newton_err_est = 0.0;
         for _ in 0..MAX_NEWTON {
             if rel <= NEWTON_STOP {
                 break;
@@ -431,6 +453,7 @@ impl Dare {
                         .into(),
                 });
             }
+            let dx_rel = fro(&self.dx) / fro(self.sol.x.as_slice()).max(f64::MIN_POSITIVE);
             self.xprev.copy_from_slice(self.sol.x.as_slice());
             for (x, d) in self.sol.x.as_mut_slice().iter_mut().zip(&self.dx) {
                 *x += d;
@@ -439,10 +462,14 @@ impl Dare {
             self.sol.iterations += 1;
             let new = self.residual();
             if !(new < rel) {
+                // a rejected step: its size measures what the double residual cannot resolve
+                self.stalled_dx_rel = dx_rel;
                 self.sol.x.as_mut_slice().copy_from_slice(&self.xprev);
                 self.residual();
                 break;
             }
+            // sensitivity of X to the residual seen by this step: error estimate of the result
+            self.newton_err_est = dx_rel / rel * new;
             let ratio = new / rel;
             rel = new;
             if ratio > 0.5 && rel < 1e-13 {
@@ -463,6 +490,7 @@ impl Dare {
                 reason: "BᵀXB + R is singular at the solution".into(),
             });
         }
+        self.polish();
         self.ws.eigenvalues(&self.acl)?;
         let mut rho = self.ws.spectral_radius();
         if !(rho < 1.0 - margin()) && rho > 1.0 + margin() && self.reflect_unstable() {
@@ -481,13 +509,201 @@ impl Dare {
                 ),
             });
         }
-        if !(self.sol.rel_residual <= DARE_RESIDUAL_THRESHOLD) {
+        let threshold = self.residual_threshold();
+        if !(self.sol.rel_residual <= threshold) {
             return Err(RiccatiError::ResidualTooLarge {
                 rel_residual: self.sol.rel_residual,
-                threshold: DARE_RESIDUAL_THRESHOLD,
+                threshold,
             });
         }
         Ok(())
+    }
+
+    /// Acceptance threshold for the relative residual: [`DARE_RESIDUAL_THRESHOLD`], or, if
+    /// larger, 10x the residual that rounding the solution to double precision alone can cause.
+    /// Near the solution `Res(X + E) ≈ AclᵀEAcl − E`, so a componentwise rounding `‖E‖ ≤ eps‖X‖`
+    /// gives up to `eps (‖Acl‖² + 1)‖X‖ / den` (`den` the residual's denominator). With a large,
+    /// strongly non-normal closed loop this exceeds 1e-8 (a nearly uncontrollable unstable mode
+    /// with `‖Acl‖_F = 1.2e5`: the correctly rounded solution has relative residual 1.5e-8).
+    fn residual_threshold(&self) -> f64 {
+        let nacl = fro(&self.acl);
+        let floor = f64::EPSILON * (nacl * nacl + 1.0) * fro(self.sol.x.as_slice()) / self.res_den;
+        if floor.is_finite() {
+            DARE_RESIDUAL_THRESHOLD.max(10.0 * floor)
+        } else {
+            DARE_RESIDUAL_THRESHOLD
+        }
+    }
+
+    /// Newton steps with the residual in double-double arithmetic ([`Dare::residual_dd`]) and the
+    /// Stein correction `AclᵀΔAcl − Δ = −Res(X)` in double: mixed-precision iterative refinement,
+    /// which contracts the error by about `‖Ω⁻¹‖ ‖Acl‖² eps` per step, so it reaches the
+    /// accuracy of the rounded solution whenever that is below one. Runs only when the
+    /// double-precision Newton left a relative residual above `64 eps`, stopped on a rejected
+    /// correction above `1e-12 ‖X‖`, or its last step's sensitivity `(‖Δ‖/‖X‖)/ρ_before` times the
+    /// final residual `ρ_after` (an error estimate) is above 1e-13 — an ill-conditioned problem
+    /// whose double residual is too noisy (a 23-state DARE with tiny Q: residual 5e-16, error
+    /// 4e-7, estimate 5e-9; well-conditioned random cases estimate ~1e-15);
+    /// reports the double-double residual, which is the residual of the returned X to working
+    /// accuracy. Kept only if that residual does not grow.
+    fn polish(&mut self) {
+        let n = self.n;
+        if !(self.sol.rel_residual > 64.0 * f64::EPSILON
+            || self.stalled_dx_rel > 1e-12
+            || self.newton_err_est > 1e-13)
+            || !(self.wm_rcond > 1e-14)
+        {
+            return;
+        }
+        let rel0 = self.residual_dd();
+        if !rel0.is_finite() {
+            self.residual();
+            return;
+        }
+        // Newton may raise the residual while it removes the error (an ill-conditioned problem:
+        // residual 1e-14 with error 5e-6 on a 23-state DARE with tiny Q, where the first step
+        // gives 2e-13 and the second 3e-17), so steps continue while the correction contracts;
+        // the result is kept only if it ends with a residual no larger than the start's.
+        let mut rel = rel0;
+        let mut prev_dx = f64::INFINITY;
+        self.xprev.copy_from_slice(self.sol.x.as_slice());
+        for _ in 0..8 {
+            for v in self.res.iter_mut() {
+                *v = -*v;
+            }
+            if self.ws.factor(&self.acl).is_err()
+                || self.ws.solve_discrete(&self.res, &mut self.dx).is_err()
+            {
+                break;
+            }
+            let ndx = fro(&self.dx);
+            if !(ndx < 0.5 * prev_dx) {
+                break; // at the noise floor of the correction
+            }
+            prev_dx = ndx;
+            for (x, d) in self.sol.x.as_mut_slice().iter_mut().zip(&self.dx) {
+                *x += d;
+            }
+            symmetrize(n, self.sol.x.as_mut_slice());
+            self.sol.iterations += 1;
+            rel = self.residual_dd();
+            if !rel.is_finite() || ndx <= 1e-15 * fro(self.sol.x.as_slice()) {
+                break;
+            }
+        }
+        if !(rel <= rel0) {
+            self.sol.x.as_mut_slice().copy_from_slice(&self.xprev);
+            rel = self.residual_dd();
+        }
+        // gain, closed loop and the factorization of BᵀXB + R in double at the final X; the
+        // reported residual is the double-double one
+        self.residual();
+        self.sol.rel_residual = rel;
+    }
+
+    /// Relative residual of `sol.x` with the products and sums in double-double arithmetic,
+    /// into `res` (rounded to double); `gain`/`acl` are those of [`Dare::residual`] at the same
+    /// X, the gain refined by one step against the double-double `BᵀXB + R` and `AᵀXB + S`.
+    fn residual_dd(&mut self) -> f64 {
+        let (n, m) = (self.n, self.m);
+        self.residual();
+        if !(self.wm_rcond > 0.0) {
+            return f64::INFINITY;
+        }
+        let x = self.sol.x.as_slice();
+        // T = X A (hi t1, lo xa_lo); XB (xb, xb_lo); W = R + Bᵀ XB; AXBS = S + Aᵀ XB
+        dd_product(
+            n,
+            n,
+            n,
+            x,
+            false,
+            &self.a,
+            None,
+            None,
+            &mut self.t1,
+            &mut self.xa_lo,
+        );
+        dd_product(
+            n,
+            m,
+            n,
+            x,
+            false,
+            &self.b,
+            None,
+            None,
+            &mut self.xb,
+            &mut self.xb_lo,
+        );
+        let xb_lo = Some(&self.xb_lo[..]);
+        dd_product(
+            m,
+            m,
+            n,
+            &self.b,
+            true,
+            &self.xb,
+            xb_lo,
+            Some(&self.r),
+            &mut self.wdd,
+            &mut self.wdd_lo,
+        );
+        dd_product(
+            n,
+            m,
+            n,
+            &self.a,
+            true,
+            &self.xb,
+            xb_lo,
+            Some(&self.s),
+            &mut self.axbs,
+            &mut self.axbs_lo,
+        );
+        // gain g0 = W⁻¹ AXBSᵀ (LU of the double W from `residual`), refined: g1 = W⁻¹(AXBSᵀ − W g0)
+        let gain = self.sol.gain.as_mut_slice();
+        let w = (&self.wdd[..], Some(&self.wdd_lo[..]));
+        let f = (&self.axbs[..], &self.axbs_lo[..]);
+        dd_refined_gain(
+            n,
+            m,
+            f.0,
+            f.1,
+            w.0,
+            w.1,
+            (&self.wm, &self.pivm),
+            gain,
+            &mut self.gain_lo,
+        );
+        // Res = Aᵀ T − X − AXBS gain + Q
+        for j in 0..n {
+            for i in 0..n {
+                let (mut hi, mut lo) = (self.q[i + j * n], 0.0);
+                let (h, l) = two_sum(hi, -x[i + j * n]);
+                hi = h;
+                lo += l;
+                for k in 0..n {
+                    let aki = self.a[k + i * n];
+                    dd_fma(&mut hi, &mut lo, aki, self.t1[k + j * n]);
+                    lo += aki * self.xa_lo[k + j * n];
+                }
+                for k in 0..m {
+                    let (h, l) = (self.axbs[i + k * n], self.axbs_lo[i + k * n]);
+                    let (g0, g1) = (gain[k + j * m], self.gain_lo[k + j * m]);
+                    dd_fma(&mut hi, &mut lo, -h, g0);
+                    lo -= h * g1 + l * g0;
+                }
+                self.res[i + j * n] = hi + lo;
+            }
+        }
+        symmetrize(n, &mut self.res);
+        let rel = fro(&self.res) / self.res_den;
+        if rel.is_finite() {
+            rel
+        } else {
+            f64::INFINITY
+        }
     }
 }
 
@@ -581,7 +797,7 @@ impl Rescalable for Dare {
         self.reflect_unstable()
     }
     fn residual_acceptable(&mut self) -> bool {
-        self.residual() <= DARE_RESIDUAL_THRESHOLD && self.wm_rcond > 1e-14
+        self.residual() <= self.residual_threshold() && self.wm_rcond > 1e-14
     }
     fn iterations_mut(&mut self) -> &mut usize {
         &mut self.sol.iterations

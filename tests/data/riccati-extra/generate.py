@@ -1067,10 +1067,14 @@ def gen_special():
     for kind, n, m, seed, how in (("care", 7, 4, 970264672, "scale"), ("care", 21, 6, 496873435, "scale"),
                                   ("dare", 22, 11, 322163309, "scale"), ("dare", 24, 11, 605056253, "scale"),
                                   ("dare", 32, 12, 411092986, "tinyQ"),
-                                  ("care", 28, 10, 322289097, "tinyQ")):
-        # (the DARE of that run with seed 114616129, n = 23, cond_est 1e13, is now solved to
-        # residual 6e-16 but X only to 3e-9 where SB02OD reaches 2e-13: left out, see README)
-        name = f"special_{kind}_{'extremescale' if how == 'scale' else 'tinyQ'}_n{n}_s{seed}"
+                                  ("care", 28, 10, 322289097, "tinyQ"),
+                                  ("dare", 23, 5, 114616129, "tinyQ"),
+                                  ("dare", 23, 6, 114616129, "tinyQ")):
+        # (the two DAREs with seed 114616129: residual 1e-14 but X off by 5e-6 / 4e-7 before the
+        # DARE's double-double polish; SB02OD 3e-9 / 1.5e-10)
+        # (m in the name where one seed gives several cases; earlier names kept)
+        mtag = f"_m{m}" if seed == 114616129 else ""
+        name = f"special_{kind}_{'extremescale' if how == 'scale' else 'tinyQ'}_n{n}{mtag}_s{seed}"
         if not want(name):
             continue
         rng = np.random.default_rng(seed)
