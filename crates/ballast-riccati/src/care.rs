@@ -907,7 +907,13 @@ impl Care {
         let n = self.n;
         let acl = DMatrix::from_column_slice(n, n, &self.acl);
         let g = DMatrix::from_column_slice(n, n, &self.g);
-        let Some(d) = reflection_correction(&acl, &acl, &g, false) else {
+        // the spectral projector of the sign function, else (closed-loop eigenvalues too close
+        // to the axis for it: a tiny-Q CARE with a pair at +1.5e-6 ± i‖Acl‖/30) eigenvectors
+        let d = reflection_correction(&acl, &acl, &g, false).or_else(|| {
+            let w = unstable_left_subspace(&acl, &self.ws.wr, &self.ws.wi)?;
+            reflection_from_subspace(&w, &acl, &g, false)
+        });
+        let Some(d) = d else {
             return false;
         };
         let xs = self.sol.x.as_mut_slice();
@@ -984,13 +990,24 @@ pub(crate) fn reflection_correction(
     let u = svd.u?;
     // nonzero singular values of a projector are >= 1
     let idx: Vec<usize> = (0..n).filter(|&i| svd.singular_values[i] > 0.5).collect();
-    let k = idx.len();
-    if k == 0 {
+    if idx.is_empty() {
         return None;
     }
-    let w = DMatrix::from_fn(n, k, |i, j| u[(i, idx[j])]);
-    let l = w.transpose() * acl * &w;
-    let mut gw = w.transpose() * g * &w;
+    let w = DMatrix::from_fn(n, idx.len(), |i, j| u[(i, idx[j])]);
+    reflection_from_subspace(&w, acl, g, discrete)
+}
+
+/// The correction `D = W P⁻¹ Wᵀ` of [`reflection_correction`] for a given orthonormal basis `W`
+/// (`n x k`) of the left invariant subspace of the modes to reflect.
+pub(crate) fn reflection_from_subspace(
+    w: &DMatrix<f64>,
+    acl: &DMatrix<f64>,
+    g: &DMatrix<f64>,
+    discrete: bool,
+) -> Option<DMatrix<f64>> {
+    let k = w.ncols();
+    let l = w.transpose() * acl * w;
+    let mut gw = w.transpose() * g * w;
     gw = (&gw + gw.transpose()) * 0.5;
     let p = if discrete {
         crate::lyap::dlyap(&l, &(-gw))
@@ -1006,13 +1023,43 @@ pub(crate) fn reflection_correction(
     if !(dmin * dmin > 1e-12 * pn) {
         return None;
     }
-    let d = &w * ch.inverse() * w.transpose();
+    let d = w * ch.inverse() * w.transpose();
     d.iter().all(|v| v.is_finite()).then_some(d)
 }
 
-/// Matrix sign function by the Newton iteration `Z ← (cZ + (cZ)⁻¹)/2` with the Frobenius-norm
-/// scaling `c = (‖Z⁻¹‖/‖Z‖)^½` while far from convergence (Higham 2008, ch. 5); `None` if an
-/// iterate is singular or it does not converge in 100 steps (eigenvalues on the axis).
+/// Orthonormal basis of the left invariant subspace of `acl` for the eigenvalues `(wr, wi)` with
+/// `wr > 0`, from their left eigenvectors by inverse iteration (real and imaginary parts of one
+/// vector per complex pair), orthonormalized by QR. Accurate where the spectral projector of the
+/// sign function is not: eigenvalues very close to the imaginary axis relative to `‖acl‖`.
+pub(crate) fn unstable_left_subspace(
+    acl: &DMatrix<f64>,
+    wr: &[f64],
+    wi: &[f64],
+) -> Option<DMatrix<f64>> {
+    let n = acl.nrows();
+    let mut cols: Vec<nalgebra::DVector<f64>> = Vec::new();
+    for (&re, &im) in wr.iter().zip(wi) {
+        if !(re > 0.0) || im < 0.0 {
+            continue; // stable, or the conjugate of a pair already taken
+        }
+        let (u, v) = left_eigenvector(n, acl.as_slice(), re, im);
+        cols.push(u);
+        if im > 0.0 {
+            cols.push(v);
+        }
+    }
+    if cols.is_empty() {
+        return None;
+    }
+    let qr = DMatrix::from_columns(&cols).qr();
+    let r = qr.r();
+    let rmax = (0..cols.len()).map(|i| r[(i, i)].abs()).fold(0.0, f64::max);
+    if (0..cols.len()).any(|i| !(r[(i, i)].abs() > 1e-10 * rmax)) {
+        return None; // eigenvectors (numerically) dependent: a defective mode
+    }
+    Some(qr.q())
+}
+
 fn matrix_sign(a: &DMatrix<f64>) -> Option<DMatrix<f64>> {
     let mut z = a.clone();
     let mut scale = true;
@@ -1040,9 +1087,30 @@ fn matrix_sign(a: &DMatrix<f64>) -> Option<DMatrix<f64>> {
     None
 }
 
-/// `|zᵀB| / (‖z‖ ‖B‖)` for `z` an eigenvector of `Aclᵀ` at `λ = re + i im` (inverse iteration on
-/// the real 2n x 2n form; allocates, used only for eigenvalues near the imaginary axis).
+/// `|zᵀB| / (‖z‖ ‖B‖)` for `z` an eigenvector of `Aclᵀ` at `λ = re + i im` (allocates, used only
+/// for eigenvalues near the imaginary axis).
 fn mode_controllability(n: usize, m: usize, acl: &[f64], b: &[f64], re: f64, im: f64) -> f64 {
+    let (u, v) = left_eigenvector(n, acl, re, im);
+    let bm = DMatrix::from_column_slice(n, m, b);
+    let ub = bm.transpose() * &u;
+    let vb = bm.transpose() * &v;
+    let num = (ub.norm_squared() + vb.norm_squared()).sqrt();
+    let den = (u.norm_squared() + v.norm_squared()).sqrt() * bm.norm();
+    if den > 0.0 {
+        (num / den).min(1.0)
+    } else {
+        1.0
+    }
+}
+
+/// Eigenvector `z = u + i v` of `Aclᵀ` (a left eigenvector of `Acl`) at `λ = re + i im`, by
+/// inverse iteration on the real `2n x 2n` form with a slightly perturbed shift. Allocates.
+fn left_eigenvector(
+    n: usize,
+    acl: &[f64],
+    re: f64,
+    im: f64,
+) -> (nalgebra::DVector<f64>, nalgebra::DVector<f64>) {
     let k = 2 * n;
     let shift = re - 1e-10 * (1.0 + re.abs() + im.abs());
     let mut mat = DMatrix::<f64>::zeros(k, k);
@@ -1063,21 +1131,10 @@ fn mode_controllability(n: usize, m: usize, acl: &[f64], b: &[f64], re: f64, im:
     for _ in 0..4 {
         match lu.solve(&y) {
             Some(z) if z.iter().all(|v| v.is_finite()) && z.norm() > 0.0 => y = &z / z.norm(),
-            _ => break,
+            _ => break, // exactly singular shift: y is already an eigenvector to working accuracy
         }
     }
-    let bm = DMatrix::from_column_slice(n, m, b);
-    let u = y.rows(0, n).clone_owned();
-    let v = y.rows(n, n).clone_owned();
-    let ub = bm.transpose() * &u;
-    let vb = bm.transpose() * &v;
-    let num = (ub.norm_squared() + vb.norm_squared()).sqrt();
-    let den = y.norm() * bm.norm();
-    if den > 0.0 {
-        (num / den).min(1.0)
-    } else {
-        1.0
-    }
+    (y.rows(0, n).clone_owned(), y.rows(n, n).clone_owned())
 }
 
 /// Doubling iteration (SSF-1 form): with `W = I + G H`,
