@@ -24,7 +24,8 @@ fn err_key<T>(r: Result<T, SimError>) -> (String, String) {
 
 /// A scratch directory of this test binary (written files are small).
 fn scratch(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("ballast-unseen-{}-{name}", std::process::id()));
+    let d = std::path::Path::new(env!("CARGO_TARGET_TMPDIR"))
+        .join(format!("ballast-unseen-{}-{name}", std::process::id()));
     std::fs::create_dir_all(&d).unwrap();
     d
 }

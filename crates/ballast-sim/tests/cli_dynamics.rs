@@ -32,7 +32,8 @@ fn ballast(args: &[&str], stdin: Option<&str>) -> (i32, String, String) {
 }
 
 fn tmp(name: &str, content: &str) -> String {
-    let p = std::env::temp_dir().join(format!("ballast-cli-dyn-{}-{name}", std::process::id()));
+    let p = std::path::Path::new(env!("CARGO_TARGET_TMPDIR"))
+        .join(format!("ballast-cli-dyn-{}-{name}", std::process::id()));
     std::fs::write(&p, content).unwrap();
     p.display().to_string()
 }
@@ -305,6 +306,9 @@ fn error_paths() {
         "MissingLink",
         "joint2",
     );
+    for f in [&bad, &cyc] {
+        let _ = std::fs::remove_file(f);
+    }
     expect_error(
         &["--urdf", arm, "--strict", "--input", s],
         None,

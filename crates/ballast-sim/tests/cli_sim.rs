@@ -12,7 +12,8 @@ fn root() -> PathBuf {
 }
 
 fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("ballast-cli-sim-{}-{name}", std::process::id()));
+    let d = std::path::Path::new(env!("CARGO_TARGET_TMPDIR"))
+        .join(format!("ballast-cli-sim-{}-{name}", std::process::id()));
     std::fs::create_dir_all(&d).unwrap();
     d
 }
