@@ -56,7 +56,9 @@ pub struct CareSolution {
     pub rel_residual: f64,
     /// Iterations (doubling steps + Newton steps).
     pub iterations: usize,
-    /// max Re λ(A − B gain).
+    /// max Re λ(A − B gain); on a solve certified by a Lyapunov function (see
+    /// [`Care::solve_warm`]; cold solves use it too when the last Newton step's closed loop is
+    /// clear of the axis) it is that of the last factored closed loop, one correction earlier.
     pub closed_loop_max_real_part: f64,
 }
 
@@ -101,6 +103,8 @@ pub struct Care {
     xprev: Vec<f64>,
     acl0: Vec<f64>,
     pcert: Vec<f64>,
+    /// `ws` holds the Schur form of `acl0`, the closed loop of the last Newton step
+    anchored: bool,
     ws: SchurLyap,
     hnorm: f64,
     sol: CareSolution,
@@ -149,6 +153,7 @@ impl Care {
             xprev: z(n * n),
             acl0: z(n * n),
             pcert: z(n * n),
+            anchored: false,
             ws: SchurLyap::new(n),
             hnorm: 0.0,
             sol: CareSolution {
@@ -292,6 +297,12 @@ impl Care {
             return false;
         }
         self.acl0.copy_from_slice(&self.acl);
+        self.anchor_eigenvalues_clear()
+    }
+
+    /// The eigenvalues of the factored anchor `acl0` (in `ws`) pass the cold-solve margin and lie
+    /// at least `1e-4 ‖Acl‖_F` from the imaginary axis (where the near-axis polish would apply).
+    fn anchor_eigenvalues_clear(&self) -> bool {
         let floor = f64::EPSILON * self.hnorm;
         let tol = 8.0 * f64::EPSILON.sqrt();
         let near = 1e-4 * fro(&self.acl);
@@ -379,36 +390,40 @@ impl Care {
     /// Lyapunov certificate that the final closed loop `acl` is stable with the cold margin,
     /// from the factored anchor `acl0` (see [`Care::solve_warm`]).
     fn warm_certify(&mut self) -> bool {
+        let margin = 8.0 * f64::EPSILON.sqrt() * fro(&self.acl) + f64::EPSILON * self.hnorm;
+        if !self.decay_bound().is_some_and(|decay| decay > margin) {
+            return false;
+        }
+        self.sol.closed_loop_max_real_part = self.ws.max_real();
+        true
+    }
+
+    /// Lower bound on the decay rate of the current closed loop `acl`, `min −Re λ`, from a
+    /// Lyapunov function of the factored anchor `acl0` (`ws` holds its Schur form):
+    /// `Acl₀ᵀP + PAcl₀ = −I`, `P ≻ 0`, then `(1 − 4‖P‖_F‖Acl − Acl₀‖_F)/(2‖P‖_F)` (the rounding of
+    /// the P solve covered by a 2x safety factor on the perturbation term); `None` if `P` is not
+    /// positive definite or the bound is not positive.
+    fn decay_bound(&mut self) -> Option<f64> {
         let n = self.n;
         set_identity(n, &mut self.t3);
         for v in self.t3.iter_mut() {
             *v = -*v;
         }
-        if self
-            .ws
+        self.ws
             .solve_continuous_sym(&self.t3, &mut self.pcert)
-            .is_err()
-        {
-            return false;
-        }
+            .ok()?;
         let np = fro(&self.pcert);
         self.t3.copy_from_slice(&self.pcert);
         if !np.is_finite() || !cholesky(n, &mut self.t3, 0.0) {
-            return false;
+            return None;
         }
         let mut ne2 = 0.0;
         for (x, y) in self.acl.iter().zip(&self.acl0) {
             ne2 += (x - y) * (x - y);
         }
         let beta = 2.0 * np * ne2.sqrt();
-        // the rounding of the P solve itself is covered by requiring a 2x safety factor
         let decay = (1.0 - 2.0 * beta) / (2.0 * np);
-        let margin = 8.0 * f64::EPSILON.sqrt() * fro(&self.acl) + f64::EPSILON * self.hnorm;
-        if !(decay > margin) {
-            return false;
-        }
-        self.sol.closed_loop_max_real_part = self.ws.max_real();
-        true
+        (decay > 0.0).then_some(decay)
     }
 
     /// Anti-stabilizing solution (all eigenvalues of the closed loop `A − B gain` in the open
@@ -490,6 +505,7 @@ impl Care {
 
     /// SDA initial solution + Newton refinement.
     fn cold(&mut self) -> Result<(), RiccatiError> {
+        self.anchored = false;
         self.sda()?;
         self.residual();
         self.newton()
@@ -758,6 +774,7 @@ impl Care {
     /// Newton–Kleinman refinement from `sol.x` (residual already evaluated).
     fn newton(&mut self) -> Result<(), RiccatiError> {
         let n = self.n;
+        self.anchored = false; // set again only by a factorization below
         let mut rel = self.sol.rel_residual;
         if !rel.is_finite() {
             return Err(RiccatiError::NoStabilizingSolution {
@@ -771,7 +788,10 @@ impl Care {
             for v in self.res.iter_mut() {
                 *v = -*v;
             }
+            self.anchored = false;
             self.ws.factor(&self.acl)?;
+            self.acl0.copy_from_slice(&self.acl);
+            self.anchored = true;
             let ws = &mut self.ws;
             if ws.solve_continuous(&self.res, &mut self.dx).is_err() {
                 // closed-loop Lyapunov operator (numerically) singular: keep the current iterate,
@@ -825,6 +845,14 @@ impl Care {
                 reason: "iteration diverged (non-finite solution)".into(),
             });
         }
+        // Certified without a further eigenvalue computation, as on the warm path, when the
+        // closed loop of the last Newton step (`acl0`, its Schur form in `ws`) has eigenvalues
+        // clear of the axis (no near-axis polish needed) and its Lyapunov function proves the
+        // final closed loop stable with the cold margin; otherwise the eigenvalues decide.
+        let anchored = std::mem::replace(&mut self.anchored, false);
+        if !anti && anchored && self.anchor_eigenvalues_clear() && self.warm_certify() {
+            return self.residual_check();
+        }
         self.ws.eigenvalues(&self.acl)?;
         if self.polish() {
             self.ws.eigenvalues(&self.acl)?;
@@ -855,6 +883,11 @@ impl Care {
                 ),
             });
         }
+        self.residual_check()
+    }
+
+    /// [`RiccatiError::ResidualTooLarge`] above [`CARE_RESIDUAL_THRESHOLD`].
+    fn residual_check(&self) -> Result<(), RiccatiError> {
         if !(self.sol.rel_residual <= CARE_RESIDUAL_THRESHOLD) {
             return Err(RiccatiError::ResidualTooLarge {
                 rel_residual: self.sol.rel_residual,
