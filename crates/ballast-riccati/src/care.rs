@@ -21,7 +21,7 @@ use crate::dense::{
     lu_factor, lu_solve, lu_solve_t, mm, set_identity, symmetrize, transpose,
 };
 use crate::lyap::SchurLyap;
-use crate::rescale::{newton_from_reflected_zero, retry_rescaled, Rescalable};
+use crate::rescale::{improve_suspicious, newton_from_reflected_zero, retry_rescaled, Rescalable};
 use crate::validate::check_riccati_inputs;
 use crate::RiccatiError;
 use nalgebra::DMatrix;
@@ -228,7 +228,10 @@ impl Care {
         s: Option<&DMatrix<f64>>,
     ) -> Result<(), RiccatiError> {
         let err = match self.cold().and_then(|_| self.finish(false)) {
-            Ok(()) => return Ok(()),
+            Ok(()) => {
+                improve_suspicious(self, a, b, q, r, s);
+                return Ok(());
+            }
             Err(e) => e,
         };
         if retry_rescaled(self, a, b, q, r, s) || newton_from_reflected_zero(self) {
@@ -960,6 +963,9 @@ impl Care {
 }
 
 impl Rescalable for Care {
+    fn rel_residual_mut(&mut self) -> &mut f64 {
+        &mut self.sol.rel_residual
+    }
     fn x_mut(&mut self) -> &mut DMatrix<f64> {
         &mut self.sol.x
     }

@@ -21,7 +21,7 @@ use crate::dense::{
     lu_factor, lu_solve, mm, symmetrize, transpose, two_sum,
 };
 use crate::lyap::SchurLyap;
-use crate::rescale::{newton_from_reflected_zero, retry_rescaled, Rescalable};
+use crate::rescale::{improve_suspicious, newton_from_reflected_zero, retry_rescaled, Rescalable};
 use crate::validate::check_riccati_inputs;
 use crate::RiccatiError;
 use nalgebra::DMatrix;
@@ -187,7 +187,10 @@ impl Dare {
         s: Option<&DMatrix<f64>>,
     ) -> Result<(), RiccatiError> {
         let err = match self.cold().and_then(|_| self.finish()) {
-            Ok(()) => return Ok(()),
+            Ok(()) => {
+                improve_suspicious(self, a, b, q, r, s);
+                return Ok(());
+            }
             Err(e) => e,
         };
         if matches!(err, RiccatiError::InvalidR { .. }) {
@@ -764,6 +767,9 @@ impl Dare {
 }
 
 impl Rescalable for Dare {
+    fn rel_residual_mut(&mut self) -> &mut f64 {
+        &mut self.sol.rel_residual
+    }
     fn x_mut(&mut self) -> &mut DMatrix<f64> {
         &mut self.sol.x
     }

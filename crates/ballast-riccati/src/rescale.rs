@@ -16,6 +16,8 @@ use nalgebra::DMatrix;
 
 /// What the retry needs from a solver object.
 pub(crate) trait Rescalable {
+    /// Relative residual reported with the current solution.
+    fn rel_residual_mut(&mut self) -> &mut f64;
     /// Current solution X.
     fn x_mut(&mut self) -> &mut DMatrix<f64>;
     /// `balance_scaling` of the loaded (folded) data.
@@ -109,4 +111,38 @@ pub(crate) fn newton_from_reflected_zero<T: Rescalable>(t: &mut T) -> bool {
         }
     }
     t.checks_ok()
+}
+
+/// An accepted relative residual above this triggers [`improve_suspicious`]: a correct
+/// double-precision solve of every reference case reaches ≤ 1e-12.
+pub(crate) const SUSPICIOUS_RESIDUAL: f64 = 1e-12;
+
+/// After an accepted cold solve (solution in place): if its residual is above
+/// [`SUSPICIOUS_RESIDUAL`] — usually a badly scaled problem, e.g. a state scaled by 10^±7, where
+/// a CARE was accepted at 4e-9 yet off by 1.5e-5 — re-solve the rescaled problem
+/// ([`retry_rescaled`]) and keep that solution if it passes every check with a smaller
+/// residual; otherwise the first solution is restored (it passed the checks). Allocates (a rare
+/// path).
+pub(crate) fn improve_suspicious<T: Rescalable>(
+    t: &mut T,
+    a: &DMatrix<f64>,
+    b: &DMatrix<f64>,
+    q: &DMatrix<f64>,
+    r: &DMatrix<f64>,
+    s: Option<&DMatrix<f64>>,
+) {
+    let rel = *t.rel_residual_mut();
+    if !(rel > SUSPICIOUS_RESIDUAL) {
+        return;
+    }
+    let (x, iterations, closed_loop) =
+        (t.x_mut().clone(), *t.iterations_mut(), *t.closed_loop_mut());
+    if retry_rescaled(t, a, b, q, r, s) && *t.rel_residual_mut() < rel {
+        return;
+    }
+    t.x_mut().copy_from(&x);
+    t.residual_only();
+    *t.iterations_mut() = iterations;
+    *t.closed_loop_mut() = closed_loop;
+    *t.rel_residual_mut() = rel; // as first reported (the DARE's may be the double-double one)
 }

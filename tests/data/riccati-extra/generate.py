@@ -1070,11 +1070,14 @@ def gen_special():
                                   ("care", 28, 10, 322289097, "tinyQ"),
                                   ("dare", 23, 5, 114616129, "tinyQ"),
                                   ("dare", 23, 6, 114616129, "tinyQ"),
-                                  ("care", 28, 21, 700521797, "tinyQ")):
+                                  ("care", 28, 21, 700521797, "tinyQ"),
+                                  ("care", 21, 21, 511245600, "scale")):
         # (the two DAREs with seed 114616129: residual 1e-14 but X off by 5e-6 / 4e-7 before the
         # DARE's double-double polish; SB02OD 3e-9 / 1.5e-10; the CARE with seed 700521797 (stress
         # seed 21) converged to the solution with the pair +1.5e-6 ± i unreflected: the sign
-        # function's projector misplaced it, the eigenvector basis does not)
+        # function's projector misplaced it, the eigenvector basis does not; the CARE with seed
+        # 511245600 (stress seed 21) was accepted at residual 4e-9 with error 1.5e-5 before the
+        # rescaled re-solve of suspicious residuals)
         # (m in the name where one seed gives several cases; earlier names kept)
         mtag = f"_m{m}" if seed == 114616129 else ""
         name = f"special_{kind}_{'extremescale' if how == 'scale' else 'tinyQ'}_n{n}{mtag}_s{seed}"
