@@ -17,8 +17,8 @@
 //! closed loop is stable with margin `√eps ‖H‖` and the relative residual is at most
 //! [`CARE_RESIDUAL_THRESHOLD`].
 use crate::dense::{
-    balance_scaling, cholesky, dd_fma, dd_product, dd_refined_gain, fold_cross_term, fro, gemm,
-    lu_factor, lu_solve, lu_solve_t, mm, set_identity, symmetrize, transpose,
+    add_symmetric, balance_scaling, cholesky, dd_fma, dd_product, dd_refined_gain, fold_cross_term,
+    fro, gemm, lu_factor, lu_solve, lu_solve_t, mm, set_identity, symmetrize, transpose,
 };
 use crate::lyap::SchurLyap;
 use crate::rescale::{improve_suspicious, newton_from_reflected_zero, retry_rescaled, Rescalable};
@@ -344,10 +344,7 @@ impl Care {
                 return None;
             }
             self.xprev.copy_from_slice(self.sol.x.as_slice());
-            for (x, d) in self.sol.x.as_mut_slice().iter_mut().zip(&self.dx) {
-                *x += d;
-            }
-            symmetrize(n, self.sol.x.as_mut_slice());
+            add_symmetric(n, self.sol.x.as_mut_slice(), &self.dx);
             self.sol.iterations += 1;
             let new = self.residual().rel;
             if !(new < rel) {
@@ -543,10 +540,7 @@ impl Care {
             {
                 break;
             }
-            for (x, d) in self.sol.x.as_mut_slice().iter_mut().zip(&self.dx) {
-                *x += d;
-            }
-            symmetrize(n, self.sol.x.as_mut_slice());
+            add_symmetric(n, self.sol.x.as_mut_slice(), &self.dx);
             self.sol.iterations += 1;
             self.residual();
             if fro(&self.dx) <= 1e-15 * fro(self.sol.x.as_slice()) {
@@ -805,10 +799,7 @@ impl Care {
                 break;
             }
             self.xprev.copy_from_slice(self.sol.x.as_slice());
-            for (x, d) in self.sol.x.as_mut_slice().iter_mut().zip(&self.dx) {
-                *x += d;
-            }
-            symmetrize(n, self.sol.x.as_mut_slice());
+            add_symmetric(n, self.sol.x.as_mut_slice(), &self.dx);
             self.sol.iterations += 1;
             let new = self.residual().rel;
             if !(new < rel) {
@@ -952,11 +943,7 @@ impl Care {
         let Some(d) = d else {
             return false;
         };
-        let xs = self.sol.x.as_mut_slice();
-        for (x, dv) in xs.iter_mut().zip(d.as_slice()) {
-            *x += dv;
-        }
-        symmetrize(n, self.sol.x.as_mut_slice());
+        add_symmetric(n, self.sol.x.as_mut_slice(), d.as_slice());
         self.residual();
         self.newton().is_ok()
     }

@@ -17,8 +17,8 @@
 //! Bartels–Stewart Stein solver polish the result on the original data.
 use crate::care::{doubling, reflection_correction};
 use crate::dense::{
-    balance_scaling, cholesky, dd_fma, dd_product, dd_refined_gain, fold_cross_term, fro, gemm,
-    lu_factor, lu_solve, mm, symmetrize, transpose, two_sum,
+    add_symmetric, balance_scaling, cholesky, dd_fma, dd_product, dd_refined_gain, fold_cross_term,
+    fro, gemm, lu_factor, lu_solve, mm, symmetrize, transpose, two_sum,
 };
 use crate::lyap::SchurLyap;
 use crate::rescale::{improve_suspicious, newton_from_reflected_zero, retry_rescaled, Rescalable};
@@ -458,10 +458,7 @@ impl Dare {
             }
             let dx_rel = fro(&self.dx) / fro(self.sol.x.as_slice()).max(f64::MIN_POSITIVE);
             self.xprev.copy_from_slice(self.sol.x.as_slice());
-            for (x, d) in self.sol.x.as_mut_slice().iter_mut().zip(&self.dx) {
-                *x += d;
-            }
-            symmetrize(n, self.sol.x.as_mut_slice());
+            add_symmetric(n, self.sol.x.as_mut_slice(), &self.dx);
             self.sol.iterations += 1;
             let new = self.residual();
             if !(new < rel) {
@@ -584,10 +581,7 @@ impl Dare {
                 break; // at the noise floor of the correction
             }
             prev_dx = ndx;
-            for (x, d) in self.sol.x.as_mut_slice().iter_mut().zip(&self.dx) {
-                *x += d;
-            }
-            symmetrize(n, self.sol.x.as_mut_slice());
+            add_symmetric(n, self.sol.x.as_mut_slice(), &self.dx);
             self.sol.iterations += 1;
             rel = self.residual_dd();
             if !rel.is_finite() || ndx <= 1e-15 * fro(self.sol.x.as_slice()) {
@@ -757,10 +751,7 @@ impl Dare {
             return false;
         };
 
-        for (x, dv) in self.sol.x.as_mut_slice().iter_mut().zip(d.as_slice()) {
-            *x += dv;
-        }
-        symmetrize(n, self.sol.x.as_mut_slice());
+        add_symmetric(n, self.sol.x.as_mut_slice(), d.as_slice());
         self.residual();
         self.newton().is_ok()
     }

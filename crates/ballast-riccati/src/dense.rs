@@ -821,6 +821,14 @@ pub(crate) fn balance_scaling(n: usize, a: &[f64], g: &[f64], q: &[f64]) -> Opti
     (hi / lo >= 16.0 && hi.is_finite() && lo > 0.0).then_some(d)
 }
 
+/// `X ← sym(X + D)` for n x n column-major `X`, `D` (a Newton correction).
+pub(crate) fn add_symmetric(n: usize, x: &mut [f64], d: &[f64]) {
+    for (x, d) in x.iter_mut().zip(d) {
+        *x += d;
+    }
+    symmetrize(n, x);
+}
+
 /// Error-free sum: `a + b = s + e` exactly (Knuth's TwoSum).
 #[inline]
 pub(crate) fn two_sum(a: f64, b: f64) -> (f64, f64) {
