@@ -414,3 +414,29 @@ fn error_paths() {
         "none.json",
     );
 }
+
+/// `--help` states the sample format, and the example it prints is valid input: it runs on
+/// the 3-joint paper arm and gives one output sample per input sample.
+#[test]
+fn help_gives_the_sample_format_and_its_example_runs() {
+    let (code, out, err) = ballast(&["--help"], None);
+    assert_eq!(code, 0, "{err}");
+    assert!(out.contains("Sample format"), "{out}");
+    let example = out
+        .lines()
+        .map(str::trim)
+        .find(|l| l.starts_with("[{\"q\""))
+        .unwrap_or_else(|| panic!("no example line in\n{out}"));
+    let (code, res, err) = ballast(
+        &["--urdf", "models/paper_arm.urdf", "--input", "-"],
+        Some(example),
+    );
+    assert_eq!(code, 0, "{err}");
+    let v: Value = serde_json::from_str(&res).unwrap();
+    let n_in = serde_json::from_str::<Value>(example)
+        .unwrap()
+        .as_array()
+        .unwrap()
+        .len();
+    assert_eq!(v["samples"].as_array().unwrap().len(), n_in);
+}

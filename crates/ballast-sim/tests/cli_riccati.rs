@@ -230,3 +230,25 @@ fn every_reference_case_through_the_binary() {
     }
     assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
+
+/// `gain` against python-control's `lqr` / `dlqr` (tests/data/riccati-gain/generate.py) on CARE
+/// and DARE cases with and without a cross term S. Tolerance: relative Frobenius error 1e-8 —
+/// both sides solve the same well-conditioned equations (the cases' X references agree to
+/// ≤ 1e-10); the gain inherits X's error times ‖W⁻¹Bᵀ‖‖X‖/‖gain‖, which stays below 1e2 here.
+#[test]
+fn gain_matches_python_control() {
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../tests/data/riccati-gain");
+    let refs: Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("gains.json")).unwrap()).unwrap();
+    let cases = refs["cases"].as_array().unwrap();
+    assert!(cases.len() >= 10);
+    for c in cases {
+        let name = c["case"].as_str().unwrap();
+        let p = case(name);
+        let (code, out, err) = run(p.to_str().unwrap(), None);
+        assert_eq!(code, 0, "{name}: {err}");
+        let v: Value = serde_json::from_str(&out).unwrap();
+        let e = rel_err(&mat(&v["gain"]), &mat(&c["gain"]));
+        assert!(e < 1e-8, "{name}: gain relative error {e:e}");
+    }
+}

@@ -50,7 +50,14 @@ pub struct Args {
     #[arg(long)]
     pub enforce_mimic: bool,
     /// JSON file with the samples, or `-` for stdin.
-    #[arg(long, value_name = "SAMPLES.json")]
+    ///
+    /// Sample format: a JSON array of objects, one per sample, each with optional vectors
+    /// `q` (rad or m), `qd`, `qdd`, `tau` in the order of the moving joints (parents first,
+    /// after --lock; missing vectors are zeros), e.g.
+    ///   [{"q": [0.1, -0.4, 0.3], "qd": [0, 0, 0.2]}, {"q": [0, 0, 0], "tau": [1, 0, 0]}]
+    /// Output: {"format": "ballast-dynamics/1", "joints": [...], "samples": [{"M", "g", "C",
+    /// "nle", "rnea", "aba", "tip"}]} on stdout. Shipped examples: models/samples/.
+    #[arg(long, value_name = "SAMPLES.json", verbatim_doc_comment)]
     pub input: String,
 }
 

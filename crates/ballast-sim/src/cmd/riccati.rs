@@ -5,6 +5,8 @@
 //! as numbers and are then refused as non-finite input). Prints one JSON object: `X` (care,
 //! dare, lyap_c, lyap_d), `expA` (expm), `K` aligned with `times` and `route` (dre_c), `K` =
 //! K_0..K_N and `L` = L_0..L_{N−1} (dre_d), plus `rel_residual` / `iterations` where defined.
+//! care and dare also print `gain` (m × n), the optimal state feedback u = −gain·x as
+//! python-control's `lqr` / `dlqr` return it: CARE R⁻¹(BᵀX + Sᵀ), DARE (R + BᵀXB)⁻¹(BᵀXA + Sᵀ).
 //! On failure stdout stays empty and the error line is `error: <category>: <Variant>: <msg>`.
 use ballast_riccati as ric;
 use nalgebra::DMatrix;
@@ -91,6 +93,27 @@ fn rows(m: &DMatrix<f64>) -> Value {
     )
 }
 
+/// `w⁻¹ (p + Sᵀ)`: the optimal gain for the weight `w` (CARE: R, DARE: R + BᵀXB) and
+/// `p` (CARE: BᵀX, DARE: BᵀXA). `w` is symmetric positive definite for a solved case (the
+/// solvers refuse an indefinite R); LU with partial pivoting keeps this robust to rounding.
+fn feedback_gain(
+    w: &DMatrix<f64>,
+    p: &DMatrix<f64>,
+    s: Option<&DMatrix<f64>>,
+) -> anyhow::Result<DMatrix<f64>> {
+    let rhs = match s {
+        Some(s) => p + s.transpose(),
+        None => p.clone(),
+    };
+    w.clone().lu().solve(&rhs).ok_or_else(|| {
+        fail(
+            "singular_operator",
+            "SingularOperator",
+            "the gain's weight (R or R + B'XB) is singular",
+        )
+    })
+}
+
 fn solve(case: &Value) -> anyhow::Result<Value> {
     let kind = case
         .get("kind")
@@ -110,6 +133,8 @@ fn solve(case: &Value) -> anyhow::Result<Value> {
             if kind == "care" {
                 let sol = ric::care(&a, &b, &q, &r, s.as_ref()).map_err(ric_err)?;
                 out.insert("X".into(), rows(&sol.x));
+                let gain = feedback_gain(&r, &(b.transpose() * &sol.x), s.as_ref())?;
+                out.insert("gain".into(), rows(&gain));
                 out.insert("rel_residual".into(), json!(sol.rel_residual));
                 out.insert("iterations".into(), json!(sol.iterations));
                 out.insert(
@@ -119,6 +144,9 @@ fn solve(case: &Value) -> anyhow::Result<Value> {
             } else {
                 let sol = ric::dare(&a, &b, &q, &r, s.as_ref()).map_err(ric_err)?;
                 out.insert("X".into(), rows(&sol.x));
+                let btx = b.transpose() * &sol.x;
+                let gain = feedback_gain(&(&r + &btx * &b), &(&btx * &a), s.as_ref())?;
+                out.insert("gain".into(), rows(&gain));
                 out.insert("rel_residual".into(), json!(sol.rel_residual));
                 out.insert("iterations".into(), json!(sol.iterations));
                 out.insert(
