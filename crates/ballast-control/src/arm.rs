@@ -168,7 +168,7 @@ impl Plant for ArmPlant {
         for i in 0..nv {
             a[(i, nv + i)] = 1.0;
         }
-        crate::linalg::mul(&mut self.prod, -1.0, &self.minv, false, &self.cd, 0.0);
+        ballast_linalg::mul(&mut self.prod, -1.0, &self.minv, false, &self.cd, 0.0);
         a.view_mut((nv, nv), (nv, nv)).copy_from(&self.prod);
         b.fill(0.0);
         b.view_mut((nv, 0), (nv, nv)).copy_from(&self.minv);

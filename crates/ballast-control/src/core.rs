@@ -4,8 +4,8 @@
 use nalgebra::{DMatrix, DVector};
 
 use crate::error::{invalid, ControlError};
-use crate::linalg::{mul, ControllabilityTest, Eigenvalues};
 use crate::plant::{check_mat, check_vec, Plant};
+use ballast_linalg::{mul, ControllabilityTest, Eigenvalues};
 
 /// What a user debugging a controller wants to see after each step.
 #[derive(Clone, Debug)]

@@ -7,10 +7,10 @@ use crate::core::{
     check_weight, AfterHorizon, CommonOptions, Core, Diagnostics, GravityEvaluation,
 };
 use crate::error::{invalid, ControlError};
-use crate::linalg::{cholesky_in_place, cholesky_solve_in_place, mul};
 use crate::lqr::{check_weights, held_output, riccati_err};
 use crate::plant::Plant;
 use crate::Controller;
+use ballast_linalg::{chol_solve, cholesky, mul};
 
 /// Horizon of the discrete controller, given by exactly two (or three consistent) of
 /// {t_f, Ts, N_d}. Paper counting: x[1] = x(0), x[N_d] = x(t_f), so there are N = N_d − 1 control
@@ -312,8 +312,16 @@ impl DiscreteSdre {
         mul(&mut self.rhs, 1.0, &c.a, true, &self.t1, 0.0);
         self.rhs += &self.q;
         self.zm.copy_from(&self.ym);
-        if cholesky_in_place(&mut self.xm) {
-            cholesky_solve_in_place(&self.xm, &mut self.zm);
+        if cholesky(self.xm.nrows(), self.xm.as_mut_slice(), 0.0) {
+            {
+                let nrhs = self.zm.ncols();
+                chol_solve(
+                    self.xm.nrows(),
+                    self.xm.as_slice(),
+                    self.zm.as_mut_slice(),
+                    nrhs,
+                )
+            };
             mul(&mut self.rhs, -1.0, &self.ym, true, &self.zm, 1.0);
             self.rhs -= &c.diag.gain;
             c.diag.riccati_residual = self.rhs.norm() / c.diag.gain.norm().max(f64::MIN_POSITIVE);

@@ -48,7 +48,6 @@ mod baseline;
 mod core;
 mod dsdre;
 mod error;
-pub mod linalg;
 mod lqr;
 mod plant;
 mod sdre;

@@ -5,10 +5,10 @@ use nalgebra::{DMatrix, DVector};
 
 use crate::core::{check_weight, AfterHorizon, CommonOptions, Core, Diagnostics};
 use crate::error::{invalid, ControlError};
-use crate::linalg::{cholesky_in_place, cholesky_solve_in_place, mul};
 use crate::lqr::{check_weights, riccati_err};
 use crate::plant::Plant;
 use crate::Controller;
+use ballast_linalg::{chol_solve, cholesky, mul};
 
 /// Configuration of [`Sdre`].
 #[derive(Clone, Debug)]
@@ -273,7 +273,7 @@ impl Sddre {
             }
         }
         let mut r_chol = cfg.r.clone();
-        if !cholesky_in_place(&mut r_chol) {
+        if !cholesky(r_chol.nrows(), r_chol.as_mut_slice(), 0.0) {
             return Err(invalid("R", "Cholesky factorization failed"));
         }
         Ok(Sddre {
@@ -377,7 +377,15 @@ impl Sddre {
             }
         }
         c.diag.feedback.copy_from(&self.bk);
-        cholesky_solve_in_place(&self.r_chol, &mut c.diag.feedback);
+        {
+            let nrhs = c.diag.feedback.ncols();
+            chol_solve(
+                self.r_chol.nrows(),
+                self.r_chol.as_slice(),
+                c.diag.feedback.as_mut_slice(),
+                nrhs,
+            )
+        };
         if self.dre_residual {
             // Ric(K) = AᵀK + KA + Q − (BᵀK + Sᵀ)ᵀ L
             mul(&mut self.ric, 1.0, &c.a, true, &c.diag.gain, 0.0);

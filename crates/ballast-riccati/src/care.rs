@@ -16,14 +16,15 @@
 //! polish the solution until the residual stops decreasing. The result is accepted only if the
 //! closed loop is stable with margin `√eps ‖H‖` and the relative residual is at most
 //! [`CARE_RESIDUAL_THRESHOLD`].
-use crate::dense::{
-    add_symmetric, balance_scaling, cholesky, dd_fma, dd_product, dd_refined_gain, fold_cross_term,
-    fro, gemm, lu_factor, lu_solve, lu_solve_t, mm, set_identity, symmetrize, transpose,
-};
+use crate::fold::fold_cross_term;
 use crate::lyap::SchurLyap;
 use crate::rescale::{improve_suspicious, newton_from_reflected_zero, retry_rescaled, Rescalable};
 use crate::validate::check_riccati_inputs;
 use crate::RiccatiError;
+use ballast_linalg::{
+    add_symmetric, balance_scaling, cholesky, dd_fma, dd_product, dd_refined_gain, fro, gemm,
+    lu_factor, lu_solve, lu_solve_t, mm, set_identity, symmetrize, transpose,
+};
 use nalgebra::DMatrix;
 
 /// A solution with a relative residual above this value is an error

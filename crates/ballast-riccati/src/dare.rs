@@ -16,14 +16,15 @@
 //! so `R` is never inverted. Newton (Hewer 1971) steps `Aclᵀ Δ Acl − Δ = −Res(X)` with a
 //! Bartels–Stewart Stein solver polish the result on the original data.
 use crate::care::{doubling, reflection_correction};
-use crate::dense::{
-    add_symmetric, balance_scaling, cholesky, dd_fma, dd_product, dd_refined_gain, fold_cross_term,
-    fro, gemm, lu_factor, lu_solve, mm, symmetrize, transpose, two_sum,
-};
+use crate::fold::fold_cross_term;
 use crate::lyap::SchurLyap;
 use crate::rescale::{improve_suspicious, newton_from_reflected_zero, retry_rescaled, Rescalable};
 use crate::validate::check_riccati_inputs;
 use crate::RiccatiError;
+use ballast_linalg::{
+    add_symmetric, balance_scaling, cholesky, dd_fma, dd_product, dd_refined_gain, fro, gemm,
+    lu_factor, lu_solve, mm, symmetrize, transpose, two_sum,
+};
 use nalgebra::DMatrix;
 
 /// A DARE solution with a relative residual above this value is an error

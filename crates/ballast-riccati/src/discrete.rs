@@ -5,9 +5,9 @@
 //! `K_k = AᵀKA + Q − (AᵀKB + S) L_k` (eq. 33), with constant or per-step `(A_k, B_k)`.
 //! `BᵀK_{k+1}B + R` must be nonsingular at every step (LU with partial pivoting; else
 //! [`RiccatiError::InvalidR`]).
-use crate::dense::{gemm, lu_factor, lu_solve, symmetrize, transpose};
 use crate::validate::{check_finite, check_shape, check_symmetric};
 use crate::RiccatiError;
+use ballast_linalg::{gemm, lu_factor, lu_solve, symmetrize, transpose};
 use nalgebra::DMatrix;
 
 /// Preallocated backward sweep (no allocation per sweep).

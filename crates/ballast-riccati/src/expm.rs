@@ -8,9 +8,9 @@
 //!
 //! `zoh`: `[[Ad, Bd], [0, I]] = exp([[A, B], [0, 0]] Ts)`, i.e. `Ad = e^{A Ts}` and
 //! `Bd = ∫₀^Ts e^{A s} ds B` (Van Loan 1978).
-use crate::dense::{fro, lu_factor, lu_solve, mm};
 use crate::validate::{check_finite, check_shape};
 use crate::RiccatiError;
+use ballast_linalg::{fro, lu_factor, lu_solve, mm};
 use nalgebra::DMatrix;
 
 const THETA: [(usize, f64); 4] = [

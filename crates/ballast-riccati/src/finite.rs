@@ -18,14 +18,14 @@
 //! Wanner, vol. I, II.4), mixed error test `|err_ij| ≤ rtol (|K_ij| + ‖K‖_max)` (normwise
 //! relative), integrating in `τ` and stopping exactly at each requested instant.
 use crate::care::Care;
-use crate::dense::{
-    chol_lsolve, chol_ltsolve, cholesky, gemm, lu_factor, lu_solve, mm, set_identity, symmetrize,
-    transpose,
-};
 use crate::expm::Expm;
 use crate::lyap::SchurLyap;
 use crate::validate::{check_finite, check_shape, check_symmetric};
 use crate::RiccatiError;
+use ballast_linalg::{
+    chol_lsolve, chol_ltsolve, cholesky, gemm, lu_factor, lu_solve, mm, set_identity, symmetrize,
+    transpose,
+};
 use nalgebra::DMatrix;
 
 /// Which route [`dre_c`] takes.
@@ -465,7 +465,7 @@ fn check_times(tf: f64, times: &[f64]) -> Result<(), RiccatiError> {
 }
 
 /// K(t) at each of `times` (ascending, ≤ tf) for frozen A, B, by the chosen route
-/// (integration at rtol [`DRE_DEFAULT_RTOL`]). Allocates the result.
+/// (integration at rtol `DRE_DEFAULT_RTOL` (1e-12)). Allocates the result.
 #[allow(clippy::too_many_arguments)]
 pub fn dre_c(
     a: &DMatrix<f64>,

@@ -38,20 +38,19 @@
 #![allow(clippy::needless_range_loop)]
 
 mod care;
-mod control;
 mod dare;
-mod dense;
 mod discrete;
 mod error;
 mod expm;
 mod finite;
+mod fold;
 mod lyap;
 mod rescale;
 mod residual;
 mod validate;
 
+pub use ballast_linalg::is_controllable;
 pub use care::{care, Care, CareSolution, CARE_RESIDUAL_THRESHOLD};
-pub use control::is_controllable;
 pub use dare::{dare, Dare, DareSolution, DARE_RESIDUAL_THRESHOLD};
 pub use discrete::{dre_d, DiscreteRiccatiSweep, DiscreteSweepResult};
 pub use error::RiccatiError;

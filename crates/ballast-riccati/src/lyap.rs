@@ -6,9 +6,9 @@
 //! back transformation `X = U Y Uᵀ`. A solution is unique iff `λi + λj ≠ 0` (continuous) or
 //! `λi λj ≠ 1` (discrete) for all eigenvalues of `A`; otherwise the operator is singular and
 //! [`RiccatiError::SingularOperator`] is returned.
-use crate::dense::{fro, gemm, hessenberg, mm, schur_hqr, transpose};
 use crate::validate::{check_finite, check_shape, check_symmetric};
 use crate::RiccatiError;
+use ballast_linalg::{fro, gemm, hessenberg, mm, schur_hqr, transpose};
 use nalgebra::DMatrix;
 
 /// Workspace of the Schur-based solvers for `Mᵀ X + X M = C` and `Mᵀ X M − X = C`.

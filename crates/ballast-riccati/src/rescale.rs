@@ -10,8 +10,8 @@
 //! is below the threshold (its closed loop is similar to the scaled one, whose eigenvalues
 //! passed; recomputing them from a badly scaled matrix without eigenvalue balancing can fail).
 //! Powers of two make the scaling exact. Allocates (a fallback path only).
-use crate::dense::{scale_problem, solution_scaling, unscale_solution};
 use crate::RiccatiError;
+use ballast_linalg::{scale_problem, solution_scaling, unscale_solution};
 use nalgebra::DMatrix;
 
 /// What the retry needs from a solver object.
