@@ -1,7 +1,7 @@
 //! The paper's two simulations (Section 5) through `ballast_sim::paper`, asserting the acceptance
 //! properties of issue 6. Settings are the shipped scenarios' (they are fast in release).
 use ballast_integration_tests::repo_root;
-use ballast_sim::paper::{run_arm, run_hexa};
+use ballast_sim::paper::{run_arm, run_hexa, run_hexa_unrotated};
 
 #[test]
 fn arm_reaches_target_with_gravity_compensation() {
@@ -109,4 +109,36 @@ fn hexacopter_with_the_paper_band_saturates_and_cannot_hold_the_pose() {
     assert!(r.rotor_rpm_min.unwrap() >= 2700.0 && r.rotor_rpm_max.unwrap() <= 2970.0 + 1e-6);
     assert!(r.saturated_steps.unwrap() > 40);
     assert!(r.position_error_mm.unwrap() > 1000.0);
+}
+
+/// Issue 11: the paper's own simulation as Fig. 12 reads it. The hover/SDC model is flown by the
+/// commanded wrench and the rotor speeds come from eq. 43 with the world force unrotated: they
+/// stay inside the paper's band [2700, 2970] rpm and settle at the level-hover speed
+/// ω² = m g / (6 k cos α cos β) (2829.3 rpm, the paper's "≈ 2830"), whatever the tilt.
+#[test]
+fn hexacopter_as_the_paper_simulated_it_stays_in_the_paper_band() {
+    let r = run_hexa_unrotated(&repo_root(), &[]).result;
+    assert!(r.failure.is_none(), "{:?}", r.failure);
+    let e = r.position_error_mm.unwrap();
+    assert!(e <= 30.0, "position_error_mm {e} (paper 24)");
+    let (lo, hi) = (r.rotor_rpm_min.unwrap(), r.rotor_rpm_max.unwrap());
+    assert!(lo >= 2700.0 && hi <= 2970.0, "[{lo}, {hi}] rpm");
+    assert_eq!(r.saturated_steps, Some(0));
+    // Table 1: m = 1.2 kg, k = 2.98e-5, alpha = beta = 30 deg, g = 9.81.
+    let level =
+        (1.2 * 9.81 / (6.0 * 2.98e-5 * 0.75f64)).sqrt() * 60.0 / (2.0 * std::f64::consts::PI);
+    // At t_f the vehicle is at rest at x_des (attitude error < 1e-9 rad) holding its weight: the
+    // command is the weight plus a small regulator term, so the speeds sit within 5 rpm of the
+    // level speed (measured: 2826.4..2831.1).
+    for w in r.final_rotor_rpm.unwrap() {
+        assert!((w - level).abs() < 5.0, "{w} vs {level}");
+    }
+    // The same plant with the physical (body-force) reading reports the spread the tilted
+    // pose needs: the band comes from the mixer input, not from the plant.
+    let b = run_hexa_unrotated(&repo_root(), &["plant.mixer_force=\"body\"".into()]).result;
+    assert!(b.rotor_rpm_min.unwrap() < 2400.0 && b.rotor_rpm_max.unwrap() > 3150.0);
+    assert_eq!(
+        b.position_error_mm, r.position_error_mm,
+        "the plant ignores the mixer"
+    );
 }

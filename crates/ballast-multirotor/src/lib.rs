@@ -57,5 +57,7 @@ mod plant;
 
 pub use error::MultirotorError;
 pub use mixer::{AllocationReport, AllocationStrategy, AllocationWeights, Mixer};
-pub use model::{ActuatedVehicle, AllocationStats, HoverModel, RigidBodyModel, State};
+pub use model::{
+    ActuatedVehicle, AllocationStats, HoverModel, MixerForceInput, RigidBodyModel, State,
+};
 pub use params::{rad_s_to_rpm, rpm_to_rad_s, Spin, VehicleParams};

@@ -19,7 +19,9 @@
 //!   Its SDC (eq. 39, gravity excluded) is exact: ẋ = A(x) x + B(x) u + g_r(x), g_r = −B(x) g(x),
 //!   g(x) = [m g Rᵀ e3; 0] (the body force that holds the weight; [0, 0, m g, 0, 0, 0] at R = I).
 //! * [`ActuatedVehicle`]: u (hover-model reading) → body wrench [F_B; τ_B = W⁻ᵀ τ_η] → mixer with
-//!   saturation → achieved wrench M_X ω² → [`RigidBodyModel`].
+//!   saturation → achieved wrench M_X ω² → [`RigidBodyModel`]. What force the mixer receives is
+//!   the vehicle's [`MixerForceInput`]: the body force F_B (default, physical) or, to reproduce
+//!   the paper's Fig. 12, the world force R F_B fed without rotating it back to the body frame.
 
 use crate::geometry::r_zyx;
 use crate::kinematics::{euler_coriolis, euler_inertia, t_matrix};
@@ -229,6 +231,22 @@ pub struct AllocationStats {
     pub first_negative_call: Option<u64>,
 }
 
+/// Which force the mixer receives from the controller's u = [F_B; τ_η] (the torque part is
+/// always the body torque τ_B = Tᵀ τ_η).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum MixerForceInput {
+    /// The body force F_B = u[0..3]: the wrench the rotors must produce (physical; default).
+    #[default]
+    Body,
+    /// The world force F = R F_B fed to the mixer as if it were a body force, i.e. eq. 43 applied
+    /// to the paper's u = [F (global); τ] without the rotation F_B = Rᵀ F. Not physical: the
+    /// rotor speeds it gives do not produce the commanded wrench at a tilted attitude (at the
+    /// paper's target they stay near the level-hover speed). This is the reading that
+    /// reproduces the paper's Fig. 12 band (docs/reproduction.md); use it only to report speeds
+    /// from a command, never to fly the rigid body.
+    WorldUnrotated,
+}
+
 /// The hexacopter as the simulator flies it: hover-model SDC for the controller, mixer with
 /// saturation and the full rigid-body model for the truth.
 #[derive(Debug, Clone)]
@@ -237,6 +255,7 @@ pub struct ActuatedVehicle {
     body: RigidBodyModel,
     mixer: Mixer,
     stats: AllocationStats,
+    force_input: MixerForceInput,
 }
 
 impl ActuatedVehicle {
@@ -252,7 +271,19 @@ impl ActuatedVehicle {
             body: RigidBodyModel::new(p)?,
             mixer,
             stats: AllocationStats::default(),
+            force_input: MixerForceInput::Body,
         })
+    }
+
+    /// The same vehicle with the mixer fed `input` (see [`MixerForceInput`]).
+    pub fn with_force_input(mut self, input: MixerForceInput) -> Self {
+        self.force_input = input;
+        self
+    }
+
+    /// Which force the mixer receives.
+    pub fn force_input(&self) -> MixerForceInput {
+        self.force_input
     }
 
     /// The hover model (SDC, gravity).
@@ -292,13 +323,18 @@ impl ActuatedVehicle {
 
     /// Controller input u = [F_B; τ_η] at state x → body wrench → rotor speeds (saturated). Call
     /// once per control step and then integrate with
-    /// [`ActuatedVehicle::dynamics_with_rotor_speeds`] to hold the rotor speeds (ZOH).
+    /// [`ActuatedVehicle::dynamics_with_rotor_speeds`] to hold the rotor speeds (ZOH). With
+    /// [`MixerForceInput::WorldUnrotated`] the force rows of the mixer's wrench are R F_B.
     pub fn allocate(
         &mut self,
         x: &State,
         u: &Vector6<f64>,
     ) -> Result<&AllocationReport, MultirotorError> {
-        let w = self.hover.body_wrench(x, u)?;
+        let mut w = self.hover.body_wrench(x, u)?;
+        if self.force_input == MixerForceInput::WorldUnrotated {
+            let f = r_zyx(x[3], x[4], x[5]) * Vector3::new(u[0], u[1], u[2]);
+            w.fixed_rows_mut::<3>(0).copy_from(&f);
+        }
         let call = self.stats.calls;
         let rep = self.mixer.allocate(&w)?;
         self.stats.calls += 1;

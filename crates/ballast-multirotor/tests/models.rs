@@ -250,3 +250,63 @@ fn paper_target_attitude_cannot_be_held_inside_the_band() {
     assert_eq!(r.saturated_rotors().collect::<Vec<_>>(), vec![0, 1, 3, 4]);
     assert!(r.unallocated.norm() > 0.1);
 }
+
+/// The paper-Fig. 12 reading: the world force R F_B fed to the mixer unrotated. At the paper's
+/// tilted target, holding the weight (u = g(x), the body force m g Rᵀ e3) then asks for the level
+/// hover speed on every rotor, ω² = m g / (n k cos α cos β) (the six tilted thrust axes share
+/// the weight equally and their horizontal parts cancel), while the physical body-force reading
+/// needs the spread [2318, 3226] rpm of docs/multirotor.md.
+#[test]
+fn world_unrotated_force_input_gives_level_hover_speeds_at_a_tilt() {
+    use ballast_multirotor::{rad_s_to_rpm, MixerForceInput};
+    // No saturation: compare the allocations themselves.
+    let p = VehicleParams {
+        omega_min: 0.0,
+        omega_max: 1e4,
+        ..VehicleParams::default()
+    };
+    let x = {
+        let mut x = State::zeros();
+        x[3] = 0.1;
+        x[4] = 0.05;
+        x[5] = -0.05;
+        x
+    };
+    let level = (p.mass * p.gravity / (6.0 * p.lift_k * p.alpha.cos() * p.beta.cos())).sqrt();
+    let mut v = ActuatedVehicle::new(&p, AllocationStrategy::Clip)
+        .unwrap()
+        .with_force_input(MixerForceInput::WorldUnrotated);
+    assert_eq!(v.force_input(), MixerForceInput::WorldUnrotated);
+    let g = v.hover_model().gravity_input(&x).unwrap();
+    let rep = v.allocate(&x, &g).unwrap();
+    for i in 0..6 {
+        // M_X⁻¹ applied to [0, 0, m g, 0, 0, 0]: rounding of the LU inverse, ~1e-12 relative.
+        assert!(
+            (rep.omega[i] - level).abs() < 1e-9 * level,
+            "rotor {}: {} vs {level}",
+            i + 1,
+            rep.omega[i]
+        );
+    }
+    // The requested wrench is the world weight, not the body force.
+    assert!((rep.requested[2] - p.mass * p.gravity).abs() < 1e-12);
+    assert!(rep.requested[0].abs() < 1e-12 && rep.requested[1].abs() < 1e-12);
+    // Default: the physical reading, four rotors off the level speed by > 2 % at this tilt.
+    let mut b = ActuatedVehicle::new(&p, AllocationStrategy::Clip).unwrap();
+    assert_eq!(b.force_input(), MixerForceInput::Body);
+    let rep = b.allocate(&x, &g).unwrap();
+    let (lo, hi) = rep
+        .omega
+        .iter()
+        .fold((f64::INFINITY, 0.0f64), |a, w| (a.0.min(*w), a.1.max(*w)));
+    assert!(
+        (rad_s_to_rpm(lo) - 2318.0).abs() < 2.0,
+        "{}",
+        rad_s_to_rpm(lo)
+    );
+    assert!(
+        (rad_s_to_rpm(hi) - 3226.0).abs() < 2.0,
+        "{}",
+        rad_s_to_rpm(hi)
+    );
+}

@@ -252,6 +252,28 @@ fn hexa_empty(failure: String) -> HexaResult {
 /// Runs the paper hexacopter (gravity compensation on or off) with extra overrides.
 pub fn run_hexa(root: &Path, gc: bool, overrides: &[String]) -> PaperRun<HexaResult> {
     let name = if gc { "hexacopter" } else { "hexacopter_no_gc" };
+    run_hexa_as(root, name, gc, overrides)
+}
+
+/// The overrides of the paper's own simulation as Fig. 12 reads (`hexacopter_unrotated`): the
+/// hover/SDC model flown by the commanded wrench, rotor speeds from the command by eq. 43 with
+/// the world force fed to the mixer unrotated (`ballast_multirotor::MixerForceInput`).
+pub const UNROTATED_OVERRIDES: [&str; 2] = [
+    "plant.dynamics=\"hover\"",
+    "plant.mixer_force=\"world_unrotated\"",
+];
+
+/// Runs the gravity-compensated paper hexacopter as the paper simulated it (see
+/// [`UNROTATED_OVERRIDES`]), as `hexacopter_unrotated`; `overrides` come after (a `--set` of
+/// `plant.dynamics` or `plant.mixer_force` wins).
+pub fn run_hexa_unrotated(root: &Path, overrides: &[String]) -> PaperRun<HexaResult> {
+    let mut ov: Vec<String> = UNROTATED_OVERRIDES.iter().map(|s| s.to_string()).collect();
+    ov.extend_from_slice(overrides);
+    run_hexa_as(root, "hexacopter_unrotated", true, &ov)
+}
+
+/// Runs the paper hexacopter under `name`.
+fn run_hexa_as(root: &Path, name: &str, gc: bool, overrides: &[String]) -> PaperRun<HexaResult> {
     let (setup, out, sum) = match start(HEXA_SCENARIO, name, root, gc, overrides) {
         Ok(r) => r,
         Err(e) => return PaperRun::failed(hexa_empty(e)),

@@ -42,6 +42,14 @@ pub enum PlantSpec {
         /// Rotor-speed limits: `None` = the vehicle file's band; `Some((lo, hi))` in rpm
         /// (`rotor_limits_rpm = "none"` gives `(0, ∞)`).
         rotor_limits_rpm: Option<(f64, f64)>,
+        /// `plant.mixer_force`: `"body"` (default, F_B) or `"world_unrotated"` (the world force
+        /// R F_B fed to the mixer unrotated: the paper's Fig. 12 reading,
+        /// `ballast_multirotor::MixerForceInput`).
+        mixer_force: String,
+        /// `plant.dynamics`: `"rigid_body"` (default: the full Newton–Euler model flown by the
+        /// rotor speeds) or `"hover"` (the hover/SDC model of eq. 38 flown by the commanded u,
+        /// held over the control period; the rotor speeds are only reported).
+        dynamics: String,
     },
 }
 
@@ -596,6 +604,8 @@ impl Scenario {
                 "gravity",
                 "allocation",
                 "rotor_limits_rpm",
+                "mixer_force",
+                "dynamics",
             ],
         );
         let urdf = p.str_opt("urdf")?;
@@ -633,7 +643,7 @@ impl Scenario {
                         [g[0], g[1], g[2]]
                     }
                 };
-                for k in ["allocation", "rotor_limits_rpm"] {
+                for k in ["allocation", "rotor_limits_rpm", "mixer_force", "dynamics"] {
                     if p.table.contains_key(k) {
                         return Err(p.err(k, "only valid with `vehicle`"));
                     }
@@ -672,10 +682,22 @@ impl Scenario {
                         Some((lh[0], lh[1]))
                     }
                 };
+                let mixer_force = p.str_opt("mixer_force")?.unwrap_or_else(|| "body".into());
+                if mixer_force != "body" && mixer_force != "world_unrotated" {
+                    return Err(p.err("mixer_force", "expected \"body\" or \"world_unrotated\""));
+                }
+                let dynamics = p
+                    .str_opt("dynamics")?
+                    .unwrap_or_else(|| "rigid_body".into());
+                if dynamics != "rigid_body" && dynamics != "hover" {
+                    return Err(p.err("dynamics", "expected \"rigid_body\" or \"hover\""));
+                }
                 PlantSpec::Vehicle {
                     path: base.join(v),
                     allocation,
                     rotor_limits_rpm,
+                    mixer_force,
+                    dynamics,
                 }
             }
         };
@@ -1058,6 +1080,37 @@ control_period = 0.001             # 0: the law is evaluated at every integrator
             "controller.kind"
         );
         assert_eq!(err_key(&ISSUE_EXAMPLE.replace("[sim]", "[simm]")), "simm");
+    }
+
+    #[test]
+    fn vehicle_mixer_force_and_dynamics_are_checked() {
+        let veh = ISSUE_EXAMPLE
+            .lines()
+            .filter(|l| !l.starts_with("urdf") && !l.starts_with("lock") && !l.starts_with("tip"))
+            .collect::<Vec<_>>()
+            .join("\n")
+            .replace("[plant]", "[plant]\nvehicle = \"v.toml\"");
+        let s = parse(&veh).unwrap();
+        assert!(matches!(
+            &s.plant,
+            PlantSpec::Vehicle { mixer_force, dynamics, .. }
+                if mixer_force == "body" && dynamics == "rigid_body"
+        ));
+        let ok = veh.replace(
+            "[plant]",
+            "[plant]\nmixer_force = \"world_unrotated\"\ndynamics = \"hover\"",
+        );
+        assert!(matches!(
+            &parse(&ok).unwrap().plant,
+            PlantSpec::Vehicle { mixer_force, dynamics, .. }
+                if mixer_force == "world_unrotated" && dynamics == "hover"
+        ));
+        let bad = veh.replace("[plant]", "[plant]\nmixer_force = \"world\"");
+        assert_eq!(err_key(&bad), "plant.mixer_force");
+        let bad = veh.replace("[plant]", "[plant]\ndynamics = \"sdc\"");
+        assert_eq!(err_key(&bad), "plant.dynamics");
+        let arm = ISSUE_EXAMPLE.replace("[plant]", "[plant]\ndynamics = \"hover\"");
+        assert_eq!(err_key(&arm), "plant.dynamics");
     }
 
     #[test]

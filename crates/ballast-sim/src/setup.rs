@@ -21,7 +21,7 @@ use ballast_control::{
 use ballast_dynamics::{frame_placement, Data, FrameId, IkOptions, LoadOptions, Model};
 use ballast_multirotor::model::State;
 use ballast_multirotor::{
-    rad_s_to_rpm, ActuatedVehicle, AllocationStrategy, HoverModel, VehicleParams,
+    rad_s_to_rpm, ActuatedVehicle, AllocationStrategy, HoverModel, MixerForceInput, VehicleParams,
 };
 use nalgebra::{DMatrix, DVector, Vector3, Vector6};
 use serde::Serialize;
@@ -106,8 +106,12 @@ fn ctl_err(file: &str, key: &str, e: ballast_control::ControlError) -> SimError 
 /// Rotor-speed actuator of a multirotor: at each control update the controller's u = [F_B; τ_η]
 /// is allocated once (mixer with saturation) and the rotor speeds are held until the next update
 /// (zero-order hold on ω); between updates the full rigid-body model flies under M_X ω².
+/// With [`RotorActuator::hover_truth`] the hover/SDC model (eq. 38) flies the held command u
+/// instead, and the rotor speeds are only computed and reported (the paper's simulation).
 pub struct RotorActuator {
     vehicle: ActuatedVehicle,
+    hover_truth: bool,
+    u_held: Vector6<f64>,
     omega_sq: Vec<f64>,
     rpm: Vec<f64>,
     applied: DVector<f64>,
@@ -130,6 +134,8 @@ impl RotorActuator {
         let n = vehicle.mixer().rotor_count();
         RotorActuator {
             vehicle,
+            hover_truth: false,
+            u_held: Vector6::zeros(),
             omega_sq: vec![0.0; n],
             rpm: vec![0.0; n],
             applied: DVector::zeros(6),
@@ -141,6 +147,13 @@ impl RotorActuator {
             negative_steps: 0,
             rpm_range: (f64::INFINITY, f64::NEG_INFINITY),
         }
+    }
+
+    /// Fly the hover model under the held command u instead of the rigid body under the rotor
+    /// speeds (`plant.dynamics = "hover"`): applied input = commanded, rotors reported only.
+    pub fn hover_truth(mut self) -> Self {
+        self.hover_truth = true;
+        self
     }
 
     /// Rotor speeds of the latched command, rpm.
@@ -157,6 +170,7 @@ impl Actuator for RotorActuator {
     fn latch(&mut self, t: f64, x: &DVector<f64>, u: &DVector<f64>) -> Result<usize, SimError> {
         self.xs.copy_from_slice(x.as_slice());
         let u6 = Vector6::from_column_slice(u.as_slice());
+        self.u_held = u6;
         let rep = self.vehicle.allocate(&self.xs, &u6).map_err(mr_err)?;
         for i in 0..self.omega_sq.len() {
             self.omega_sq[i] = rep.omega_sq[i];
@@ -177,8 +191,12 @@ impl Actuator for RotorActuator {
         let w = ballast_multirotor::kinematics::w_matrix(x[3], x[4]);
         let tau = w.transpose() * Vector3::new(a[3], a[4], a[5]);
         let sat = rep.saturated_count;
-        self.applied
-            .copy_from_slice(&[a[0], a[1], a[2], tau.x, tau.y, tau.z]);
+        if self.hover_truth {
+            self.applied.copy_from(u);
+        } else {
+            self.applied
+                .copy_from_slice(&[a[0], a[1], a[2], tau.x, tau.y, tau.z]);
+        }
         Ok(sat)
     }
 
@@ -189,9 +207,15 @@ impl Actuator for RotorActuator {
         xdot: &mut DVector<f64>,
     ) -> Result<(), SimError> {
         self.xs.copy_from_slice(x.as_slice());
-        self.vehicle
-            .dynamics_with_rotor_speeds(&self.xs, &self.omega_sq, &mut self.xd)
-            .map_err(mr_err)?;
+        if self.hover_truth {
+            self.vehicle
+                .hover_model()
+                .derivative(&self.xs, &self.u_held, &mut self.xd)
+        } else {
+            self.vehicle
+                .dynamics_with_rotor_speeds(&self.xs, &self.omega_sq, &mut self.xd)
+        }
+        .map_err(mr_err)?;
         xdot.copy_from_slice(self.xd.as_slice());
         Ok(())
     }
@@ -592,6 +616,8 @@ pub fn build(s: &Scenario) -> Result<Setup, SimError> {
             path,
             allocation,
             rotor_limits_rpm,
+            mixer_force,
+            dynamics,
         } => {
             if !path.exists() {
                 return Err(scen_err(
@@ -652,8 +678,14 @@ pub fn build(s: &Scenario) -> Result<Setup, SimError> {
             } else {
                 AllocationStrategy::Clip
             };
+            let force_input = if mixer_force == "world_unrotated" {
+                MixerForceInput::WorldUnrotated
+            } else {
+                MixerForceInput::Body
+            };
             let vehicle = ActuatedVehicle::new(&params, strategy)
-                .map_err(|e| scen_err(file, "plant.vehicle", e.to_string()))?;
+                .map_err(|e| scen_err(file, "plant.vehicle", e.to_string()))?
+                .with_force_input(force_input);
             let cond = vehicle.mixer().conditioning();
             if cond.rank < 6 {
                 return Err(scen_err(
@@ -705,7 +737,11 @@ pub fn build(s: &Scenario) -> Result<Setup, SimError> {
                 name: s.name.clone(),
                 plant: Box::new(plant),
                 controller,
-                actuator: Box::new(RotorActuator::new(vehicle)),
+                actuator: Box::new(if dynamics == "hover" {
+                    RotorActuator::new(vehicle).hover_truth()
+                } else {
+                    RotorActuator::new(vehicle)
+                }),
                 x0,
                 x_des,
                 state_names: names,

@@ -1,6 +1,8 @@
 //! `ballast repro [--out DIR] [--json]`: the paper's two simulations, with and without gravity
 //! compensation, a table against the paper, figures and CSVs.
-use ballast_sim::paper::{repo_root, reported, run_arm, run_hexa, ArmResult, HexaResult};
+use ballast_sim::paper::{
+    repo_root, reported, run_arm, run_hexa, run_hexa_unrotated, ArmResult, HexaResult,
+};
 use ballast_sim::report::write_run;
 use serde::Serialize;
 use std::fmt::Write as _;
@@ -11,7 +13,8 @@ use std::process::ExitCode;
 /// finite-horizon SDRE), each with and without gravity compensation.
 #[derive(clap::Args)]
 #[command(
-    after_help = "Writes <DIR>/{arm,arm_no_gc,hexacopter,hexacopter_no_gc}.csv, the figures \
+    after_help = "Writes <DIR>/{arm,arm_no_gc,hexacopter,hexacopter_no_gc,hexacopter_paper_band,\
+hexacopter_unrotated}.csv, the figures \
 <DIR>/arm_*.{png,svg} (paper Figs 4-6) and <DIR>/hexacopter_*.{png,svg} (Figs 9-12), and \
 <DIR>/repro.json. Exit 0 when the runs completed as designed (the runs without gravity \
 compensation are expected to miss or fail)."
@@ -39,6 +42,9 @@ struct Repro {
     hexacopter_no_gc: HexaResult,
     /// Extra: the gravity-compensated hexacopter with the vehicle file's rotor band.
     hexacopter_paper_band: HexaResult,
+    /// Extra: the paper's own simulation as Fig. 12 reads it (hover/SDC model flown by the
+    /// command, rotor speeds by eq. 43 with the world force unrotated).
+    hexacopter_unrotated: HexaResult,
 }
 
 fn f(v: Option<f64>, p: usize) -> String {
@@ -61,7 +67,7 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     // The runs are independent: run them on the rayon pool (one core: sequential).
     let mut band = args.set.clone();
     band.push("plant.rotor_limits_rpm=\"vehicle\"".into());
-    let ((arm, arm_no), ((hexa, hexa_no), hexa_band)) = rayon::join(
+    let ((arm, arm_no), ((hexa, hexa_no), (hexa_band, hexa_unrot))) = rayon::join(
         || {
             rayon::join(
                 || run_arm(&root, true, &args.set),
@@ -76,7 +82,12 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
                         || run_hexa(&root, false, &args.set),
                     )
                 },
-                || run_hexa(&root, true, &band),
+                || {
+                    rayon::join(
+                        || run_hexa(&root, true, &band),
+                        || run_hexa_unrotated(&root, &args.set),
+                    )
+                },
             )
         },
     );
@@ -89,6 +100,7 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         ("hexacopter", &hexa.run, true),
         ("hexacopter_no_gc", &hexa_no.run, false),
         ("hexacopter_paper_band", &hexa_band.run, true),
+        ("hexacopter_unrotated", &hexa_unrot.run, true),
     ] {
         if let Some((setup, out)) = run {
             let title = match name {
@@ -96,6 +108,7 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
                 "arm_no_gc" => "Arm, SDDRE without gravity compensation",
                 "hexacopter" => "Hexacopter, discrete SDRE + gravity compensation",
                 "hexacopter_paper_band" => "Hexacopter, rotors clipped to [2700.8, 2970] rpm",
+                "hexacopter_unrotated" => "Hexacopter, hover model, eq. 43 unrotated",
                 _ => "Hexacopter, discrete SDRE without gravity compensation",
             };
             files += write_run(&args.out, name, title, setup, out, figs && !args.no_figures)
@@ -109,6 +122,7 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         arm_no_gc: arm_no.result,
         hexacopter_no_gc: hexa_no.result,
         hexacopter_paper_band: hexa_band.result,
+        hexacopter_unrotated: hexa_unrot.result,
     };
     let json = serde_json::to_string_pretty(&rep)?;
     std::fs::write(args.out.join("repro.json"), &json)?;
@@ -194,6 +208,25 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         vecs(&h.final_rotor_rpm, 0),
         "not similar",
     );
+    let hu = &rep.hexacopter_unrotated;
+    row(
+        &mut t,
+        "hexa, paper's reading: position error [mm]",
+        f(hu.position_error_mm, 2),
+        &format!("{}", reported::HEXA_POSITION_ERROR_MM),
+    );
+    row(
+        &mut t,
+        "hexa, paper's reading: rotor band [rpm]",
+        format!("[{}, {}]", f(hu.rotor_rpm_min, 1), f(hu.rotor_rpm_max, 1)),
+        &format!("[{}, {}]", reported::RPM_BAND[0], reported::RPM_BAND[1]),
+    );
+    row(
+        &mut t,
+        "hexa, paper's reading: final speeds [rpm]",
+        vecs(&hu.final_rotor_rpm, 0),
+        &format!("~{}", reported::HOVER_RPM),
+    );
     let hn = &rep.hexacopter_no_gc;
     row(
         &mut t,
@@ -217,6 +250,7 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         ("hexacopter", &rep.hexacopter.failure),
         ("hexacopter_no_gc", &rep.hexacopter_no_gc.failure),
         ("hexacopter_paper_band", &rep.hexacopter_paper_band.failure),
+        ("hexacopter_unrotated", &rep.hexacopter_unrotated.failure),
     ] {
         if let Some(fl) = fl {
             let _ = writeln!(t, "{name}: {fl}");
