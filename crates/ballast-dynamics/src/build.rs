@@ -297,6 +297,8 @@ pub(crate) fn build(
     let mut leaves = Vec::new();
     // (link, parent body, placement in the parent body, joint it hangs from, moving?)
     let mut stack: Vec<StackEntry> = vec![(root, None, Pose::IDENTITY, None, false)];
+    // root link and links welded to it: the floating base body (unused for a fixed base)
+    let mut base_inertia = Inertia::ZERO;
     while let Some((l, parent_body, x, via, moving)) = stack.pop() {
         let (body, x) = if moving {
             let ji = via.unwrap_or(0);
@@ -344,7 +346,8 @@ pub(crate) fn build(
             placement: x,
         });
         if let Some(&(_, min_eigenvalue)) = bad_inertia.iter().find(|(bl, _)| *bl == l) {
-            if body.is_some() || opts.strict {
+            // on a floating base every link moves
+            if body.is_some() || opts.strict || opts.floating_base {
                 return Err(DynamicsError::InvalidInertia {
                     link: b.links[l].name.clone(),
                     min_eigenvalue,
@@ -355,9 +358,10 @@ pub(crate) fn build(
                 min_eigenvalue,
             });
         }
-        if let Some(bi) = body {
-            let li = link_inertia[l].transformed(&x);
-            bodies[bi].inertia.add_assign(&li);
+        let li = link_inertia[l].transformed(&x);
+        match body {
+            Some(bi) => bodies[bi].inertia.add_assign(&li),
+            None => base_inertia.add_assign(&li),
         }
         if children[l].is_empty() {
             leaves.push(b.links[l].name.clone());
@@ -406,6 +410,7 @@ pub(crate) fn build(
         link_frames,
         joint_frames,
         leaves,
+        opts.floating_base.then_some(base_inertia),
     )
 }
 
@@ -598,6 +603,7 @@ fn finish(
     link_frames: Vec<Frame>,
     joint_frames: Vec<Frame>,
     leaves: Vec<String>,
+    base: Option<Inertia>,
 ) -> Result<Loaded, DynamicsError> {
     let n = bodies.len();
     // subtree ends (DFS order: a body's subtree is contiguous)
@@ -656,11 +662,27 @@ fn finish(
     let lower = filter(lower, &keep);
     let upper = filter(upper, &keep);
     let mimic = filter(mimic, &keep);
-    let nv = jnames.len();
+    let nj = jnames.len();
+    let base_scale = base.map_or(0.0, |b| b.m + b.i.trace());
+    if base.is_some()
+        && base_scale
+            + sub_mass
+                .iter()
+                .zip(&bodies)
+                .filter(|(_, b)| b.parent.is_none())
+                .map(|(s, _)| s)
+                .sum::<f64>()
+            == 0.0
+    {
+        warnings.push(Warning::MasslessSubtree {
+            joint: crate::model::ROOT_JOINT.into(),
+        });
+    }
     let scale: f64 = bodies
         .iter()
         .map(|b| b.inertia.m + b.inertia.i.trace())
-        .sum();
+        .sum::<f64>()
+        + base_scale;
     let pivot_tol = 1e-13 * scale.max(f64::MIN_POSITIVE);
     let mut frames = link_frames;
     frames.extend(joint_frames);
@@ -671,7 +693,8 @@ fn finish(
     Ok(Loaded {
         model: Model {
             bodies,
-            nv,
+            nj,
+            base,
             coupling,
             subtree_end,
             joint_names: jnames,

@@ -41,6 +41,17 @@ pub struct Data {
     pub(crate) tmp: DVector<f64>,
     /// Body-sized scratch of a model with coupled mimic joints.
     pub(crate) full: Option<Box<Full>>,
+    /// Floating base (unused for a fixed base): world placement, and in the base frame its
+    /// velocity, force, composite and articulated inertia, bias force, Coriolis terms.
+    pub(crate) base_o: Pose,
+    pub(crate) base_f: Force,
+    pub(crate) base_ic: Inertia,
+    pub(crate) base_ia: ArtInertia,
+    pub(crate) base_pa: Force,
+    pub(crate) base_bf: V3,
+    pub(crate) base_b22: M3,
+    /// `v_base × e_c` for the six base columns `e_c` (linear x, y, z, angular x, y, z).
+    pub(crate) base_sdw: [Motion; 6],
 }
 
 /// Body-indexed arguments and results of a model with coupled mimic joints (`nb` bodies).
@@ -49,9 +60,9 @@ pub(crate) struct Full {
     pub q: Vec<f64>,
     pub qd: Vec<f64>,
     pub qdd: Vec<f64>,
-    /// nb x nb (M or C of the uncoupled tree).
+    /// (6 + nb) x (6 + nb) on a floating base, else nb x nb (M or C of the uncoupled tree).
     pub mat: DMatrix<f64>,
-    /// 6 x nb.
+    /// 6 x (6 + nb) on a floating base, else 6 x nb.
     pub jac: DMatrix<f64>,
 }
 
@@ -60,15 +71,21 @@ impl Data {
     pub fn new(model: &Model) -> Data {
         let n = model.n_bodies();
         let nv = model.nv();
+        let o = model.v_offset();
         let full = model.coupling.as_ref().map(|_| {
             Box::new(Full {
                 q: vec![0.0; n],
                 qd: vec![0.0; n],
                 qdd: vec![0.0; n],
-                mat: DMatrix::zeros(n, n),
-                jac: DMatrix::zeros(6, n),
+                mat: DMatrix::zeros(n + o, n + o),
+                jac: DMatrix::zeros(6, n + o),
             })
         });
+        let art0 = ArtInertia {
+            aa: M3::zeros(),
+            av: M3::zeros(),
+            vv: M3::zeros(),
+        };
         Data {
             nv,
             li: vec![Pose::IDENTITY; n],
@@ -83,14 +100,7 @@ impl Data {
             fk: vec![Force::ZERO; n],
             bf: vec![V3::zeros(); n],
             b22: vec![M3::zeros(); n],
-            ia: vec![
-                ArtInertia {
-                    aa: M3::zeros(),
-                    av: M3::zeros(),
-                    vv: M3::zeros()
-                };
-                n
-            ],
+            ia: vec![art0; n],
             pa: vec![Force::ZERO; n],
             u: vec![Force::ZERO; n],
             dinv: vec![0.0; n],
@@ -107,6 +117,14 @@ impl Data {
             jac: DMatrix::zeros(6, nv),
             tmp: DVector::zeros(nv),
             full,
+            base_o: Pose::IDENTITY,
+            base_f: Force::ZERO,
+            base_ic: Inertia::ZERO,
+            base_ia: art0,
+            base_pa: Force::ZERO,
+            base_bf: V3::zeros(),
+            base_b22: M3::zeros(),
+            base_sdw: [Motion::ZERO; 6],
         }
     }
     /// Last `crba` result M(q) (also filled by `mass_matrix_inverse`).

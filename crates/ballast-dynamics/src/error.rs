@@ -50,8 +50,9 @@ pub enum DynamicsError {
     /// A URDF joint type this crate does not support (fixed base only).
     #[error(
         "UnsupportedJointType: joint '{joint}' is of type '{joint_type}'; only revolute, \
-         continuous, prismatic and fixed joints are supported (fixed base; a floating or \
-         planar base can be cut off with a chain from a link below it)"
+         continuous, prismatic and fixed joints are supported (a free-flyer root comes from \
+         the floating-base option; a floating or planar joint can be cut off with a chain \
+         from a link below it)"
     )]
     UnsupportedJointType { joint: String, joint_type: String },
     /// A moving joint whose axis has zero length.
@@ -113,6 +114,12 @@ pub enum DynamicsError {
         index: usize,
         joint: String,
     },
+    /// The quaternion `q[3..7]` of a floating base is not of unit norm (within 1e-6).
+    #[error(
+        "InvalidQuaternion: {argument}[3..7] (the floating base's quaternion qx, qy, qz, qw) \
+         has norm {norm}, not 1 within 1e-6"
+    )]
+    InvalidQuaternion { argument: &'static str, norm: f64 },
     /// The mass matrix is not positive definite (e.g. a moving body without mass).
     #[error(
         "SingularMassMatrix: the mass matrix is not positive definite at joint '{joint}' \
@@ -169,6 +176,7 @@ impl DynamicsError {
             AmbiguousTip { .. } => "AmbiguousTip",
             DimensionMismatch { .. } => "DimensionMismatch",
             NonFiniteInput { .. } => "NonFiniteInput",
+            InvalidQuaternion { .. } => "InvalidQuaternion",
             SingularMassMatrix { .. } => "SingularMassMatrix",
             Unreachable { .. } => "Unreachable",
             InvalidOption { .. } => "InvalidOption",

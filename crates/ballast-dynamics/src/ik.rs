@@ -54,6 +54,13 @@ pub fn inverse_kinematics(
             reason: "target position is not finite".into(),
         });
     }
+    if m.is_floating() {
+        return Err(DynamicsError::InvalidOption {
+            option: "inverse_kinematics",
+            reason: "fixed-base models only (the floating base would move instead of the joints)"
+                .into(),
+        });
+    }
     let name = m.check_frame(f)?.name.clone();
     let n = m.nv();
     let mut q = DVector::from_column_slice(q0);

@@ -1,10 +1,15 @@
 //! # ballast-dynamics
 //!
-//! Rigid-body dynamics of fixed-base multibody systems (trees of revolute, continuous and
-//! prismatic joints) loaded from URDF, with Featherstone's spatial-vector algorithms:
-//! [`rnea`], [`crba`], [`gravity`], [`nonlinear_effects`], [`coriolis_matrix`], [`aba`],
-//! [`mass_matrix_inverse`], [`frame_placement`], [`frame_jacobian`] and
-//! [`inverse_kinematics`].
+//! Rigid-body dynamics of fixed- and floating-base multibody systems (trees of revolute,
+//! continuous and prismatic joints, optionally on a free-flyer base) loaded from URDF, with
+//! Featherstone's spatial-vector algorithms: [`rnea`], [`crba`], [`gravity`],
+//! [`nonlinear_effects`], [`coriolis_matrix`], [`aba`], [`mass_matrix_inverse`],
+//! [`frame_placement`], [`frame_jacobian`], [`inverse_kinematics`], and the
+//! configuration-space operations [`integrate`] and [`difference`].
+//!
+//! Floating base ([`LoadOptions::floating_base`], Pinocchio's `JointModelFreeFlyer`):
+//! `q = [x, y, z, qx, qy, qz, qw, joints…]` (nq = nv + 1), `v = [linear, angular (base
+//! frame), joint rates…]`; τ[0..6] is the base wrench `[force; moment]` in the base frame.
 //!
 //! Conventions (as Pinocchio): `M(q) q̈ + C(q, q̇) q̇ + g(q) = τ`, with `g` on the left-hand
 //! side (the torque that holds the robot; Drake's `τ_g(q)` on the right-hand side is `−g`).
@@ -56,6 +61,7 @@ mod build;
 mod data;
 mod error;
 mod ik;
+mod liegroup;
 mod model;
 mod spatial;
 mod urdf;
@@ -68,6 +74,7 @@ pub use algorithms::{
 pub use data::Data;
 pub use error::{DynamicsError, Warning};
 pub use ik::{inverse_kinematics, IkOptions};
+pub use liegroup::{difference, integrate, QUATERNION_NORM_TOLERANCE};
 pub use model::{
     FrameId, FrameKind, InertialSpec, JointSpec, JointType, LinkSpec, LoadOptions, Loaded, Model,
     ModelBuilder,

@@ -29,6 +29,12 @@ pub struct LoadOptions {
     /// at `a v + b`. `<mimic>` on fixed joints has no effect. Default `false` (independent
     /// joints with a `MimicIndependent` warning, as Pinocchio's default).
     pub enforce_mimic: bool,
+    /// Put a free-flyer joint (Pinocchio's `JointModelFreeFlyer`) between the world and the
+    /// URDF root link (or the chain's base link): `q = [x, y, z, qx, qy, qz, qw, joints…]`
+    /// (base position in the world, unit quaternion world-from-base), `v = [linear, angular,
+    /// joint rates…]` with the base twist in the base frame; `nq = nv + 1`. The root link and
+    /// the links welded to it form the base body. Default `false` (fixed base).
+    pub floating_base: bool,
 }
 
 impl Default for LoadOptions {
@@ -39,6 +45,7 @@ impl Default for LoadOptions {
             strict: false,
             gravity: Vector3::new(0.0, 0.0, -9.81),
             enforce_mimic: false,
+            floating_base: false,
         }
     }
 }
@@ -248,13 +255,19 @@ impl Coupling {
     }
 }
 
-/// Immutable multibody model (fixed base). Bodies are numbered in depth-first order of the
-/// kinematic tree (every joint after its parent), which is the order of all joint vectors.
+/// Immutable multibody model (fixed or floating base). Bodies are numbered in depth-first
+/// order of the kinematic tree (every joint after its parent), which is the order of all joint
+/// vectors; a body whose `parent` is `None` hangs from the world (fixed base) or from the
+/// floating base body.
 #[derive(Clone, Debug)]
 pub struct Model {
     pub(crate) bodies: Vec<Body>,
-    /// Number of coordinates (= bodies unless mimic joints are coupled).
-    pub(crate) nv: usize,
+    /// Number of joint coordinates (= bodies unless mimic joints are coupled); the floating
+    /// base's 6 (velocity) or 7 (position) coordinates come first and are not counted here.
+    pub(crate) nj: usize,
+    /// Inertia of the floating base (root link and the links welded to it) in the base frame;
+    /// `None` for a fixed base.
+    pub(crate) base: Option<Inertia>,
     pub(crate) coupling: Option<Coupling>,
     /// One past the last body of the subtree rooted at each body (subtrees are contiguous).
     pub(crate) subtree_end: Vec<usize>,
@@ -280,13 +293,57 @@ pub struct Model {
 }
 
 impl Model {
-    /// Number of velocity (and position) coordinates.
+    /// Number of velocity coordinates: one per joint, plus 6 for a floating base (first).
     pub fn nv(&self) -> usize {
-        self.nv
+        self.nj + self.v_offset()
     }
-    /// Same as `nv` (one coordinate per joint; continuous joints take an angle).
+    /// Number of position coordinates: one per joint (continuous joints take an angle), plus
+    /// 7 for a floating base (position, then quaternion `qx, qy, qz, qw`): `nv + 1` then.
     pub fn nq(&self) -> usize {
-        self.nv
+        self.nj + self.q_offset()
+    }
+    /// Whether the model has a free-flyer base ([`LoadOptions::floating_base`]).
+    pub fn is_floating(&self) -> bool {
+        self.base.is_some()
+    }
+    /// Index of the first joint coordinate in `v` (6 for a floating base, else 0).
+    pub fn v_offset(&self) -> usize {
+        if self.base.is_some() {
+            6
+        } else {
+            0
+        }
+    }
+    /// Index of the first joint coordinate in `q` (7 for a floating base, else 0).
+    pub fn q_offset(&self) -> usize {
+        if self.base.is_some() {
+            7
+        } else {
+            0
+        }
+    }
+    /// Name of velocity coordinate `i`: the floating base's are `root_joint` (Pinocchio's
+    /// name of the free-flyer), the others the joint names.
+    pub fn coordinate_name(&self, i: usize) -> &str {
+        let o = self.v_offset();
+        if i < o {
+            ROOT_JOINT
+        } else {
+            self.joint_names.get(i - o).map_or("?", |s| s.as_str())
+        }
+    }
+    /// The neutral configuration (length nq): joints at 0, a floating base at the origin with
+    /// the identity quaternion `(0, 0, 0, 1)`.
+    pub fn neutral_configuration(&self) -> DVector<f64> {
+        let mut q = DVector::zeros(self.nq());
+        if self.base.is_some() {
+            q[6] = 1.0;
+        }
+        q
+    }
+    /// Mass of the floating base body (root link and links welded to it), kg; 0 if fixed.
+    pub fn base_mass(&self) -> f64 {
+        self.base.map_or(0.0, |b| b.m)
     }
     /// Number of moving bodies (= `nv`, plus the coupled mimic joints with `enforce_mimic`).
     pub fn n_bodies(&self) -> usize {
@@ -301,7 +358,8 @@ impl Model {
     pub fn name(&self) -> &str {
         &self.name
     }
-    /// Names of the moving joints, in vector order (parents first).
+    /// Names of the moving joints, in vector order (parents first). A floating base is not
+    /// listed (its coordinates come first in `q` and `v`).
     pub fn joint_names(&self) -> &[String] {
         &self.joint_names
     }
@@ -355,9 +413,9 @@ impl Model {
     pub fn mimic(&self) -> &[Option<(String, f64, f64)>] {
         &self.mimic
     }
-    /// Total mass of the moving bodies (kg).
+    /// Total mass of the moving bodies (kg), the floating base included.
     pub fn moving_mass(&self) -> f64 {
-        self.bodies.iter().map(|b| b.inertia.m).sum()
+        self.bodies.iter().map(|b| b.inertia.m).sum::<f64>() + self.base_mass()
     }
     /// A frame by name: any link (also links merged through fixed or locked joints) or joint.
     /// Link names take precedence over joint names.
@@ -475,6 +533,9 @@ impl Model {
         builder.build_named(&name, opts)
     }
 }
+
+/// Name of the free-flyer joint in error messages (Pinocchio's name for it).
+pub(crate) const ROOT_JOINT: &str = "root_joint";
 
 /// Non-finite check helper.
 pub(crate) fn finite(

@@ -2,7 +2,8 @@
 //! against: rnea(q,0,0) = g; rnea(q,q̇,0) − g = C q̇; M symmetric positive definite and
 //! M M⁻¹ = I; Ṁ − 2C skew-symmetric with Ṁ by central differences along q̇;
 //! aba(q, q̇, rnea(q, q̇, q̈)) = q̈; the Jacobian against finite differences of the frame
-//! position and orientation.
+//! position and orientation. Floating-base models too (free-flyer; finite differences along
+//! `integrate`), with the `integrate` / `difference` round trips.
 use ballast_dynamics::*;
 use nalgebra::{DMatrix, DVector};
 
@@ -39,6 +40,10 @@ fn models() -> Vec<(String, Model)> {
         enforce_mimic: true,
         ..Default::default()
     };
+    let floating = LoadOptions {
+        floating_base: true,
+        ..Default::default()
+    };
     for (f, o) in [
         ("tests/data/dynamics/panda.urdf", LoadOptions::default()),
         ("tests/data/dynamics/panda.urdf", lock),
@@ -58,6 +63,26 @@ fn models() -> Vec<(String, Model)> {
             "tests/data/dynamics-extra/traps.urdf",
             LoadOptions::default(),
         ),
+        // floating base (free-flyer): arms, a quadruped, a multirotor with an arm, a humanoid,
+        // and floating with coupled mimic joints
+        ("tests/data/dynamics/panda.urdf", floating.clone()),
+        // (not the paper arm: its root link is massless, so the base yaw and joint 1 coincide
+        // and M is singular — in Pinocchio too)
+        ("tests/data/dynamics/ur5_robot.urdf", floating.clone()),
+        ("tests/data/dynamics-floating/solo12.urdf", floating.clone()),
+        (
+            "tests/data/dynamics-floating/hextilt_flying_arm_5.urdf",
+            floating.clone(),
+        ),
+        ("tests/data/dynamics-extra/human.urdf", floating.clone()),
+        ("tests/data/dynamics-extra/traps.urdf", floating.clone()),
+        (
+            "tests/data/dynamics-extra/pr2.urdf",
+            LoadOptions {
+                enforce_mimic: true,
+                ..floating.clone()
+            },
+        ),
     ] {
         v.push((
             f.to_string(),
@@ -69,7 +94,14 @@ fn models() -> Vec<(String, Model)> {
 
 fn state(rng: &mut Rng, m: &Model) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
     let n = m.nv();
-    let q = (0..n)
+    let mut q: Vec<f64> = Vec::new();
+    if m.is_floating() {
+        q.extend((0..3).map(|_| rng.uniform(-1.0, 1.0)));
+        let x: Vec<f64> = (0..4).map(|_| rng.uniform(-1.0, 1.0)).collect();
+        let nx = x.iter().map(|v| v * v).sum::<f64>().sqrt();
+        q.extend(x.iter().map(|v| v / nx));
+    }
+    let joints = (0..m.joint_names().len())
         .map(|i| {
             let (lo, hi) = (m.lower_limits()[i], m.upper_limits()[i]);
             if lo.is_finite() && hi.is_finite() {
@@ -78,7 +110,8 @@ fn state(rng: &mut Rng, m: &Model) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
                 rng.uniform(-std::f64::consts::PI, std::f64::consts::PI)
             }
         })
-        .collect();
+        .collect::<Vec<f64>>();
+    q.extend(joints);
     let qd = (0..n).map(|_| rng.uniform(-2.0, 2.0)).collect();
     let qdd = (0..n).map(|_| rng.uniform(-2.0, 2.0)).collect();
     (q, qd, qdd)
@@ -143,8 +176,9 @@ fn identities_on_random_states() {
             );
             // Mdot by central differences, h = 1e-6: truncation ~h^2 |M'''|, round-off ~eps |M|/h
             let h = 1e-6;
-            let qp: Vec<f64> = q.iter().zip(&qd).map(|(a, b)| a + h * b).collect();
-            let qm: Vec<f64> = q.iter().zip(&qd).map(|(a, b)| a - h * b).collect();
+            let (mut qp, mut qm) = (vec![0.0; m.nq()], vec![0.0; m.nq()]);
+            integrate(&m, &q, &qd, h, &mut qp).unwrap();
+            integrate(&m, &q, &qd, -h, &mut qm).unwrap();
             let mp = crba(&m, &mut d, &qp).unwrap().clone();
             let mmn = crba(&m, &mut d, &qm).unwrap().clone();
             let mdot = (mp - mmn) / (2.0 * h);
@@ -400,4 +434,137 @@ fn singular_mass_matrix_is_a_typed_error() {
         assert_eq!(e.variant_name(), "SingularMassMatrix");
         assert!(e.to_string().contains("'ghost'"), "{e}");
     }
+}
+
+/// `integrate` / `difference` round trips on floating models, and the quaternion checks.
+#[test]
+fn floating_configuration_operations() {
+    let mut rng = Rng(20261217);
+    for (name, m) in models().into_iter().filter(|(_, m)| m.is_floating()) {
+        let (nq, nv) = (m.nq(), m.nv());
+        assert_eq!(nq, nv + 1, "{name}");
+        assert_eq!(m.joint_names().len(), nv - 6, "{name}");
+        for _ in 0..20 {
+            let (q0, v, _) = state(&mut rng, &m);
+            let (q1, _, _) = state(&mut rng, &m);
+            // difference(q0, integrate(q0, v)) = v while the rotation angle stays below pi
+            // (|ω| <= 2 sqrt 3 > pi: scale it down); 1e-12: a few exp/log round-offs
+            let mut v = v;
+            for x in &mut v[3..6] {
+                *x *= 0.5;
+            }
+            let mut qi = vec![0.0; nq];
+            integrate(&m, &q0, &v, 1.0, &mut qi).unwrap();
+            let qn: f64 = qi[3..7].iter().map(|x| x * x).sum::<f64>().sqrt();
+            assert!(
+                (qn - 1.0).abs() < 1e-15,
+                "{name}: integrate keeps a unit quaternion"
+            );
+            let mut back = vec![0.0; nv];
+            difference(&m, &q0, &qi, &mut back).unwrap();
+            let err = maxabs(back.iter().zip(&v).map(|(a, b)| a - b));
+            assert!(err < 1e-12, "{name}: difference(q0, q0 + v) - v = {err:e}");
+            // integrate(q0, difference(q0, q1)) = q1 (the quaternion up to its sign)
+            let mut d = vec![0.0; nv];
+            difference(&m, &q0, &q1, &mut d).unwrap();
+            integrate(&m, &q0, &d, 1.0, &mut qi).unwrap();
+            let sign = if qi[3..7]
+                .iter()
+                .zip(&q1[3..7])
+                .map(|(a, b)| a * b)
+                .sum::<f64>()
+                < 0.0
+            {
+                -1.0
+            } else {
+                1.0
+            };
+            for k in 0..nq {
+                let want = if (3..7).contains(&k) {
+                    sign * q1[k]
+                } else {
+                    q1[k]
+                };
+                assert!((qi[k] - want).abs() < 1e-12, "{name}: q1 round trip at {k}");
+            }
+            // difference(q, q) = 0, integrate by 0 = identity
+            difference(&m, &q0, &q0, &mut d).unwrap();
+            assert!(maxabs(d.iter().copied()) < 1e-15, "{name}");
+        }
+        // a quaternion off by more than 1e-6 is an error naming q[3..7]; within, normalised
+        let mut d = Data::new(&m);
+        let (q, qd, _) = state(&mut rng, &m);
+        let g0 = gravity(&m, &mut d, &q).unwrap().clone();
+        let mut qs = q.clone();
+        for x in &mut qs[3..7] {
+            *x *= 1.0 + 5e-7;
+        }
+        let g1 = gravity(&m, &mut d, &qs).unwrap().clone();
+        assert!(maxabs((&g1 - &g0).iter().copied()) < 1e-12 * maxabs(g0.iter().copied()));
+        for k in 3..7 {
+            qs[k] = q[k] * (1.0 + 2e-6);
+        }
+        let e = crba(&m, &mut d, &qs).unwrap_err();
+        assert_eq!(e.variant_name(), "InvalidQuaternion", "{name}");
+        assert!(e.to_string().contains("q[3..7]"), "{e}");
+        let e = rnea(&m, &mut d, &qs, &qd, &qd).unwrap_err();
+        assert_eq!(e.variant_name(), "InvalidQuaternion");
+        let mut out = vec![0.0; m.nq()];
+        assert!(integrate(&m, &qs, &qd, 0.1, &mut out).is_err());
+        // q of length nv (a common slip) is a DimensionMismatch
+        let e = gravity(&m, &mut d, &q[..nv]).unwrap_err();
+        assert_eq!(e.variant_name(), "DimensionMismatch");
+        // a NaN in the base names the free-flyer
+        let mut qn = q.clone();
+        qn[1] = f64::NAN;
+        let e = gravity(&m, &mut d, &qn).unwrap_err();
+        assert!(e.to_string().contains("root_joint"), "{e}");
+    }
+}
+
+/// M and C do not depend on the base placement; g does (through the orientation only).
+#[test]
+fn floating_base_invariances() {
+    let mut rng = Rng(7);
+    let o = LoadOptions {
+        floating_base: true,
+        ..Default::default()
+    };
+    let m = Model::from_urdf_file(root().join("tests/data/dynamics/panda.urdf"), &o)
+        .unwrap()
+        .model;
+    let mut d = Data::new(&m);
+    for _ in 0..10 {
+        let (q0, qd, _) = state(&mut rng, &m);
+        let (q1, _, _) = state(&mut rng, &m);
+        let mut q = q1[..7].to_vec();
+        q.extend_from_slice(&q0[7..]);
+        let m0 = crba(&m, &mut d, &q0).unwrap().clone();
+        let m1 = crba(&m, &mut d, &q).unwrap().clone();
+        assert!(maxabs((&m0 - &m1).iter().copied()) < 1e-13);
+        let c0 = coriolis_matrix(&m, &mut d, &q0, &qd).unwrap().clone();
+        let c1 = coriolis_matrix(&m, &mut d, &q, &qd).unwrap().clone();
+        assert!(maxabs((&c0 - &c1).iter().copied()) < 1e-12);
+        // translating the base changes nothing in g
+        let mut qt = q0.clone();
+        qt[0] += 3.0;
+        let g0 = gravity(&m, &mut d, &q0).unwrap().clone();
+        let g1 = gravity(&m, &mut d, &qt).unwrap().clone();
+        assert!(maxabs((&g0 - &g1).iter().copied()) < 1e-12);
+        // the base's gravity wrench is the weight: |g[0..3]| = m_total |g|
+        let w = g0.rows(0, 3).norm();
+        assert!((w - m.moving_mass() * 9.81).abs() < 1e-10 * w);
+    }
+    // fixed base: integrate is q + v dt, difference q1 - q0
+    let f = Model::from_urdf_file(
+        root().join("models/paper_arm.urdf"),
+        &LoadOptions::default(),
+    )
+    .unwrap()
+    .model;
+    let mut out = vec![0.0; 3];
+    integrate(&f, &[0.1, 0.2, 0.3], &[1.0, -1.0, 2.0], 0.5, &mut out).unwrap();
+    assert_eq!(out, vec![0.6, -0.3, 1.3]);
+    difference(&f, &[0.1, 0.2, 0.3], &[1.0, -1.0, 2.0], &mut out).unwrap();
+    assert_eq!(out, vec![0.9, -1.2, 1.7]);
 }

@@ -39,20 +39,30 @@ static GLOBAL: Counting = Counting;
 fn algorithms_do_not_allocate() {
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
     // the Panda also with its finger mimic coupled (body scratch, reduced outputs)
-    for (f, enforce_mimic) in [
-        ("tests/data/dynamics/panda.urdf", false),
-        ("tests/data/dynamics/panda.urdf", true),
-        ("models/paper_arm.urdf", false),
+    // and floating (free-flyer base, also with coupled mimic joints, and a quadruped tree)
+    for (f, enforce_mimic, floating_base) in [
+        ("tests/data/dynamics/panda.urdf", false, false),
+        ("tests/data/dynamics/panda.urdf", true, false),
+        ("models/paper_arm.urdf", false, false),
+        ("tests/data/dynamics/panda.urdf", false, true),
+        ("tests/data/dynamics/panda.urdf", true, true),
+        ("tests/data/dynamics-floating/solo12.urdf", false, true),
     ] {
         let opts = LoadOptions {
             enforce_mimic,
+            floating_base,
             ..Default::default()
         };
         let m = Model::from_urdf_file(root.join(f), &opts).unwrap().model;
         assert_eq!(m.coupled_mimic_joints().len(), usize::from(enforce_mimic));
         let mut d = Data::new(&m);
         let n = m.nv();
-        let q: Vec<f64> = (0..n).map(|i| 0.1 * i as f64).collect();
+        let mut q: Vec<f64> = (0..m.nq()).map(|i| 0.1 * i as f64).collect();
+        if floating_base {
+            q[3..7].copy_from_slice(&[0.5, -0.5, 0.5, 0.5]);
+        }
+        let mut q_out = vec![0.0; m.nq()];
+        let mut v_out = vec![0.0; n];
         let qd: Vec<f64> = (0..n).map(|i| 0.2 - 0.05 * i as f64).collect();
         let tip = m.frame_id(m.leaf_links()[0].as_str()).unwrap();
         let before = allocs();
@@ -69,6 +79,8 @@ fn algorithms_do_not_allocate() {
             frame_placement(&m, &mut d, &q, tip).unwrap();
             frame_pose(&m, &mut d, &q, tip).unwrap();
             frame_jacobian(&m, &mut d, &q, tip).unwrap();
+            integrate(&m, &q, &qd, 0.01, &mut q_out).unwrap();
+            difference(&m, &q, &q_out, &mut v_out).unwrap();
         }
         let after = allocs();
         assert_eq!(

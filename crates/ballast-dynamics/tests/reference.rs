@@ -146,6 +146,10 @@ fn run_file(dir: &str, file: &str) -> Worst {
         .get("enforce_mimic")
         .and_then(|v| v.as_bool())
         .unwrap_or(false);
+    opts.floating_base = ref_["model"]
+        .get("floating_base")
+        .and_then(|v| v.as_bool())
+        .unwrap_or(false);
     opts.gravity = nalgebra::Vector3::from_vec(vecf(&ref_["gravity"]));
     let loaded = Model::from_urdf_file(&urdf, &opts);
     if let Some(x) = ref_.get("expected_error") {
@@ -249,6 +253,21 @@ fn run_file(dir: &str, file: &str) -> Worst {
             let (r, t) = frame_pose(&model, &mut d, &q, f).unwrap();
             check_pose(&mut w, &tag(name), &r, &t, p);
         }
+        if let Some(x) = s.get("integrate") {
+            let mut out = vec![0.0; model.nq()];
+            let (v, dt) = (vecf(&x["v"]), x["dt"].as_f64().unwrap());
+            match integrate(&model, &q, &v, dt, &mut out) {
+                Ok(()) => w.check("integrate", &tag("integrate"), &out, &vecf(&x["q"])),
+                Err(e) => w.fail(format!("{}: {e}", tag("integrate"))),
+            }
+        }
+        if let Some(x) = s.get("difference") {
+            let mut out = vec![0.0; model.nv()];
+            match difference(&model, &q, &vecf(&x["q1"]), &mut out) {
+                Ok(()) => w.check("difference", &tag("difference"), &out, &vecf(&x["v"])),
+                Err(e) => w.fail(format!("{}: {e}", tag("difference"))),
+            }
+        }
         if let Some(jacs) = s.get("tip_jacobians").and_then(|v| v.as_object()) {
             for (name, jref) in jacs {
                 let Some(f) = model.frame_id_of_kind(name, FrameKind::Link) else {
@@ -305,19 +324,35 @@ fn so100() {
 /// All of `tests/data/dynamics-extra/*.json`; lists every failure of every file.
 #[test]
 fn extra_robots() {
-    let mut files: Vec<String> = std::fs::read_dir(data_dir("dynamics-extra"))
+    // generate.py writes 27 cases; a missing file must not pass silently
+    run_dir("dynamics-extra", 27);
+}
+
+/// All of `tests/data/dynamics-floating/*.json` (free-flyer base, with `integrate` and
+/// `difference`): shared robots made floating and example-robot-data quadrupeds, humanoids
+/// and multirotors.
+#[test]
+fn floating_robots() {
+    run_dir("dynamics-floating", 12);
+}
+
+fn run_dir(dir: &str, min_files: usize) {
+    let mut files: Vec<String> = std::fs::read_dir(data_dir(dir))
         .unwrap()
         .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
         .filter(|n| n.ends_with(".json"))
         .collect();
     files.sort();
-    // generate.py writes 27 cases; a missing file must not pass silently
-    assert!(files.len() >= 27, "only {} reference files", files.len());
+    assert!(
+        files.len() >= min_files,
+        "only {} reference files",
+        files.len()
+    );
     let mut failures = Vec::new();
     let mut worst: BTreeMap<&'static str, f64> = BTreeMap::new();
     let mut checks = 0;
     for f in &files {
-        let w = run_file("dynamics-extra", f);
+        let w = run_file(dir, f);
         checks += w.checks;
         for (q, e) in &w.per_quantity {
             let x = worst.entry(q).or_insert(0.0);
@@ -326,7 +361,7 @@ fn extra_robots() {
         failures.extend(w.failures.into_iter().take(5));
     }
     eprintln!(
-        "dynamics-extra: {} files, {checks} checks, worst per quantity {worst:?}",
+        "{dir}: {} files, {checks} checks, worst per quantity {worst:?}",
         files.len()
     );
     assert!(failures.is_empty(), "{}", failures.join("\n"));

@@ -194,6 +194,76 @@ fn matches_pinocchio_reference_tiago_arm_chain() {
     );
 }
 
+/// `--floating`: free-flyer base (Pinocchio's `JointModelFreeFlyer`), q of length nq = nv + 1.
+#[test]
+fn matches_pinocchio_reference_floating_panda() {
+    check_against_reference(
+        "tests/data/dynamics-floating/panda_arm_floating.json",
+        &[
+            "--urdf",
+            "tests/data/dynamics/panda.urdf",
+            "--floating",
+            "--lock",
+            "panda_finger_joint1=0",
+            "--lock",
+            "panda_finger_joint2=0",
+            "--tip",
+            "panda_hand_tcp",
+        ],
+        "panda_hand_tcp",
+        |s| &s["tip_poses"]["panda_hand_tcp"],
+    );
+}
+
+/// A floating tree (solo12, four legs) without `--tip`: `tip` is null, no error; `nq`, `nv`
+/// and the joint names (the URDF's moving joints only) are reported.
+#[test]
+fn floating_quadruped_without_tip() {
+    let r: Value = serde_json::from_str(
+        &std::fs::read_to_string(root().join("tests/data/dynamics-floating/solo12.json")).unwrap(),
+    )
+    .unwrap();
+    let s = &r["samples"][0];
+    let input = json!([{"q": s["q"], "qd": s["qd"], "qdd": s["qdd"], "tau": s["tau_random"]}, {}]);
+    let (code, out, err) = ballast(
+        &[
+            "--urdf",
+            "tests/data/dynamics-floating/solo12.urdf",
+            "--floating",
+            "--input",
+            "-",
+        ],
+        Some(&input.to_string()),
+    );
+    assert_eq!(code, 0, "{err}");
+    let o: Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(o["nq"], 19);
+    assert_eq!(o["nv"], 18);
+    assert_eq!(o["joints"].as_array().unwrap().len(), 12);
+    assert_eq!(o["joints"][0], r["model"]["joints"][0]["name"]);
+    let g = &o["samples"][0];
+    assert!(g["tip"].is_null());
+    close("M", &g["M"], &s["M"]);
+    close("aba", &g["aba"], &s["qdd_fd"]);
+    // a sample without q is the neutral configuration (unit quaternion)
+    assert_eq!(o["samples"][1]["g"].as_array().unwrap().len(), 18);
+    // a quaternion that is not unit is an error naming q[3..7]
+    let mut q: Vec<f64> = serde_json::from_value(s["q"].clone()).unwrap();
+    q[6] += 0.01;
+    expect_error(
+        &[
+            "--urdf",
+            "tests/data/dynamics-floating/solo12.urdf",
+            "--floating",
+            "--input",
+            "-",
+        ],
+        Some(&json!([{"q": q}]).to_string()),
+        "InvalidQuaternion",
+        "q[3..7]",
+    );
+}
+
 #[test]
 fn numbers_round_trip_and_warnings_go_to_stderr() {
     let (code, out, err) = ballast(

@@ -2,13 +2,21 @@
 //!
 //! ```text
 //! ballast dynamics --urdf FILE [--lock JOINT=VALUE]... [--chain BASE,TIP] [--tip FRAME]
-//!                  [--gravity X,Y,Z] [--strict] [--enforce-mimic] --input SAMPLES.json|-
+//!                  [--gravity X,Y,Z] [--strict] [--enforce-mimic] [--floating]
+//!                  --input SAMPLES.json|-
 //! ```
 //! Input: a JSON array of `{"q": [...], "qd": [...], "qdd": [...], "tau": [...]}` (missing
-//! vectors are zeros, order of `joints`). Output (stdout, one JSON object, f64 round-trip):
-//! `{"format": "ballast-dynamics/1", "joints": [...], "samples": [{"M", "g", "C", "nle",
-//! "rnea", "aba", "tip": {"frame", "translation", "rotation"}}]}`. Warnings go to stderr;
-//! errors are one stderr line `error: <Variant>: <message>` with empty stdout.
+//! vectors are zeros — a missing `q` of a floating model is the neutral configuration, unit
+//! quaternion — order of `joints`). Output (stdout, one JSON object, f64 round-trip):
+//! `{"format": "ballast-dynamics/1", "joints": [...], "nq", "nv", "samples": [{"M", "g", "C",
+//! "nle", "rnea", "aba", "tip": {"frame", "translation", "rotation"}}]}`. Warnings go to
+//! stderr; errors are one stderr line `error: <Variant>: <message>` with empty stdout.
+//!
+//! `--floating` puts a free-flyer (Pinocchio's `JointModelFreeFlyer`) under the URDF root:
+//! `q` has `nq = nv + 1` entries `[x, y, z, qx, qy, qz, qw, joints…]`, `qd`, `qdd`, `tau`
+//! have `nv` entries `[base linear, base angular (body frame), joints…]`, `joints` lists the
+//! URDF's moving joints only (nv − 6 names), and on a tree without `--tip` the `tip` is
+//! null (no error).
 use std::io::Read;
 use std::process::ExitCode;
 
@@ -49,6 +57,10 @@ pub struct Args {
     /// and the vectors. Default: independent joints with a warning.
     #[arg(long)]
     pub enforce_mimic: bool,
+    /// Floating base: a free-flyer joint between the world and the URDF root link
+    /// (q = [x, y, z, qx, qy, qz, qw, joints...], v = [base linear, base angular, joints...]).
+    #[arg(long)]
+    pub floating: bool,
     /// JSON file with the samples, or `-` for stdin.
     ///
     /// Sample format: a JSON array of objects, one per sample, each with optional vectors
@@ -91,6 +103,7 @@ fn options(args: &Args) -> anyhow::Result<LoadOptions> {
     let mut opts = LoadOptions {
         strict: args.strict,
         enforce_mimic: args.enforce_mimic,
+        floating_base: args.floating,
         ..Default::default()
     };
     for l in &args.lock {
@@ -174,10 +187,15 @@ fn compute(args: &Args) -> anyhow::Result<(Value, Vec<String>)> {
         .collect();
     let model = loaded.model;
     let tip = match &args.tip {
-        Some(t) => model.frame(t).map_err(dyn_err)?,
-        None => model.default_tip_frame().map_err(dyn_err)?,
+        Some(t) => Some(model.frame(t).map_err(dyn_err)?),
+        // a floating tree (quadruped, humanoid) has no tip: null
+        None if model.is_floating() => match model.default_tip_frame() {
+            Ok(f) => Some(f),
+            Err(DynamicsError::AmbiguousTip { .. }) => None,
+            Err(e) => return Err(dyn_err(e)),
+        },
+        None => Some(model.default_tip_frame().map_err(dyn_err)?),
     };
-    let tip_name = model.frame_name(tip).unwrap_or_default().to_string();
     let text = if args.input == "-" {
         let mut s = String::new();
         std::io::stdin()
@@ -201,13 +219,17 @@ fn compute(args: &Args) -> anyhow::Result<(Value, Vec<String>)> {
         ));
     };
     let n = model.nv();
+    let neutral = model.neutral_configuration();
     let mut d = Data::new(&model);
     let mut out = Vec::with_capacity(samples.len());
     for (k, s) in samples.iter().enumerate() {
         if !s.is_object() {
             return Err(fail("InvalidInput", format!("sample {k} is not an object")));
         }
-        let q = vector(s, "q", n, k)?;
+        let q = match s.get("q") {
+            None | Some(Value::Null) => neutral.as_slice().to_vec(),
+            Some(_) => vector(s, "q", n, k)?,
+        };
         let qd = vector(s, "qd", n, k)?;
         let qdd = vector(s, "qdd", n, k)?;
         let tau = vector(s, "tau", n, k)?;
@@ -218,17 +240,24 @@ fn compute(args: &Args) -> anyhow::Result<(Value, Vec<String>)> {
         let nle = vecj(nonlinear_effects(&model, &mut d, &q, &qd).map_err(e)?);
         let r = vecj(rnea(&model, &mut d, &q, &qd, &qdd).map_err(e)?);
         let a = vecj(aba(&model, &mut d, &q, &qd, &tau).map_err(e)?);
-        let (rot, t) = frame_pose(&model, &mut d, &q, tip).map_err(e)?;
-        let rot_rows: Vec<Vec<f64>> = (0..3)
-            .map(|i| (0..3).map(|j| rot[(i, j)]).collect())
-            .collect();
+        let tip_json = match tip {
+            Some(f) => {
+                let (rot, t) = frame_pose(&model, &mut d, &q, f).map_err(e)?;
+                let rot_rows: Vec<Vec<f64>> = (0..3)
+                    .map(|i| (0..3).map(|j| rot[(i, j)]).collect())
+                    .collect();
+                json!({"frame": model.frame_name(f).unwrap_or_default(),
+                       "translation": [t.x, t.y, t.z], "rotation": rot_rows})
+            }
+            None => Value::Null,
+        };
         out.push(json!({
-            "M": mm, "g": g, "C": c, "nle": nle, "rnea": r, "aba": a,
-            "tip": {"frame": tip_name, "translation": [t.x, t.y, t.z], "rotation": rot_rows},
+            "M": mm, "g": g, "C": c, "nle": nle, "rnea": r, "aba": a, "tip": tip_json,
         }));
     }
     Ok((
-        json!({"format": "ballast-dynamics/1", "joints": model.joint_names(), "samples": out}),
+        json!({"format": "ballast-dynamics/1", "joints": model.joint_names(),
+               "nq": model.nq(), "nv": model.nv(), "samples": out}),
         warnings,
     ))
 }
