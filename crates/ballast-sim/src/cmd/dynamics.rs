@@ -67,8 +67,12 @@ pub struct Args {
     /// `q` (rad or m), `qd`, `qdd`, `tau` in the order of the moving joints (parents first,
     /// after --lock; missing vectors are zeros), e.g.
     ///   [{"q": [0.1, -0.4, 0.3], "qd": [0, 0, 0.2]}, {"q": [0, 0, 0], "tau": [1, 0, 0]}]
-    /// Output: {"format": "ballast-dynamics/1", "joints": [...], "samples": [{"M", "g", "C",
-    /// "nle", "rnea", "aba", "tip"}]} on stdout. Shipped examples: models/samples/.
+    /// With --floating, q is [x, y, z, qx, qy, qz, qw, joints...] (nq = nv + 1; a missing q
+    /// is the neutral configuration) and qd, qdd, tau start with the 6 base components
+    /// (linear, angular, base frame).
+    /// Output: {"format": "ballast-dynamics/1", "joints": [...], "nq", "nv", "samples":
+    /// [{"M", "g", "C", "nle", "rnea", "aba", "tip"}]} on stdout (tip null for a floating
+    /// tree without --tip). Shipped examples: models/samples/.
     #[arg(long, value_name = "SAMPLES.json", verbatim_doc_comment)]
     pub input: String,
 }
