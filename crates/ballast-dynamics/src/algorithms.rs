@@ -3,9 +3,7 @@
 //!
 //! Equation of motion: `M(q) q̈ + C(q, q̇) q̇ + g(q) = τ` (rigid-body terms only: joint
 //! damping and friction are *not* included; see [`Model::damping`]).
-use nalgebra::{
-    DMatrix, DVector, Isometry3, Matrix3, Matrix6, Translation3, UnitQuaternion, Vector3, Vector6,
-};
+use nalgebra::{DMatrix, DVector, Isometry3, Matrix3, Translation3, UnitQuaternion, Vector3};
 
 use crate::data::{Data, Full};
 use crate::error::DynamicsError;
@@ -777,34 +775,39 @@ fn aba_inner(
 /// `a = IA⁻¹ (τ_base − pA)` for the 6 × 6 articulated inertia of the floating base
 /// (symmetric positive definite unless the whole robot is massless).
 fn solve_base(ia: &ArtInertia, pa: &Force, tau: &[f64]) -> Result<Motion, DynamicsError> {
-    let mut k = Matrix6::zeros();
-    k.fixed_view_mut::<3, 3>(0, 0).copy_from(&ia.aa);
-    k.fixed_view_mut::<3, 3>(0, 3).copy_from(&ia.av);
-    k.fixed_view_mut::<3, 3>(3, 0).copy_from(&ia.av.transpose());
-    k.fixed_view_mut::<3, 3>(3, 3).copy_from(&ia.vv);
-    let rhs = Vector6::new(
+    // column-major 6 x 6 [[aa, av], [avᵀ, vv]] (motion (w, v) to force (n, f))
+    let mut k = [0.0; 36];
+    for c in 0..3 {
+        for r in 0..3 {
+            k[r + 6 * c] = ia.aa[(r, c)];
+            k[r + 6 * (c + 3)] = ia.av[(r, c)];
+            k[r + 3 + 6 * c] = ia.av[(c, r)];
+            k[r + 3 + 6 * (c + 3)] = ia.vv[(r, c)];
+        }
+    }
+    let mut x = [
         tau[3] - pa.n[0],
         tau[4] - pa.n[1],
         tau[5] - pa.n[2],
         tau[0] - pa.f[0],
         tau[1] - pa.f[1],
         tau[2] - pa.f[2],
-    );
-    let Some(ch) = k.cholesky() else {
+    ];
+    if let Err(e) = ballast_linalg::cholesky_checked(6, &mut k, 1e-13) {
         return Err(DynamicsError::SingularMassMatrix {
             joint: crate::model::ROOT_JOINT.into(),
-            pivot: k.diagonal().min(),
+            pivot: e.pivot,
         });
-    };
-    let x = ch.solve(&rhs);
+    }
+    ballast_linalg::chol_solve(6, &k, &mut x, 1);
     Ok(Motion {
         w: V3::new(x[0], x[1], x[2]),
         v: V3::new(x[3], x[4], x[5]),
     })
 }
 
-/// `M(q)⁻¹` by CRBA and a Cholesky factorisation `M = L Lᵀ` (no allocation).
-/// `SingularMassMatrix` names the joint whose pivot vanished.
+/// `M(q)⁻¹` by CRBA and a Cholesky factorisation `M = L Lᵀ` (`ballast-linalg`; no
+/// allocation). `SingularMassMatrix` names the joint whose pivot vanished.
 pub fn mass_matrix_inverse<'d>(
     m: &Model,
     d: &'d mut Data,
@@ -814,72 +817,28 @@ pub fn mass_matrix_inverse<'d>(
     crba_any(m, d, qj)?;
     cholesky_in_place(m, d)?;
     let n = m.nv();
-    // minv = L^-T L^-1: first L^-1 into minv's lower triangle (column by column)
-    let l = &d.chol;
-    let x = &mut d.minv;
-    x.as_mut_slice().fill(0.0);
+    d.minv.fill_with_identity();
+    ballast_linalg::chol_solve(n, d.chol.as_slice(), d.minv.as_mut_slice(), n);
+    // exactly symmetric: the lower triangle mirrored
     for j in 0..n {
-        x[(j, j)] = 1.0 / l[(j, j)];
         for i in j + 1..n {
-            let mut s = 0.0;
-            for k in j..i {
-                s -= l[(i, k)] * x[(k, j)];
-            }
-            x[(i, j)] = s / l[(i, i)];
-        }
-    }
-    // (L^-T L^-1)_{ij} = sum_k>=max(i,j) X_ki X_kj ; compute into chol's upper part via tmp
-    for i in 0..n {
-        for j in 0..=i {
-            let mut s = 0.0;
-            for k in i..n {
-                s += x[(k, i)] * x[(k, j)];
-            }
-            d.chol[(j, i)] = s; // upper triangle of chol is free scratch
-        }
-    }
-    for i in 0..n {
-        for j in 0..=i {
-            let v = d.chol[(j, i)];
-            d.minv[(i, j)] = v;
-            d.minv[(j, i)] = v;
+            d.minv[(j, i)] = d.minv[(i, j)];
         }
     }
     Ok(&d.minv)
 }
 
+/// `d.chol` = the Cholesky factor of `d.m` (lower triangle); a pivot at or below
+/// `1e-13 max_i M_ii` is `SingularMassMatrix` naming its coordinate.
 fn cholesky_in_place(m: &Model, d: &mut Data) -> Result<(), DynamicsError> {
+    d.chol.copy_from(&d.m);
     let n = m.nv();
-    let a = &d.m;
-    let l = &mut d.chol;
-    l.as_mut_slice().fill(0.0);
-    let mut maxdiag: f64 = 0.0;
-    for i in 0..n {
-        maxdiag = maxdiag.max(a[(i, i)]);
-    }
-    let tol = 1e-13 * maxdiag.max(f64::MIN_POSITIVE);
-    for j in 0..n {
-        let mut s = a[(j, j)];
-        for k in 0..j {
-            s -= l[(j, k)] * l[(j, k)];
+    ballast_linalg::cholesky_checked(n, d.chol.as_mut_slice(), 1e-13).map_err(|e| {
+        DynamicsError::SingularMassMatrix {
+            joint: m.coordinate_name(e.index).to_string(),
+            pivot: e.pivot,
         }
-        if !(s > tol) {
-            return Err(DynamicsError::SingularMassMatrix {
-                joint: m.coordinate_name(j).to_string(),
-                pivot: s,
-            });
-        }
-        let ljj = s.sqrt();
-        l[(j, j)] = ljj;
-        for i in j + 1..n {
-            let mut s = a[(i, j)];
-            for k in 0..j {
-                s -= l[(i, k)] * l[(j, k)];
-            }
-            l[(i, j)] = s / ljj;
-        }
-    }
-    Ok(())
+    })
 }
 
 /// Solve `M(q) x = b` (CRBA + Cholesky), result in `d.qdd`-sized scratch returned by
@@ -902,20 +861,7 @@ pub fn mass_matrix_solve<'d>(
 /// `x ← (L Lᵀ)⁻¹ x` with the lower triangle `L` of `l`.
 fn cholesky_solve(l: &DMatrix<f64>, x: &mut DVector<f64>) {
     let n = x.len();
-    for i in 0..n {
-        let mut s = x[i];
-        for k in 0..i {
-            s -= l[(i, k)] * x[k];
-        }
-        x[i] = s / l[(i, i)];
-    }
-    for i in (0..n).rev() {
-        let mut s = x[i];
-        for k in i + 1..n {
-            s -= l[(k, i)] * x[k];
-        }
-        x[i] = s / l[(i, i)];
-    }
+    ballast_linalg::chol_solve(n, l.as_slice(), x.as_mut_slice(), 1);
 }
 
 fn frame_pose_after_fk(m: &Model, d: &Data, f: FrameId) -> Result<Pose, DynamicsError> {
