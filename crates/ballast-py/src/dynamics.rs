@@ -1,0 +1,470 @@
+//! `ballast.Model`: a URDF model and its rigid-body algorithms (Pinocchio's conventions and
+//! argument order; every number from `ballast-dynamics`).
+use std::sync::{Arc, Mutex};
+
+use ballast_dynamics::{self as dynamics, Data, DynamicsError, IkOptions, LoadOptions};
+use nalgebra::{DMatrix, DVector, Vector3};
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyTuple};
+
+use crate::convert::{batch_out, rows, same_batch, vec_out, vector, Rows};
+use crate::errors::{invalid, PyResultExt};
+
+/// A rigid-body model loaded from a URDF (immutable) with its workspace.
+#[pyclass(module = "ballast", frozen)]
+pub struct Model {
+    pub(crate) model: Arc<dynamics::Model>,
+    data: Mutex<Data>,
+    warnings: Vec<String>,
+    pub(crate) tip: Option<String>,
+    pub(crate) path: Option<String>,
+}
+
+impl Model {
+    /// Run `f` on the shared workspace, or a fresh one if another thread holds it.
+    fn with_data<T>(&self, f: impl FnOnce(&dynamics::Model, &mut Data) -> T) -> T {
+        match self.data.try_lock() {
+            Ok(mut d) => f(&self.model, &mut d),
+            Err(_) => {
+                let mut d = Data::new(&self.model);
+                f(&self.model, &mut d)
+            }
+        }
+    }
+
+    fn frame_id(&self, frame: Option<&str>) -> PyResult<dynamics::FrameId> {
+        match frame.or(self.tip.as_deref()) {
+            Some(name) => self.model.frame(name).py(),
+            None => self.model.default_tip_frame().py(),
+        }
+    }
+}
+
+/// Per-sample kernel: inputs (rows), output slice.
+type Kernel<'a> = dyn Fn(&dynamics::Model, &mut Data, &[&[f64]], &mut [f64]) -> Result<(), DynamicsError>
+    + Sync
+    + 'a;
+
+impl Model {
+    /// Evaluate `k` on one sample or on each of a batch (in Rust, without the GIL for batches);
+    /// the batch size and the row-major outputs.
+    fn eval_raw(
+        &self,
+        py: Python<'_>,
+        args: &[(&str, &Rows, usize)],
+        width: usize,
+        k: &Kernel<'_>,
+    ) -> PyResult<(Option<usize>, Vec<f64>)> {
+        let named: Vec<(&str, &Rows)> = args.iter().map(|(n, r, _)| (*n, *r)).collect();
+        let batch = same_batch(&named)?;
+        let count = batch.unwrap_or(1);
+        let mut out = vec![0.0; count * width];
+        let run = |out: &mut Vec<f64>| -> Result<(), DynamicsError> {
+            self.with_data(|m, d| {
+                let mut ins: Vec<&[f64]> = Vec::with_capacity(args.len());
+                for i in 0..count {
+                    ins.clear();
+                    ins.extend(args.iter().map(|(_, r, w)| r.row(i, *w)));
+                    k(m, d, &ins, &mut out[i * width..(i + 1) * width])?;
+                }
+                Ok(())
+            })
+        };
+        if batch.is_some() {
+            py.detach(|| run(&mut out)).py()?;
+        } else {
+            run(&mut out).py()?;
+        }
+        Ok((batch, out))
+    }
+
+    /// [`Model::eval_raw`] shaped `inner` (with a leading N for batches).
+    fn eval<'py>(
+        &self,
+        py: Python<'py>,
+        args: &[(&str, &Rows, usize)],
+        inner: &[usize],
+        k: &Kernel<'_>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let (batch, out) = self.eval_raw(py, args, inner.iter().product(), k)?;
+        batch_out(py, batch, inner, out)
+    }
+}
+
+fn copy_mat(m: &DMatrix<f64>, out: &mut [f64]) {
+    let c = m.ncols();
+    for i in 0..m.nrows() {
+        for j in 0..c {
+            out[i * c + j] = m[(i, j)];
+        }
+    }
+}
+
+#[pymethods]
+impl Model {
+    /// Load a URDF file.
+    ///
+    /// ``lock``: dict joint name → coordinate (rad or m) of joints treated as fixed.
+    /// ``base``, ``tip``: keep the chain between these links (both needed for a chain); ``tip``
+    /// alone only names the default frame of ``frame_placement``/``frame_jacobian``/IK (without
+    /// it, the model's single leaf; ``tip=None`` never raises on a tree).
+    /// ``gravity``: world gravity (m/s²). ``damping``: ``"urdf"`` (the URDF joint damping, used
+    /// by the controllers' plant; the rigid-body algorithms never include it).
+    /// ``enforce_mimic``: couple ``<mimic>`` joints (nv shrinks). ``strict``: physically
+    /// questionable inertias are errors instead of warnings.
+    #[staticmethod]
+    #[pyo3(signature = (path, *, lock=None, base=None, tip=None, gravity=None, damping="urdf", enforce_mimic=false, strict=false))]
+    #[allow(clippy::too_many_arguments)]
+    fn from_urdf(
+        py: Python<'_>,
+        path: std::path::PathBuf,
+        lock: Option<&Bound<'_, PyDict>>,
+        base: Option<String>,
+        tip: Option<String>,
+        gravity: Option<&Bound<'_, PyAny>>,
+        damping: &str,
+        enforce_mimic: bool,
+        strict: bool,
+    ) -> PyResult<Model> {
+        let mut opts = LoadOptions {
+            strict,
+            enforce_mimic,
+            ..LoadOptions::default()
+        };
+        if let Some(g) = gravity {
+            let g = vector(g, "gravity", Some(3))?;
+            opts.gravity = Vector3::new(g[0], g[1], g[2]);
+        }
+        if let Some(l) = lock {
+            for (k, v) in l.iter() {
+                let name: String = k.extract().map_err(|_| {
+                    invalid(
+                        "InvalidOption",
+                        "InvalidOption: lock: keys must be joint names (str)",
+                    )
+                })?;
+                let val: f64 = v.extract().map_err(|_| {
+                    invalid(
+                        "InvalidOption",
+                        format!("InvalidOption: lock: value of '{name}' must be a number"),
+                    )
+                })?;
+                if !val.is_finite() {
+                    return Err(invalid(
+                        "NonFinite",
+                        format!("NonFinite: lock['{name}'] is not finite"),
+                    ));
+                }
+                opts.lock.push((name, val));
+            }
+        }
+        match (&base, &tip) {
+            (Some(b), Some(t)) => opts.chain = Some((b.clone(), t.clone())),
+            (Some(_), None) => {
+                return Err(invalid(
+                    "InvalidOption",
+                    "InvalidOption: base: a base->tip chain needs tip as well",
+                ))
+            }
+            _ => {}
+        }
+        if damping != "urdf" {
+            return Err(invalid(
+                "InvalidOption",
+                format!(
+                    "InvalidOption: damping: {damping:?} is not supported by this build; only \"urdf\" (the URDF joint damping)"
+                ),
+            ));
+        }
+        let loaded = py
+            .detach(|| dynamics::Model::from_urdf_file(&path, &opts))
+            .py()?;
+        let model = loaded.model;
+        if let Some(t) = &tip {
+            model.frame(t).py()?;
+        }
+        let data = Data::new(&model);
+        Ok(Model {
+            warnings: loaded.warnings.iter().map(|w| w.to_string()).collect(),
+            model: Arc::new(model),
+            data: Mutex::new(data),
+            tip,
+            path: Some(path.display().to_string()),
+        })
+    }
+
+    /// Number of position coordinates.
+    #[getter]
+    fn nq(&self) -> usize {
+        self.model.nq()
+    }
+    /// Number of velocity coordinates.
+    #[getter]
+    fn nv(&self) -> usize {
+        self.model.nv()
+    }
+    /// Robot name from the URDF.
+    #[getter]
+    fn name(&self) -> String {
+        self.model.name().to_string()
+    }
+    /// Names of the moving joints, in coordinate order.
+    #[getter]
+    fn joint_names(&self) -> Vec<String> {
+        self.model.joint_names().to_vec()
+    }
+    /// Names of all frames (links and joints).
+    #[getter]
+    fn frame_names(&self) -> Vec<String> {
+        self.model
+            .frame_names()
+            .iter()
+            .map(|s| s.to_string())
+            .collect()
+    }
+    /// URDF effort limits (nv,), N m or N (inf where none).
+    #[getter]
+    fn effort_limits<'py>(&self, py: Python<'py>) -> Bound<'py, numpy::PyArray1<f64>> {
+        vec_out(py, self.model.effort_limits().as_slice())
+    }
+    /// URDF velocity limits (nv,).
+    #[getter]
+    fn velocity_limits<'py>(&self, py: Python<'py>) -> Bound<'py, numpy::PyArray1<f64>> {
+        vec_out(py, self.model.velocity_limits().as_slice())
+    }
+    /// Lower position limits (nv,) (-inf where none).
+    #[getter]
+    fn lower_limits<'py>(&self, py: Python<'py>) -> Bound<'py, numpy::PyArray1<f64>> {
+        vec_out(py, self.model.lower_limits().as_slice())
+    }
+    /// Upper position limits (nv,) (inf where none).
+    #[getter]
+    fn upper_limits<'py>(&self, py: Python<'py>) -> Bound<'py, numpy::PyArray1<f64>> {
+        vec_out(py, self.model.upper_limits().as_slice())
+    }
+    /// URDF joint damping (nv,), N m s/rad or N s/m.
+    #[getter]
+    fn damping<'py>(&self, py: Python<'py>) -> Bound<'py, numpy::PyArray1<f64>> {
+        vec_out(py, self.model.damping().as_slice())
+    }
+    /// World gravity (3,), m/s².
+    #[getter]
+    fn gravity_vector<'py>(&self, py: Python<'py>) -> Bound<'py, numpy::PyArray1<f64>> {
+        vec_out(py, self.model.gravity_vector().as_slice())
+    }
+    /// The loader's warnings (one line each).
+    #[getter]
+    fn warnings(&self) -> Vec<String> {
+        self.warnings.clone()
+    }
+    /// The URDF file it was loaded from.
+    #[getter]
+    fn path(&self) -> Option<String> {
+        self.path.clone()
+    }
+    /// The default frame (``tip`` given at loading, else None).
+    #[getter]
+    fn tip(&self) -> Option<String> {
+        self.tip.clone()
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "Model(name={:?}, nq={}, nv={}, joints={:?})",
+            self.model.name(),
+            self.model.nq(),
+            self.model.nv(),
+            self.model.joint_names()
+        )
+    }
+
+    /// Inverse dynamics τ = M(q) a + C(q, v) v + g(q). q (nq,) or (N, nq); v, a (nv,) or (N, nv).
+    fn rnea<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        v: &Bound<'py, PyAny>,
+        a: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let (nq, nv) = (self.model.nq(), self.model.nv());
+        let (q, v, a) = (rows(q, "q", nq)?, rows(v, "v", nv)?, rows(a, "a", nv)?);
+        self.eval(
+            py,
+            &[("q", &q, nq), ("v", &v, nv), ("a", &a, nv)],
+            &[nv],
+            &|m, d, x, o| {
+                o.copy_from_slice(dynamics::rnea(m, d, x[0], x[1], x[2])?.as_slice());
+                Ok(())
+            },
+        )
+    }
+
+    /// Joint-space mass matrix M(q), full and symmetric: (nv, nv) or (N, nv, nv).
+    fn crba<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
+        let (nq, nv) = (self.model.nq(), self.model.nv());
+        let q = rows(q, "q", nq)?;
+        self.eval(py, &[("q", &q, nq)], &[nv, nv], &|m, d, x, o| {
+            copy_mat(dynamics::crba(m, d, x[0])?, o);
+            Ok(())
+        })
+    }
+
+    /// Generalized gravity g(q) (the torque that holds the robot): (nv,) or (N, nv).
+    fn gravity<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
+        let (nq, nv) = (self.model.nq(), self.model.nv());
+        let q = rows(q, "q", nq)?;
+        self.eval(py, &[("q", &q, nq)], &[nv], &|m, d, x, o| {
+            o.copy_from_slice(dynamics::gravity(m, d, x[0])?.as_slice());
+            Ok(())
+        })
+    }
+
+    /// Nonlinear effects C(q, v) v + g(q): (nv,) or (N, nv).
+    fn nonlinear_effects<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        v: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let (nq, nv) = (self.model.nq(), self.model.nv());
+        let (q, v) = (rows(q, "q", nq)?, rows(v, "v", nv)?);
+        self.eval(py, &[("q", &q, nq), ("v", &v, nv)], &[nv], &|m, d, x, o| {
+            o.copy_from_slice(dynamics::nonlinear_effects(m, d, x[0], x[1])?.as_slice());
+            Ok(())
+        })
+    }
+
+    /// Coriolis matrix C(q, v) (Pinocchio's, Ṁ − 2C skew): (nv, nv) or (N, nv, nv).
+    fn coriolis_matrix<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        v: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let (nq, nv) = (self.model.nq(), self.model.nv());
+        let (q, v) = (rows(q, "q", nq)?, rows(v, "v", nv)?);
+        self.eval(
+            py,
+            &[("q", &q, nq), ("v", &v, nv)],
+            &[nv, nv],
+            &|m, d, x, o| {
+                copy_mat(dynamics::coriolis_matrix(m, d, x[0], x[1])?, o);
+                Ok(())
+            },
+        )
+    }
+
+    /// Forward dynamics a = M⁻¹(τ − C v − g) (rigid body only): (nv,) or (N, nv).
+    fn aba<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        v: &Bound<'py, PyAny>,
+        tau: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let (nq, nv) = (self.model.nq(), self.model.nv());
+        let (q, v, t) = (rows(q, "q", nq)?, rows(v, "v", nv)?, rows(tau, "tau", nv)?);
+        self.eval(
+            py,
+            &[("q", &q, nq), ("v", &v, nv), ("tau", &t, nv)],
+            &[nv],
+            &|m, d, x, o| {
+                o.copy_from_slice(dynamics::aba(m, d, x[0], x[1], x[2])?.as_slice());
+                Ok(())
+            },
+        )
+    }
+
+    /// World placement of a frame: (R (3, 3), p (3,)) or batches (N, 3, 3), (N, 3).
+    /// ``frame`` a link or joint name (default: ``tip``, else the single leaf).
+    #[pyo3(signature = (q, frame=None))]
+    fn frame_placement<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        frame: Option<&str>,
+    ) -> PyResult<Bound<'py, PyTuple>> {
+        let nq = self.model.nq();
+        let f = self.frame_id(frame)?;
+        let q = rows(q, "q", nq)?;
+        let (batch, all) = self.eval_raw(py, &[("q", &q, nq)], 12, &|m, d, x, o| {
+            let (r, p) = dynamics::frame_pose(m, d, x[0], f)?;
+            for i in 0..3 {
+                for j in 0..3 {
+                    o[3 * i + j] = r[(i, j)];
+                }
+                o[9 + i] = p[i];
+            }
+            Ok(())
+        })?;
+        let rs: Vec<f64> = all
+            .chunks(12)
+            .flat_map(|c| c[..9].iter().copied())
+            .collect();
+        let ps: Vec<f64> = all
+            .chunks(12)
+            .flat_map(|c| c[9..].iter().copied())
+            .collect();
+        let r = batch_out(py, batch, &[3, 3], rs)?;
+        let p = batch_out(py, batch, &[3], ps)?;
+        PyTuple::new(py, [r, p])
+    }
+
+    /// Frame Jacobian (6, nv) or (N, 6, nv): rows [linear; angular], LOCAL_WORLD_ALIGNED
+    /// (origin velocity and angular velocity in world axes).
+    #[pyo3(signature = (q, frame=None))]
+    fn frame_jacobian<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        frame: Option<&str>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let (nq, nv) = (self.model.nq(), self.model.nv());
+        let f = self.frame_id(frame)?;
+        let q = rows(q, "q", nq)?;
+        self.eval(py, &[("q", &q, nq)], &[6, nv], &|m, d, x, o| {
+            copy_mat(dynamics::frame_jacobian(m, d, x[0], f)?, o);
+            Ok(())
+        })
+    }
+
+    /// Joint coordinates (nq,) putting the origin of ``frame`` at ``target`` (3,) (world, m),
+    /// by damped least squares from ``q0`` (default zeros, clamped to the limits). Raises
+    /// ``DynamicsError`` (``Unreachable``) when the distance stays above ``tolerance``.
+    #[pyo3(signature = (target, frame=None, q0=None, *, tolerance=1e-9, max_iterations=500, damping=1e-3, max_step=0.2))]
+    #[allow(clippy::too_many_arguments)]
+    fn inverse_kinematics<'py>(
+        &self,
+        py: Python<'py>,
+        target: &Bound<'py, PyAny>,
+        frame: Option<&str>,
+        q0: Option<&Bound<'py, PyAny>>,
+        tolerance: f64,
+        max_iterations: usize,
+        damping: f64,
+        max_step: f64,
+    ) -> PyResult<Bound<'py, numpy::PyArray1<f64>>> {
+        let nq = self.model.nq();
+        let f = self.frame_id(frame)?;
+        let t = vector(target, "target", Some(3))?;
+        let q0 = match q0 {
+            Some(q) => vector(q, "q0", Some(nq))?,
+            None => DVector::zeros(nq),
+        };
+        let opts = IkOptions {
+            tolerance,
+            max_iterations,
+            damping,
+            max_step,
+        };
+        let t = Vector3::new(t[0], t[1], t[2]);
+        let q = py
+            .detach(|| {
+                self.with_data(|m, d| {
+                    dynamics::inverse_kinematics(m, d, f, &t, q0.as_slice(), &opts)
+                })
+            })
+            .py()?;
+        Ok(vec_out(py, q.as_slice()))
+    }
+}

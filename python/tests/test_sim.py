@@ -1,0 +1,94 @@
+"""run / compare / sweep from Python on the shipped scenarios."""
+import math
+
+import numpy as np
+import pytest
+
+import ballast
+from conftest import ROOT
+
+SCEN = ROOT / "scenarios"
+SHORT = {"sim.duration": 0.5}
+
+
+def test_run_file_and_dict_agree():
+    r = ballast.run(SCEN / "paper-arm.toml", SHORT)
+    assert r.summary["scenario"] == "paper-arm" and r.summary["failure"] is None
+    assert r.x.shape == (len(r.t), 6) and r.u.shape == (len(r.t), 3)
+    assert r.columns[:1] == ["t"] and r.t[0] == 0 and abs(r.t[-1] - 0.5) < 1e-9
+    assert r.summary["final_time_s"] == pytest.approx(0.5)
+    # final state in the summary is the last row
+    assert np.allclose(r.x[-1, :3] - np.array([0.6747, -0.9529, 0.4510]), r.summary["final_joint_error_rad"], atol=1e-12)
+    d = {
+        "name": "paper-arm-dict",
+        "plant": {"urdf": str(ROOT / "models" / "paper_arm.urdf"), "tip": "tip"},
+        "controller": {
+            "kind": "sddre",
+            "gravity_compensation": True,
+            "Q": [1, 1, 1, 0.5, 0.5, 0.5],
+            "R": np.array([0.1, 0.1, 0.1]),
+            "F": [2, 2, 2, 1, 1, 1],
+            "horizon": 10.0,
+            "input_limits": "none",
+        },
+        "initial": {"q": [-1.5708, 0.2419, 2.1235]},
+        "target": {"q": [0.6747, -0.9529, 0.4510]},
+        "sim": {"duration": 0.5, "integrator": "rk4", "step": 0.001, "control_period": 0.005},
+    }
+    r2 = ballast.run(d)
+    assert r2.summary["scenario"] == "paper-arm-dict"
+    assert np.array_equal(r.data, r2.data, equal_nan=True)
+    df = r.to_pandas()
+    assert list(df.columns) == r.columns and len(df) == len(r.t)
+
+
+def test_scenario_errors():
+    with pytest.raises(ballast.ScenarioError) as e:
+        ballast.run(SCEN / "paper-arm.toml", {"controller.kind": "nope"})
+    assert isinstance(e.value, ballast.SimError) and e.value.variant == "Scenario"
+    assert str(e.value).startswith("Scenario: ")
+    with pytest.raises(ballast.SimError):
+        ballast.run(SCEN / "missing.toml")
+    with pytest.raises(ballast.ScenarioError):
+        ballast.run({"plant": {"urdf": "x.urdf"}})
+    with pytest.raises(ballast.InvalidInput):
+        ballast.run(42)
+
+
+def test_compare_labels_and_gc_effect():
+    res = ballast.compare(SCEN / "paper-arm.toml", ["sdre", "pd-gravity"], {"sim.duration": 1.0})
+    assert list(res) == ["sdre+gc", "sdre no-gc", "pd-gravity+gc", "pd-gravity no-gc"]
+    for label, r in res.items():
+        assert r.summary["failure"] is None, label
+    # gravity compensation removes the steady-state sag
+    assert res["sdre+gc"].summary["max_abs_joint_error_rad"] < res["sdre no-gc"].summary["max_abs_joint_error_rad"]
+
+
+def test_sweep_grid_order_and_rows_match_single_runs():
+    params = {"controller.kind": ["sdre", "lqr"], "controller.R": [0.1, 1.0]}
+    t = ballast.sweep(SCEN / "paper-arm.toml", params, SHORT, jobs=2)
+    assert list(t.columns[:2]) == ["controller.kind", "controller.R"]
+    assert list(t.columns[2:]) == ballast._sim.SWEEP_COLUMNS
+    assert list(zip(t["controller.kind"], t["controller.R"])) == [("sdre", 0.1), ("sdre", 1.0), ("lqr", 0.1), ("lqr", 1.0)]
+    for _, row in t.iterrows():
+        single = ballast.run(SCEN / "paper-arm.toml", {**SHORT, "controller.kind": row["controller.kind"], "controller.R": row["controller.R"]})
+        assert row["max_abs_joint_error_rad"] == single.summary["max_abs_joint_error_rad"]
+        assert row["control_steps"] == single.summary["control_steps"]
+    with pytest.raises(ballast.ScenarioError):
+        ballast.sweep(SCEN / "paper-arm.toml", {"controller.kind": ["sdre", "bogus"]}, SHORT)
+    with pytest.raises(ballast.InvalidInput):
+        ballast.sweep(SCEN / "paper-arm.toml", {}, SHORT)
+    with pytest.raises(ballast.InvalidInput):
+        ballast.sweep(SCEN / "paper-arm.toml", {"controller.R": 1.0}, SHORT)
+
+
+def test_shard_bounds_partition():
+    for total in (0, 1, 7, 10):
+        for count in (1, 2, 3, 4):
+            spans = [ballast._sim.shard_bounds(total, i, count) for i in range(count)]
+            assert spans[0][0] == 0 and spans[-1][1] == total
+            assert all(a[1] == b[0] for a, b in zip(spans, spans[1:]))
+    with pytest.raises(ballast.InvalidInput):
+        ballast._sim.shard_bounds(10, 3, 3)
+    with pytest.raises(ballast.InvalidInput):
+        ballast._sim.shard_bounds(10, 0, 0)
