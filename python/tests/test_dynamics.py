@@ -159,3 +159,32 @@ def test_inverse_kinematics_reaches_pinocchio_position():
     with pytest.raises(ballast.DynamicsError) as e:
         m.inverse_kinematics(np.array([10.0, 0, 0]), frame)
     assert e.value.variant == "Unreachable"
+
+
+def test_floating_base_against_pinocchio_free_flyer(rng):
+    urdf = MODELS / "ur5.urdf"
+    m = ballast.Model.from_urdf(urdf, floating_base=True)
+    pm = pin.buildModelFromUrdf(str(urdf), pin.JointModelFreeFlyer())
+    pd = pm.createData()
+    assert m.is_floating and (m.nq, m.nv) == (pm.nq, pm.nv) == (13, 12)
+    assert np.array_equal(m.neutral(), pin.neutral(pm))
+    Q, V, A = [], [], []
+    for _ in range(6):
+        q = pin.randomConfiguration(pm, -np.ones(pm.nq), np.ones(pm.nq))
+        Q.append(q)
+        V.append(rng.uniform(-1, 1, pm.nv))
+        A.append(rng.uniform(-1, 1, pm.nv))
+    Q, V, A = map(np.array, (Q, V, A))
+    tau = m.rnea(Q, V, A)
+    M = m.crba(Q)
+    qn = m.integrate(Q, V, 0.1)
+    dv = m.difference(Q, qn)
+    for i in range(len(Q)):
+        assert rel(tau[i], pin.rnea(pm, pd, Q[i], V[i], A[i])) < 1e-9
+        Mp = pin.crba(pm, pd, Q[i])
+        assert rel(M[i], np.triu(Mp) + np.triu(Mp, 1).T) < 1e-9
+        assert rel(m.aba(Q[i], V[i], tau[i]), A[i]) < 1e-8
+        assert np.abs(qn[i] - pin.integrate(pm, Q[i], 0.1 * V[i])).max() < 1e-12
+        assert np.abs(dv[i] - 0.1 * V[i]).max() < 1e-10
+    with pytest.raises(ballast.InvalidInput):
+        m.rnea(Q[0][:12], V[0], A[0])

@@ -3,7 +3,7 @@
 use std::sync::{Arc, Mutex};
 
 use ballast_dynamics::{self as dynamics, Data, DynamicsError, IkOptions, LoadOptions};
-use nalgebra::{DMatrix, DVector, Vector3};
+use nalgebra::{DMatrix, Vector3};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
 
@@ -111,9 +111,12 @@ impl Model {
     /// ``gravity``: world gravity (m/s²). ``damping``: ``"urdf"`` (the URDF joint damping, used
     /// by the controllers' plant; the rigid-body algorithms never include it).
     /// ``enforce_mimic``: couple ``<mimic>`` joints (nv shrinks). ``strict``: physically
-    /// questionable inertias are errors instead of warnings.
+    /// questionable inertias are errors instead of warnings. ``floating_base``: a free-flyer
+    /// joint between the world and the root (or ``base``) link, as Pinocchio's
+    /// ``JointModelFreeFlyer``: q = [x, y, z, qx, qy, qz, qw, joints…] (nq = nv + 1),
+    /// v = [linear, angular (base frame), joint rates…].
     #[staticmethod]
-    #[pyo3(signature = (path, *, lock=None, base=None, tip=None, gravity=None, damping="urdf", enforce_mimic=false, strict=false))]
+    #[pyo3(signature = (path, *, lock=None, base=None, tip=None, gravity=None, damping="urdf", enforce_mimic=false, strict=false, floating_base=false))]
     #[allow(clippy::too_many_arguments)]
     fn from_urdf(
         py: Python<'_>,
@@ -125,10 +128,12 @@ impl Model {
         damping: &str,
         enforce_mimic: bool,
         strict: bool,
+        floating_base: bool,
     ) -> PyResult<Model> {
         let mut opts = LoadOptions {
             strict,
             enforce_mimic,
+            floating_base,
             ..LoadOptions::default()
         };
         if let Some(g) = gravity {
@@ -202,6 +207,15 @@ impl Model {
     #[getter]
     fn nv(&self) -> usize {
         self.model.nv()
+    }
+    /// Whether the model has a free-flyer base.
+    #[getter]
+    fn is_floating(&self) -> bool {
+        self.model.is_floating()
+    }
+    /// The neutral configuration (nq,): zeros, identity base quaternion.
+    fn neutral<'py>(&self, py: Python<'py>) -> Bound<'py, numpy::PyArray1<f64>> {
+        vec_out(py, self.model.neutral_configuration().as_slice())
     }
     /// Robot name from the URDF.
     #[getter]
@@ -375,6 +389,43 @@ impl Model {
         )
     }
 
+    /// q ⊕ v·dt on the configuration space (the base on SE(3), as ``pin.integrate`` for
+    /// dt = 1): (nq,) or (N, nq).
+    #[pyo3(signature = (q, v, dt=1.0))]
+    fn integrate<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        v: &Bound<'py, PyAny>,
+        dt: f64,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let (nq, nv) = (self.model.nq(), self.model.nv());
+        let (q, v) = (rows(q, "q", nq)?, rows(v, "v", nv)?);
+        self.eval(
+            py,
+            &[("q", &q, nq), ("v", &v, nv)],
+            &[nq],
+            &|m, _d, x, o| dynamics::integrate(m, x[0], x[1], dt, o),
+        )
+    }
+
+    /// The velocity v (nv,) with q1 = q0 ⊕ v (``pin.difference``): (nv,) or (N, nv).
+    fn difference<'py>(
+        &self,
+        py: Python<'py>,
+        q0: &Bound<'py, PyAny>,
+        q1: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let (nq, nv) = (self.model.nq(), self.model.nv());
+        let (a, b) = (rows(q0, "q0", nq)?, rows(q1, "q1", nq)?);
+        self.eval(
+            py,
+            &[("q0", &a, nq), ("q1", &b, nq)],
+            &[nv],
+            &|m, _d, x, o| dynamics::difference(m, x[0], x[1], o),
+        )
+    }
+
     /// World placement of a frame: (R (3, 3), p (3,)) or batches (N, 3, 3), (N, 3).
     /// ``frame`` a link or joint name (default: ``tip``, else the single leaf).
     #[pyo3(signature = (q, frame=None))]
@@ -449,7 +500,7 @@ impl Model {
         let t = vector(target, "target", Some(3))?;
         let q0 = match q0 {
             Some(q) => vector(q, "q0", Some(nq))?,
-            None => DVector::zeros(nq),
+            None => self.model.neutral_configuration(),
         };
         let opts = IkOptions {
             tolerance,

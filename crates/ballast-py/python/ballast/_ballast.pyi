@@ -27,7 +27,16 @@ class Model:
         damping: Literal["urdf"] = "urdf",
         enforce_mimic: bool = False,
         strict: bool = False,
+        floating_base: bool = False,
     ) -> "Model": ...
+    @property
+    def is_floating(self) -> bool: ...
+    def neutral(self) -> F64:
+        """Neutral configuration (nq,)."""
+    def integrate(self, q: ArrayLike, v: ArrayLike, dt: float = 1.0) -> F64:
+        """q ⊕ v dt: (nq,) or (N, nq)."""
+    def difference(self, q0: ArrayLike, q1: ArrayLike) -> F64:
+        """v with q1 = q0 ⊕ v: (nv,) or (N, nv)."""
     @property
     def nq(self) -> int: ...
     @property
