@@ -74,6 +74,32 @@ pub enum SimError {
         #[source]
         source: std::io::Error,
     },
+    /// An input file or stream refused before parsing: not a regular file, too large, binary
+    /// or not UTF-8.
+    #[error("Input: {path}: {reason}")]
+    Input {
+        /// The file (`<stdin>` for `-`).
+        path: String,
+        /// What is wrong.
+        reason: String,
+    },
+    /// A work budget would be exceeded (`--limit NAME=VALUE`); checked before any work.
+    #[error(
+        "Limit: `{key}`: {what} needs {count} {name}, above the limit of {limit} \
+         (raise it with --limit {name}=N)"
+    )]
+    Limit {
+        /// Budget name (`steps`, `rows`, `grid_points`, `horizon`, `matrix_size`, `input_bytes`).
+        name: &'static str,
+        /// The key or file that sets the count.
+        key: String,
+        /// What is counted.
+        what: String,
+        /// The count.
+        count: u128,
+        /// The limit.
+        limit: u64,
+    },
     /// Writing CSV.
     #[error("Csv: {path}: {reason}")]
     Csv {
@@ -104,6 +130,8 @@ impl SimError {
             SimError::Scenario { .. } => "Scenario",
             SimError::InvalidSettings { .. } => "InvalidSettings",
             SimError::Io { .. } => "Io",
+            SimError::Input { .. } => "Input",
+            SimError::Limit { .. } => "Limit",
             SimError::Csv { .. } => "Csv",
             SimError::Plot { .. } => "Plot",
         }

@@ -26,7 +26,10 @@
 #![warn(missing_docs)]
 
 mod error;
+pub mod input;
+pub mod limits;
 pub mod ode;
+pub mod output;
 pub mod paper;
 pub mod plot;
 pub mod record;

@@ -1,7 +1,8 @@
 //! The `ballast` command: thin clap front end over the Ballast crates.
 //!
 //! Each subcommand lives in `cmd/<name>.rs` and owns its `Args`; numerical work stays in the
-//! library crates, I/O helpers in `ballast_sim`.
+//! library crates, I/O helpers in `ballast_sim`. Exit status: 0 done, 1 the computation failed,
+//! 2 the input was refused before computing (see `cmd`).
 
 mod cmd;
 
@@ -12,9 +13,23 @@ use std::process::ExitCode;
 #[command(
     name = "ballast",
     version,
-    about = "Gravity-compensated optimal control of multibody systems"
+    about = "Gravity-compensated optimal control of multibody systems",
+    after_help = concat!(
+        "Exit status: 0 done (compare/sweep: also when some runs diverged), 1 the computation \
+failed, 2 the input was refused before computing.\n\n",
+        "Budgets (--limit NAME=VALUE, any subcommand, checked before any work): steps = 1e8 \
+(integration steps + control updates, + N per dsdre update, summed over all runs), rows = 1e7 \
+(recorded rows; riccati gain matrices; dynamics samples), grid_points = 1e6 (sweep runs), horizon \
+= 1e6 (discrete horizon N), matrix_size = 2000 (largest matrix dimension: 2 x dof, Riccati n), \
+input_bytes = 256MiB (per input file or stdin; JSON inputs at most input_bytes/16 values). \
+VALUE: an integer, 1e8, or a size such as 64MiB."
+    )
 )]
 struct Cli {
+    /// Work budget NAME=VALUE (steps, rows, grid_points, horizon, matrix_size, input_bytes;
+    /// repeatable; see below).
+    #[arg(long = "limit", value_name = "NAME=VALUE", global = true)]
+    limit: Vec<String>,
     #[command(subcommand)]
     command: Command,
 }
@@ -37,6 +52,14 @@ enum Command {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    let mut limits = ballast_sim::limits::Limits::default();
+    for l in &cli.limit {
+        if let Err(e) = limits.set(l) {
+            eprintln!("error: {e}");
+            return ExitCode::from(2);
+        }
+    }
+    cmd::set_limits(limits);
     let result = match cli.command {
         Command::Dynamics(a) => cmd::dynamics::run(a),
         Command::Riccati(a) => cmd::riccati::run(a),
@@ -48,15 +71,17 @@ fn main() -> ExitCode {
     match result {
         Ok(code) => code,
         Err(e) => {
-            // One line on stderr; each subcommand formats its own `error: ...` line
-            // (see the issue formats), so print the chain flattened on one line.
-            let msg = format!("{e:#}").replace('\n', " ");
+            // The first stderr line is `error: ...`; a message may continue on the lines below
+            // (a TOML caret diagram).
+            let code = e.downcast_ref::<cmd::Coded>().map_or(2, |c| c.code);
+            let msg = format!("{e:#}");
+            let msg = msg.trim_end();
             if msg.starts_with("error: ") {
                 eprintln!("{msg}");
             } else {
                 eprintln!("error: {msg}");
             }
-            ExitCode::FAILURE
+            ExitCode::from(code)
         }
     }
 }

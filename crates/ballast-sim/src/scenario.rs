@@ -8,6 +8,7 @@
 //! Overrides (`ballast run --set sim.duration=1`, `ballast sweep --param KEY=V1,V2`) are applied to
 //! the TOML table before validation, so an override is checked exactly like the file.
 
+use crate::limits::Limits;
 use crate::SimError;
 use nalgebra::DMatrix;
 use std::collections::BTreeSet;
@@ -264,6 +265,71 @@ pub struct Scenario {
     /// Keys that are valid but have no effect with this plant and controller kind (one message
     /// each, naming the key), e.g. `controller.F` with `kind = "sdre"`. `ballast run` prints them.
     pub warnings: Vec<String>,
+    /// `plant.joint_limits`: what an initial or target q outside the URDF joint limits does.
+    pub joint_limits: JointLimitPolicy,
+    /// Work budgets the run is checked against before it starts (`--limit`; default
+    /// [`Limits::default`]).
+    pub limits: Limits,
+}
+
+/// `plant.joint_limits`: an initial or target coordinate outside the URDF position limits is an
+/// error (`"error"`, the default) or a warning (`"warn"`). On joints without limits (continuous)
+/// |q| > [`UNLIMITED_JOINT_BOUND`] rad is an error either way.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum JointLimitPolicy {
+    /// Refuse the scenario.
+    #[default]
+    Error,
+    /// Warn and run.
+    Warn,
+}
+
+/// Largest |q| accepted on a joint without position limits, rad (or m).
+pub const UNLIMITED_JOINT_BOUND: f64 = 1e3;
+
+/// Checks `q` (the vector under `key`) against the position limits `lo`, `hi` of the joints
+/// `names`. Returns the warnings (policy `Warn`) or the error naming the key and joint.
+pub fn check_joint_limits(
+    file: &str,
+    key: &str,
+    q: &[f64],
+    lo: &[f64],
+    hi: &[f64],
+    names: &[String],
+    policy: JointLimitPolicy,
+) -> Result<Vec<String>, SimError> {
+    let err = |i: usize, reason: String| SimError::Scenario {
+        file: file.to_string(),
+        key: format!("{key}[{i}]"),
+        reason,
+    };
+    let mut warnings = Vec::new();
+    for (i, &v) in q.iter().enumerate() {
+        let (l, h) = (
+            lo.get(i).copied().unwrap_or(f64::NEG_INFINITY),
+            hi.get(i).copied().unwrap_or(f64::INFINITY),
+        );
+        let name = names.get(i).map_or("?", |s| s.as_str());
+        if !(l.is_finite() && h.is_finite()) && v.abs() > UNLIMITED_JOINT_BOUND {
+            return Err(err(
+                i,
+                format!(
+                    "{v} on joint {name:?} (no position limits): |q| must be <= {UNLIMITED_JOINT_BOUND}"
+                ),
+            ));
+        }
+        if v < l || v > h {
+            let msg = format!(
+                "{v} is outside the URDF limits [{l}, {h}] of joint {name:?} \
+                 (plant.joint_limits = \"warn\" to run anyway)"
+            );
+            match policy {
+                JointLimitPolicy::Error => return Err(err(i, msg)),
+                JointLimitPolicy::Warn => warnings.push(format!("`{key}[{i}]`: {msg}")),
+            }
+        }
+    }
+    Ok(warnings)
 }
 
 /// Controller keys and the kinds that read them; a key given with another kind has no effect.
@@ -463,6 +529,60 @@ impl<'a> Section<'a> {
     }
 }
 
+/// `Ok` for a positive normal number; the reason otherwise (negative, zero, subnormal).
+fn positive_normal(v: f64) -> Result<(), String> {
+    if v <= 0.0 {
+        Err(format!("must be > 0, got {v}"))
+    } else if !v.is_normal() {
+        Err(format!(
+            "{v:e} is subnormal (below {:e}); give a normal positive number",
+            f64::MIN_POSITIVE
+        ))
+    } else {
+        Ok(())
+    }
+}
+
+/// A scenario name is a file name: not empty, no path separator, not `.`/`..`, no NUL, at most
+/// 200 bytes (`--out` is the way to choose a directory).
+fn check_name(file: &str, key: &str, name: &str) -> Result<(), SimError> {
+    let bad = |reason: &str| SimError::Scenario {
+        file: file.to_string(),
+        key: key.split(' ').next().unwrap_or(key).to_string(),
+        reason: format!(
+            "{name:?} {reason}; the name is a file name, choose a directory with --out"
+        ),
+    };
+    if name.contains('/') || name.contains('\\') {
+        return Err(bad("contains a path separator"));
+    }
+    if name == "." || name == ".." || name.starts_with(".partial-") {
+        return Err(bad("is not a file name"));
+    }
+    if name.chars().any(|c| c.is_control()) {
+        return Err(bad("contains a control character"));
+    }
+    if name.trim().is_empty() {
+        return Err(bad("is blank"));
+    }
+    if name.len() > 200 {
+        return Err(bad("is longer than 200 bytes"));
+    }
+    Ok(())
+}
+
+/// Parses TOML text; a syntax error names the line and carries the caret diagram below.
+fn parse_toml(text: &str, file: &str) -> Result<Table, SimError> {
+    toml::from_str(text).map_err(|e| {
+        let (line, msg) = crate::input::toml_error(text, &e);
+        SimError::Scenario {
+            file: file.to_string(),
+            key: format!("line {line}"),
+            reason: format!("TOML syntax: {msg}"),
+        }
+    })
+}
+
 fn num(v: &Value) -> Result<f64, String> {
     let x = match v {
         Value::Float(f) => *f,
@@ -529,18 +649,48 @@ pub fn apply_override(table: &mut Table, assignment: &str) -> Result<(), SimErro
 impl Scenario {
     /// Reads and checks a scenario file; relative paths are resolved against its directory.
     pub fn from_file(path: &Path, overrides: &[String]) -> Result<Scenario, SimError> {
-        let text = std::fs::read_to_string(path).map_err(|e| SimError::Io {
-            path: path.to_path_buf(),
-            source: e,
-        })?;
+        Self::from_file_limited(path, overrides, &Limits::default())
+    }
+
+    /// [`Scenario::from_file`] under `limits` (the file is read through the bounded reader,
+    /// [`crate::input::read_path`], and the scenario carries the limits for its checks).
+    pub fn from_file_limited(
+        path: &Path,
+        overrides: &[String],
+        limits: &Limits,
+    ) -> Result<Scenario, SimError> {
+        let table = Self::read_table(path, limits)?;
+        Self::from_table(&table, path, overrides, limits)
+    }
+
+    /// Reads and parses a scenario file into its TOML table (no validation), bounded by
+    /// `limits.input_bytes`; [`Scenario::from_table`] validates it, with overrides.
+    pub fn read_table(path: &Path, limits: &Limits) -> Result<Table, SimError> {
+        let text = crate::input::read_path(path, limits.input_bytes)?;
+        parse_toml(&text, &path.display().to_string())
+    }
+
+    /// Validates a table read by [`Scenario::read_table`] from `path` after `overrides`.
+    pub fn from_table(
+        table: &Table,
+        path: &Path,
+        overrides: &[String],
+        limits: &Limits,
+    ) -> Result<Scenario, SimError> {
         let base = path.parent().map(Path::to_path_buf).unwrap_or_default();
-        let mut s = Self::parse_str(&text, &path.display().to_string(), &base, overrides)?;
+        let mut table = table.clone();
+        for o in overrides {
+            apply_override(&mut table, o)?;
+        }
+        let mut s = Self::from_parsed(table, &path.display().to_string(), &base)?;
         if s.name.is_empty() {
             s.name = path
                 .file_stem()
                 .map(|x| x.to_string_lossy().into_owned())
                 .unwrap_or_default();
+            check_name(&s.file, "name (the file stem)", &s.name)?;
         }
+        s.limits = *limits;
         Ok(s)
     }
 
@@ -551,20 +701,14 @@ impl Scenario {
         base: &Path,
         overrides: &[String],
     ) -> Result<Scenario, SimError> {
-        let mut table: Table = toml::from_str(text).map_err(|e| {
-            let line = e
-                .span()
-                .map(|s| text[..s.start.min(text.len())].matches('\n').count() + 1)
-                .unwrap_or(0);
-            SimError::Scenario {
-                file: file.to_string(),
-                key: format!("line {line}"),
-                reason: format!("TOML syntax: {}", e.message().replace('\n', " ")),
-            }
-        })?;
+        let mut table = parse_toml(text, file)?;
         for o in overrides {
             apply_override(&mut table, o)?;
         }
+        Self::from_parsed(table, file, base)
+    }
+
+    fn from_parsed(table: Table, file: &str, base: &Path) -> Result<Scenario, SimError> {
         let mut top = Section::new(
             file,
             "",
@@ -572,6 +716,9 @@ impl Scenario {
             &["name", "plant", "controller", "initial", "target", "sim"],
         );
         let name = top.str_opt("name")?.unwrap_or_default();
+        if !name.is_empty() {
+            check_name(file, "name", &name)?;
+        }
         let missing = |k: &str| SimError::Scenario {
             file: file.to_string(),
             key: format!("[{k}]"),
@@ -606,8 +753,19 @@ impl Scenario {
                 "rotor_limits_rpm",
                 "mixer_force",
                 "dynamics",
+                "joint_limits",
             ],
         );
+        let joint_limits = match p.str_opt("joint_limits")?.as_deref() {
+            None | Some("error") => JointLimitPolicy::Error,
+            Some("warn") => JointLimitPolicy::Warn,
+            Some(o) => {
+                return Err(p.err(
+                    "joint_limits",
+                    format!("unknown {o:?} (expected \"error\" or \"warn\")"),
+                ))
+            }
+        };
         let urdf = p.str_opt("urdf")?;
         let vehicle = p.str_opt("vehicle")?;
         let plant = match (urdf, vehicle) {
@@ -658,7 +816,14 @@ impl Scenario {
                 }
             }
             (None, Some(v)) => {
-                for k in ["lock", "tip", "base", "enforce_mimic", "gravity"] {
+                for k in [
+                    "lock",
+                    "tip",
+                    "base",
+                    "enforce_mimic",
+                    "gravity",
+                    "joint_limits",
+                ] {
                     if p.table.contains_key(k) {
                         return Err(p.err(k, "only valid with `urdf`"));
                     }
@@ -797,9 +962,7 @@ impl Scenario {
         }
         for (k, v) in [("horizon", horizon), ("sample_time", sample_time)] {
             if let Some(v) = v {
-                if v <= 0.0 {
-                    return Err(c.err(k, format!("must be > 0, got {v}")));
-                }
+                positive_normal(v).map_err(|r| c.err(k, r))?;
             }
         }
         let needs_qr = !matches!(
@@ -899,9 +1062,7 @@ impl Scenario {
             ],
         );
         let duration = s.f64_req("duration")?;
-        if duration <= 0.0 {
-            return Err(s.err("duration", format!("must be > 0, got {duration}")));
-        }
+        positive_normal(duration).map_err(|r| s.err("duration", r))?;
         let integrator = match s.str_opt("integrator")?.as_deref() {
             None | Some("rk4") => IntegratorKind::Rk4,
             Some("dopri5") => IntegratorKind::Dopri5,
@@ -913,20 +1074,32 @@ impl Scenario {
             }
         };
         let step = s.f64_opt("step")?.unwrap_or(1e-3);
-        if step <= 0.0 || step > duration {
-            return Err(s.err("step", format!("must be in (0, duration], got {step}")));
+        positive_normal(step).map_err(|r| s.err("step", r))?;
+        if step > duration {
+            return Err(s.err(
+                "step",
+                format!("must be in (0, duration], got {step} > sim.duration = {duration}"),
+            ));
         }
+        let mut period_warnings = Vec::new();
         let control_period = s.f64_opt("control_period")?;
         if let Some(cp) = control_period {
-            if cp < 0.0 {
-                return Err(s.err("control_period", format!("must be >= 0, got {cp}")));
+            // 0 keeps its meaning: continuous control.
+            if cp != 0.0 {
+                positive_normal(cp).map_err(|r| {
+                    s.err("control_period", format!("{r} (or 0: continuous control)"))
+                })?;
+            }
+            if cp > duration {
+                period_warnings.push(format!(
+                    "`sim.control_period` = {cp} s is longer than `sim.duration` = {duration} s: \
+                     the law is evaluated once, at t = 0"
+                ));
             }
         }
         let record_period = s.f64_opt("record_period")?;
         if let Some(rp) = record_period {
-            if rp <= 0.0 {
-                return Err(s.err("record_period", format!("must be > 0, got {rp}")));
-            }
+            positive_normal(rp).map_err(|r| s.err("record_period", r))?;
         }
         let rtol = s.f64_opt("rtol")?.unwrap_or(1e-8);
         let atol = s.f64_opt("atol")?.unwrap_or(1e-10);
@@ -951,11 +1124,47 @@ impl Scenario {
             atol,
             divergence_limit,
         };
-        let warnings = inert_keys(
+        let mut warnings = inert_keys(
             ctrl_t,
             controller.kind,
             matches!(plant, PlantSpec::Vehicle { .. }),
         );
+        warnings.extend(period_warnings);
+        // A state beyond the divergence limit would end the run at t = 0 as "Diverged".
+        let vecs = [
+            ("initial.q", Some(&initial_q)),
+            ("initial.qd", initial_qd.as_ref()),
+            (
+                "target.q",
+                match &target {
+                    TargetSpec::Joints { q, .. } => Some(q),
+                    TargetSpec::Tip { .. } => None,
+                },
+            ),
+            (
+                "target.qd",
+                match &target {
+                    TargetSpec::Joints { qd, .. } => qd.as_ref(),
+                    TargetSpec::Tip { .. } => None,
+                },
+            ),
+        ];
+        for (key, v) in vecs {
+            if let Some((i, x)) = v.and_then(|v| {
+                v.iter()
+                    .enumerate()
+                    .find(|(_, x)| x.abs() >= divergence_limit)
+            }) {
+                return Err(SimError::Scenario {
+                    file: file.to_string(),
+                    key: format!("{key}[{i}]"),
+                    reason: format!(
+                        "{x} is beyond sim.divergence_limit = {divergence_limit} (the run would \
+                         count as diverged at t = 0)"
+                    ),
+                });
+            }
+        }
         Ok(Scenario {
             file: file.to_string(),
             name,
@@ -966,6 +1175,8 @@ impl Scenario {
             target,
             sim,
             warnings,
+            joint_limits,
+            limits: Limits::default(),
         })
     }
 }

@@ -6,8 +6,8 @@
 //! controllers are `ballast_control`'s; this module maps scenario keys onto their configs.
 
 use crate::scenario::{
-    check_len, ControllerKind, ControllerSpec, InputLimits, IntegratorKind, MatrixSpec, PlantSpec,
-    Scenario, TargetSpec,
+    check_joint_limits, check_len, ControllerKind, ControllerSpec, InputLimits, IntegratorKind,
+    MatrixSpec, PlantSpec, Scenario, TargetSpec,
 };
 use crate::sim::{Actuator, Saturation, SimOutcome, SimSettings};
 use crate::SimError;
@@ -455,13 +455,8 @@ pub fn build(s: &Scenario) -> Result<Setup, SimError> {
             enforce_mimic,
             gravity,
         } => {
-            if !urdf.exists() {
-                return Err(scen_err(
-                    file,
-                    "plant.urdf",
-                    format!("file {} does not exist", urdf.display()),
-                ));
-            }
+            crate::input::check_file(urdf, s.limits.input_bytes)
+                .map_err(|e| scen_err(file, "plant.urdf", e.to_string()))?;
             let opts = LoadOptions {
                 lock: lock.clone(),
                 chain: base.clone().zip(tip.clone()),
@@ -490,6 +485,12 @@ pub fn build(s: &Scenario) -> Result<Setup, SimError> {
             warnings.extend(s.warnings.iter().cloned());
             let model = Arc::new(loaded.model);
             let nv = model.nv();
+            s.limits.check(
+                "matrix_size",
+                &format!("{file}: plant.urdf"),
+                &format!("the state (2 x {nv} moving joints)"),
+                2 * nv as u128,
+            )?;
             let tip_id = match tip {
                 Some(name) => model.frame_id(name).ok_or_else(|| {
                     scen_err(
@@ -503,16 +504,37 @@ pub fn build(s: &Scenario) -> Result<Setup, SimError> {
                     .map_err(|e| scen_err(file, "plant.tip", e.to_string()))?,
             };
             let tip_name = model.frame_name(tip_id).unwrap_or("tip").to_string();
-            let what = format!("one per moving joint: {}", model.joint_names().join(", "));
+            let what = format!(
+                "one per moving joint: {}",
+                crate::input::abbreviate(model.joint_names(), "joints")
+            );
             check_len(file, "initial.q", &s.initial_q, nv, &what)?;
             let qd0 = s.initial_qd.clone().unwrap_or_else(|| vec![0.0; nv]);
             check_len(file, "initial.qd", &qd0, nv, &what)?;
+            warnings.extend(check_joint_limits(
+                file,
+                "initial.q",
+                &s.initial_q,
+                model.lower_limits().as_slice(),
+                model.upper_limits().as_slice(),
+                model.joint_names(),
+                s.joint_limits,
+            )?);
             let mut data = Data::new(&model);
             let (q_des, qd_des, tip_target) = match &s.target {
                 TargetSpec::Joints { q, qd } => {
                     check_len(file, "target.q", q, nv, &what)?;
                     let qd = qd.clone().unwrap_or_else(|| vec![0.0; nv]);
                     check_len(file, "target.qd", &qd, nv, &what)?;
+                    warnings.extend(check_joint_limits(
+                        file,
+                        "target.q",
+                        q,
+                        model.lower_limits().as_slice(),
+                        model.upper_limits().as_slice(),
+                        model.joint_names(),
+                        s.joint_limits,
+                    )?);
                     (q.clone(), qd, None)
                 }
                 TargetSpec::Tip { position, seed } => {
@@ -619,13 +641,8 @@ pub fn build(s: &Scenario) -> Result<Setup, SimError> {
             mixer_force,
             dynamics,
         } => {
-            if !path.exists() {
-                return Err(scen_err(
-                    file,
-                    "plant.vehicle",
-                    format!("file {} does not exist", path.display()),
-                ));
-            }
+            crate::input::check_file(path, s.limits.input_bytes)
+                .map_err(|e| scen_err(file, "plant.vehicle", e.to_string()))?;
             let mut params = VehicleParams::from_toml_file(path)
                 .map_err(|e| scen_err(file, "plant.vehicle", e.to_string()))?;
             if let Some((lo, hi)) = rotor_limits_rpm {
@@ -1068,6 +1085,12 @@ pub fn summarize(setup: &Setup, out: &SimOutcome, wall_s: f64) -> RunSummary {
 /// Builds and runs a scenario; returns the setup (for plots), the outcome and the summary.
 pub fn run_scenario(s: &Scenario) -> Result<(Setup, SimOutcome, RunSummary), SimError> {
     let mut setup = build(s)?;
+    let (out, sum) = run_setup(&mut setup)?;
+    Ok((setup, out, sum))
+}
+
+/// Simulates a built setup; returns the outcome and its summary.
+pub fn run_setup(setup: &mut Setup) -> Result<(SimOutcome, RunSummary), SimError> {
     let t0 = std::time::Instant::now();
     let out = crate::sim::simulate(
         setup.plant.as_mut(),
@@ -1078,6 +1101,6 @@ pub fn run_scenario(s: &Scenario) -> Result<(Setup, SimOutcome, RunSummary), Sim
         &setup.settings,
     )?;
     let wall = t0.elapsed().as_secs_f64();
-    let sum = summarize(&setup, &out, wall);
-    Ok((setup, out, sum))
+    let sum = summarize(setup, &out, wall);
+    Ok((out, sum))
 }

@@ -1,7 +1,10 @@
 //! `ballast compare SCENARIO.toml --controllers sdre,sddre,lqr,pd-gravity [--out DIR]`
+use super::{failed, limits, refused};
+use ballast_sim::limits::Work;
+use ballast_sim::output::OutDir;
 use ballast_sim::plot::{line_chart, LineFigure, Series};
 use ballast_sim::scenario::Scenario;
-use ballast_sim::setup::{run_scenario, RunSummary};
+use ballast_sim::setup::{build, run_setup, RunSummary};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -12,7 +15,11 @@ use std::process::ExitCode;
     after_help = "Controller kinds: lqr, dlqr, sdre, sddre, dsdre, pd-gravity, \
 computed-torque. Keys a kind needs and the scenario lacks take defaults (F = Q, horizon = \
 sim.duration; dlqr/dsdre need controller.sample_time or steps). Writes <DIR>/<kind>_<gc|nogc>.csv, \
-<DIR>/compare_<signal>.{png,svg}, <DIR>/compare.csv and <DIR>/compare.json."
+<DIR>/compare_<signal>.{png,svg}, <DIR>/compare.csv and <DIR>/compare.json. Every controller \
+is validated and built before the first run; the files are staged in <DIR>/.partial-<pid>/ and \
+moved in at the end, so a refused or failed comparison leaves <DIR> as it was. Exit status: 0 \
+when the runs were made (a diverged run is a result, reported in the table), 1 when a run could \
+not be made or the files not written, 2 when the input was refused before computing."
 )]
 pub struct Args {
     /// Scenario file.
@@ -39,48 +46,79 @@ pub struct Args {
 }
 
 pub fn run(args: Args) -> anyhow::Result<ExitCode> {
-    let base =
-        Scenario::from_file(&args.scenario, &args.set).map_err(|e| anyhow::anyhow!("{e}"))?;
+    let lim = limits();
+    let table = Scenario::read_table(&args.scenario, &lim).map_err(refused)?;
+    let base = Scenario::from_table(&table, &args.scenario, &args.set, &lim).map_err(refused)?;
+    // Validate and build every run before the first simulation; the budgets count them all.
+    let mut seen = std::collections::BTreeSet::new();
+    let mut planned = Vec::new();
+    let (mut steps, mut rows) = (0u128, 0u128);
+    for kind in &args.controllers {
+        if !seen.insert(kind.as_str()) {
+            return Err(refused(format!("--controllers: {kind:?} is listed twice")));
+        }
+        for gc in [true, false] {
+            let mut ov = args.set.clone();
+            ov.push(format!("controller.kind={}", toml_string(kind)));
+            ov.push(format!("controller.gravity_compensation={gc}"));
+            let label = format!("{kind}{}", if gc { "+gc" } else { " no-gc" });
+            let s = Scenario::from_table(&table, &args.scenario, &ov, &lim)
+                .map_err(|e| refused(format!("--controllers {kind}: {e}")))?;
+            let w = Work::of(&s);
+            w.check(&s, &lim)
+                .map_err(|e| refused(format!("{label}: {e}")))?;
+            steps = steps.saturating_add(w.steps);
+            rows = rows.saturating_add(w.rows);
+            lim.check(
+                "steps",
+                "--controllers",
+                "all runs of the comparison",
+                steps,
+            )
+            .map_err(refused)?;
+            lim.check(
+                "rows",
+                "--controllers",
+                "recording all runs of the comparison",
+                rows,
+            )
+            .map_err(refused)?;
+            let setup = build(&s).map_err(|e| refused(format!("{label}: {e}")))?;
+            planned.push((kind.clone(), gc, label, setup));
+        }
+    }
     let dir = args
         .out
         .clone()
         .unwrap_or_else(|| PathBuf::from("results").join(format!("{}-compare", base.name)));
-    std::fs::create_dir_all(&dir)?;
+    let out_dir = OutDir::prepare(&dir).map_err(refused)?;
     let mut runs: Vec<(String, RunSummary, ballast_sim::sim::SimOutcome)> = Vec::new();
     let mut names_sig: Vec<String> = Vec::new();
-    for kind in &args.controllers {
-        for gc in [true, false] {
-            let mut ov = args.set.clone();
-            ov.push(format!("controller.kind=\"{kind}\""));
-            ov.push(format!("controller.gravity_compensation={gc}"));
-            let s = Scenario::from_file(&args.scenario, &ov).map_err(|e| anyhow::anyhow!("{e}"))?;
-            let label = format!("{kind}{}", if gc { "+gc" } else { " no-gc" });
-            let (setup, out, sum) =
-                run_scenario(&s).map_err(|e| anyhow::anyhow!("{label}: {e}"))?;
-            // Keys meant for other kinds are expected here (one file, several kinds).
-            for w in sum
-                .warnings
-                .iter()
-                .filter(|w| !w.contains("has no effect with kind"))
-            {
-                eprintln!("warning: {label}: {w}");
-            }
-            let file = dir.join(format!("{kind}_{}.csv", if gc { "gc" } else { "nogc" }));
-            out.record
-                .write_csv(&file)
-                .map_err(|e| anyhow::anyhow!("{e}"))?;
-            if names_sig.is_empty() {
-                names_sig = setup
-                    .state_names
-                    .iter()
-                    .take(setup.x0.len() / 2)
-                    .cloned()
-                    .collect();
-                names_sig.extend((0..setup.plant.input_dim()).map(|i| format!("u{i}")));
-            }
-            runs.push((label, sum, out));
+    let mut warnings: Vec<String> = Vec::new();
+    for (kind, gc, label, mut setup) in planned {
+        let (out, sum) = run_setup(&mut setup).map_err(|e| failed(format!("{label}: {e}")))?;
+        // Keys meant for other kinds are expected here (one file, several kinds).
+        for w in sum
+            .warnings
+            .iter()
+            .filter(|w| !w.contains("has no effect with kind"))
+        {
+            warnings.push(format!("{label}: {w}"));
         }
+        let file = out_dir.path(&format!("{kind}_{}.csv", if gc { "gc" } else { "nogc" }));
+        out.record.write_csv(&file).map_err(failed)?;
+        if names_sig.is_empty() {
+            names_sig = setup
+                .state_names
+                .iter()
+                .take(setup.x0.len() / 2)
+                .cloned()
+                .collect();
+            names_sig.extend((0..setup.plant.input_dim()).map(|i| format!("u{i}")));
+        }
+        runs.push((label, sum, out));
     }
+    let dir = out_dir.staging().to_path_buf();
     if !args.no_figures {
         for sig in &names_sig {
             let mut fig = LineFigure {
@@ -98,8 +136,7 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
                     Series::new(label.clone(), t, y)
                 });
             }
-            line_chart(&dir.join(format!("compare_{sig}")), &fig)
-                .map_err(|e| anyhow::anyhow!("{e}"))?;
+            line_chart(&dir.join(format!("compare_{sig}")), &fig).map_err(failed)?;
         }
     }
     let mut table = String::new();
@@ -107,7 +144,9 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         "{:<22} {:>14} {:>14} {:>12} {:>10} {:>10}  failure\n",
         "controller", "max|e_q|", "tip/pos [mm]", "peak |u|", "sat steps", "wall [s]"
     );
-    let mut w = csv::Writer::from_path(dir.join("compare.csv"))?;
+    let csv_path = dir.join("compare.csv");
+    let csv_err = |e: csv::Error| failed(format!("Io: {}: {e}", csv_path.display()));
+    let mut w = csv::Writer::from_path(&csv_path).map_err(csv_err)?;
     w.write_record([
         "controller",
         "max_abs_joint_error_rad",
@@ -118,7 +157,8 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         "fastest_closed_loop_pole",
         "wall_s",
         "failure",
-    ])?;
+    ])
+    .map_err(csv_err)?;
     for (label, s, _) in &runs {
         let tip = s.final_tip_error_mm.or(s.position_error_mm);
         let peak = s.peak_input.iter().fold(0.0f64, |a, b| a.max(*b));
@@ -143,12 +183,22 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
                 .map_or(String::new(), |v| format!("{v}")),
             format!("{}", s.wall_s),
             s.failure.clone().unwrap_or_default(),
-        ])?;
+        ])
+        .map_err(csv_err)?;
     }
-    w.flush()?;
+    w.flush()
+        .map_err(|e| failed(format!("Io: {}: {e}", csv_path.display())))?;
+    drop(w);
     let sums: Vec<&RunSummary> = runs.iter().map(|r| &r.1).collect();
-    let json = serde_json::to_string_pretty(&sums)?;
-    std::fs::write(dir.join("compare.json"), &json)?;
+    let json = serde_json::to_string_pretty(&sums).map_err(failed)?;
+    out_dir
+        .write("compare.json", json.as_bytes())
+        .map_err(failed)?;
+    let dir = out_dir.dir().to_path_buf();
+    out_dir.commit().map_err(failed)?;
+    for w in &warnings {
+        eprintln!("warning: {w}");
+    }
     if args.json {
         eprint!("{table}");
         println!("{json}");
@@ -157,4 +207,9 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         println!("files in {}", dir.display());
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// `kind` as a TOML string literal (for the override).
+fn toml_string(kind: &str) -> String {
+    toml::Value::String(kind.to_string()).to_string()
 }

@@ -17,8 +17,16 @@
 //! have `nv` entries `[base linear, base angular (body frame), joints…]`, `joints` lists the
 //! URDF's moving joints only (nv − 6 names), and on a tree without `--tip` the `tip` is
 //! null (no error).
-use std::io::Read;
+//!
+//! Bounds: the URDF and the input are read through the bounded reader (`--limit input_bytes`);
+//! any sample key other than `q`, `qd`, `qdd`, `tau` is an error naming it; every sample is
+//! checked (keys, types, lengths, finiteness; at most `--limit rows` samples, nv at most
+//! `--limit matrix_size`) before any is computed (exit 2); a non-finite result is an error
+//! naming the quantity and the sample (exit 1), never a `null`.
+use std::io::Write;
 use std::process::ExitCode;
+
+use super::{failed, limits};
 
 use anyhow::anyhow;
 use ballast_dynamics::{
@@ -86,7 +94,32 @@ fn dyn_err(e: DynamicsError) -> anyhow::Error {
 }
 
 fn dyn_err_at(e: DynamicsError, k: usize) -> anyhow::Error {
-    anyhow!("error: {} (sample {k})", e.to_string().replace('\n', " "))
+    failed(format!(
+        "error: {} (sample {k})",
+        e.to_string().replace('\n', " ")
+    ))
+}
+
+/// A reading error (`Io: <file>: ...`) or a budget (`Limit: ...`).
+fn sim_err(e: ballast_sim::SimError) -> anyhow::Error {
+    match e {
+        ballast_sim::SimError::Input { path, reason } => fail("Io", format!("{path}: {reason}")),
+        other => anyhow!("error: {}", other.to_string().replace('\n', " ")),
+    }
+}
+
+/// The keys of a sample.
+const SAMPLE_KEYS: [&str; 4] = ["q", "qd", "qdd", "tau"];
+
+/// Errors (exit 1) naming the quantity, the sample and the entry when `v` is not finite.
+fn finite<'a>(what: &str, k: usize, v: impl IntoIterator<Item = &'a f64>) -> anyhow::Result<()> {
+    if let Some((i, x)) = v.into_iter().enumerate().find(|(_, x)| !x.is_finite()) {
+        return Err(failed(format!(
+            "error: NonFinite: sample {k}: {what}[{i}] = {x} (the inputs overflow the \
+             computation; scale q, qd, qdd or tau down)"
+        )));
+    }
+    Ok(())
 }
 
 fn parse_f64(s: &str, what: &str) -> anyhow::Result<f64> {
@@ -149,18 +182,28 @@ fn options(args: &Args) -> anyhow::Result<LoadOptions> {
 fn vector(s: &Value, key: &str, n: usize, k: usize) -> anyhow::Result<Vec<f64>> {
     match s.get(key) {
         None | Some(Value::Null) => Ok(vec![0.0; n]),
-        Some(Value::Array(a)) => a
-            .iter()
-            .enumerate()
-            .map(|(i, x)| {
-                x.as_f64().ok_or_else(|| {
-                    fail(
-                        "InvalidInput",
-                        format!("sample {k}: {key}[{i}] is not a number"),
-                    )
+        Some(Value::Array(a)) => {
+            if a.len() != n {
+                return Err(fail(
+                    "DimensionMismatch",
+                    format!(
+                        "sample {k}: {key} has length {}, expected {n} (one per joint)",
+                        a.len()
+                    ),
+                ));
+            }
+            a.iter()
+                .enumerate()
+                .map(|(i, x)| {
+                    x.as_f64().filter(|v| v.is_finite()).ok_or_else(|| {
+                        fail(
+                            "InvalidInput",
+                            format!("sample {k}: {key}[{i}] is not a finite number: {x}"),
+                        )
+                    })
                 })
-            })
-            .collect(),
+                .collect()
+        }
         Some(_) => Err(fail(
             "InvalidInput",
             format!("sample {k}: {key} is not an array"),
@@ -180,10 +223,23 @@ fn vecj(v: &DVector<f64>) -> Value {
     json!(v.as_slice())
 }
 
-/// Everything on success, as the JSON object to print.
-fn compute(args: &Args) -> anyhow::Result<(Value, Vec<String>)> {
+/// Output kept in memory before it is streamed to stdout: an error before this much output leaves
+/// stdout empty.
+const BUFFERED_OUTPUT: usize = 64 << 20;
+
+/// Computes every sample and writes the JSON object; returns the warnings.
+fn compute(args: &Args, sink: &mut Output) -> anyhow::Result<Vec<String>> {
     let opts = options(args)?;
-    let loaded = Model::from_urdf_file(&args.urdf, &opts).map_err(dyn_err)?;
+    let lim = limits();
+    let xml = ballast_sim::input::read_path(&args.urdf, lim.input_bytes).map_err(sim_err)?;
+    let loaded = Model::from_urdf_str(&xml, &opts).map_err(|e| {
+        anyhow!(
+            "error: {} (in {})",
+            e.to_string().replace('\n', " "),
+            args.urdf.display()
+        )
+    })?;
+    drop(xml);
     let warnings = loaded
         .warnings
         .iter()
@@ -200,53 +256,92 @@ fn compute(args: &Args) -> anyhow::Result<(Value, Vec<String>)> {
         },
         None => Some(model.default_tip_frame().map_err(dyn_err)?),
     };
-    let text = if args.input == "-" {
-        let mut s = String::new();
-        std::io::stdin()
-            .read_to_string(&mut s)
-            .map_err(|e| fail("Io", format!("cannot read stdin: {e}")))?;
-        s
+    let n = model.nv();
+    lim.check(
+        "matrix_size",
+        &args.urdf.display().to_string(),
+        &format!("the mass matrix ({n} moving joints)"),
+        n as u128,
+    )
+    .map_err(sim_err)?;
+    let name = if args.input == "-" {
+        ballast_sim::input::STDIN_NAME
     } else {
-        std::fs::read_to_string(&args.input)
-            .map_err(|e| fail("Io", format!("cannot read '{}': {e}", args.input)))?
+        args.input.as_str()
     };
-    let input: Value = serde_json::from_str(&text).map_err(|e| {
-        fail(
-            "InvalidInput",
-            format!("'{}' is not valid JSON: {e}", args.input),
-        )
-    })?;
+    let text = ballast_sim::input::read_text(&args.input, lim.input_bytes).map_err(sim_err)?;
+    let input =
+        ballast_sim::input::parse_json(&text, name, lim.input_bytes / 16).map_err(|e| match e {
+            ballast_sim::SimError::Input { path, reason } => {
+                fail("InvalidInput", format!("{path}: {reason}"))
+            }
+            other => sim_err(other),
+        })?;
+    drop(text);
     let Value::Array(samples) = input else {
         return Err(fail(
             "InvalidInput",
-            "the input must be a JSON array of samples",
+            format!("{name}: the input must be a JSON array of samples"),
         ));
     };
-    let n = model.nv();
+    lim.check("rows", name, "the samples", samples.len() as u128)
+        .map_err(sim_err)?;
+    // Every sample is checked before the first is computed.
     let neutral = model.neutral_configuration();
-    let mut d = Data::new(&model);
-    let mut out = Vec::with_capacity(samples.len());
+    let mut parsed = Vec::with_capacity(samples.len());
     for (k, s) in samples.iter().enumerate() {
-        if !s.is_object() {
+        let Some(obj) = s.as_object() else {
             return Err(fail("InvalidInput", format!("sample {k} is not an object")));
-        }
-        let q = match s.get("q") {
-            None | Some(Value::Null) => neutral.as_slice().to_vec(),
-            Some(_) => vector(s, "q", n, k)?,
         };
-        let qd = vector(s, "qd", n, k)?;
-        let qdd = vector(s, "qdd", n, k)?;
-        let tau = vector(s, "tau", n, k)?;
+        if let Some(bad) = obj.keys().find(|key| !SAMPLE_KEYS.contains(&key.as_str())) {
+            return Err(fail(
+                "InvalidInput",
+                format!(
+                    "sample {k}: unknown key {bad:?} (expected {})",
+                    SAMPLE_KEYS.join(", ")
+                ),
+            ));
+        }
+        parsed.push([
+            match s.get("q") {
+                None | Some(Value::Null) => neutral.as_slice().to_vec(),
+                Some(_) => vector(s, "q", model.nq(), k)?,
+            },
+            vector(s, "qd", n, k)?,
+            vector(s, "qdd", n, k)?,
+            vector(s, "tau", n, k)?,
+        ]);
+    }
+    drop(samples);
+    let mut d = Data::new(&model);
+    sink.push(br#"{"format":"ballast-dynamics/1","joints":"#)?;
+    sink.json(&json!(model.joint_names()))?;
+    sink.push(format!(r#","nq":{},"nv":{},"samples":["#, model.nq(), model.nv()).as_bytes())?;
+    for (k, [q, qd, qdd, tau]) in parsed.iter().enumerate() {
         let e = |e| dyn_err_at(e, k);
-        let mm = rows(crba(&model, &mut d, &q).map_err(e)?);
-        let g = vecj(gravity(&model, &mut d, &q).map_err(e)?);
-        let c = rows(coriolis_matrix(&model, &mut d, &q, &qd).map_err(e)?);
-        let nle = vecj(nonlinear_effects(&model, &mut d, &q, &qd).map_err(e)?);
-        let r = vecj(rnea(&model, &mut d, &q, &qd, &qdd).map_err(e)?);
-        let a = vecj(aba(&model, &mut d, &q, &qd, &tau).map_err(e)?);
+        let m = crba(&model, &mut d, q).map_err(e)?;
+        finite("M", k, m.iter())?;
+        let mm = rows(m);
+        let g = gravity(&model, &mut d, q).map_err(e)?;
+        finite("g", k, g.iter())?;
+        let g = vecj(g);
+        let c = coriolis_matrix(&model, &mut d, q, qd).map_err(e)?;
+        finite("C", k, c.iter())?;
+        let c = rows(c);
+        let nle = nonlinear_effects(&model, &mut d, q, qd).map_err(e)?;
+        finite("nle", k, nle.iter())?;
+        let nle = vecj(nle);
+        let r = rnea(&model, &mut d, q, qd, qdd).map_err(e)?;
+        finite("rnea", k, r.iter())?;
+        let r = vecj(r);
+        let a = aba(&model, &mut d, q, qd, tau).map_err(e)?;
+        finite("aba", k, a.iter())?;
+        let a = vecj(a);
         let tip_json = match tip {
             Some(f) => {
-                let (rot, t) = frame_pose(&model, &mut d, &q, f).map_err(e)?;
+                let (rot, t) = frame_pose(&model, &mut d, q, f).map_err(e)?;
+                finite("tip.rotation", k, rot.iter())?;
+                finite("tip.translation", k, t.iter())?;
                 let rot_rows: Vec<Vec<f64>> = (0..3)
                     .map(|i| (0..3).map(|j| rot[(i, j)]).collect())
                     .collect();
@@ -255,24 +350,51 @@ fn compute(args: &Args) -> anyhow::Result<(Value, Vec<String>)> {
             }
             None => Value::Null,
         };
-        out.push(json!({
+        if k > 0 {
+            sink.push(b",")?;
+        }
+        sink.json(&json!({
             "M": mm, "g": g, "C": c, "nle": nle, "rnea": r, "aba": a, "tip": tip_json,
-        }));
+        }))?;
     }
-    Ok((
-        json!({"format": "ballast-dynamics/1", "joints": model.joint_names(),
-               "nq": model.nq(), "nv": model.nv(), "samples": out}),
-        warnings,
-    ))
+    sink.push(b"]}\n")?;
+    Ok(warnings)
+}
+
+/// stdout, buffered in memory up to [`BUFFERED_OUTPUT`].
+struct Output {
+    buf: Vec<u8>,
+}
+
+impl Output {
+    fn push(&mut self, b: &[u8]) -> anyhow::Result<()> {
+        self.buf.extend_from_slice(b);
+        if self.buf.len() > BUFFERED_OUTPUT {
+            self.flush()?;
+        }
+        Ok(())
+    }
+    fn json(&mut self, v: &Value) -> anyhow::Result<()> {
+        serde_json::to_writer(&mut self.buf, v).map_err(|e| failed(fail("Output", e)))?;
+        self.push(b"")
+    }
+    fn flush(&mut self) -> anyhow::Result<()> {
+        let mut out = std::io::stdout().lock();
+        out.write_all(&self.buf)
+            .and_then(|_| out.flush())
+            .map_err(|e| failed(fail("Output", format!("writing stdout: {e}"))))?;
+        self.buf.clear();
+        Ok(())
+    }
 }
 
 /// Run `ballast dynamics`.
 pub fn run(args: Args) -> anyhow::Result<ExitCode> {
-    let (out, warnings) = compute(&args)?;
+    let mut sink = Output { buf: Vec::new() };
+    let warnings = compute(&args, &mut sink)?;
     for w in warnings {
         eprintln!("{w}");
     }
-    let s = serde_json::to_string(&out).map_err(|e| fail("Output", e))?;
-    println!("{s}");
+    sink.flush()?;
     Ok(ExitCode::SUCCESS)
 }

@@ -1,16 +1,25 @@
 //! `ballast run SCENARIO.toml [--out DIR] [--json] [--set KEY=VALUE]...`
-use anyhow::Context;
+//!
+//! Order: the scenario is read (bounded), validated, checked against the budgets and built (URDF,
+//! IK, controller); then the output directory is prepared (created, staging directory); only then
+//! the simulation runs. The files are written into `<out>/.partial-<pid>/` and renamed into
+//! `<out>` at the end, so a refused or failed command leaves `<out>` as it was.
+use super::{failed, limits, refused};
+use ballast_sim::limits::Work;
+use ballast_sim::output::OutDir;
 use ballast_sim::report::write_run;
 use ballast_sim::scenario::Scenario;
-use ballast_sim::setup::run_scenario;
+use ballast_sim::setup::{build, run_setup};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
 /// Run one scenario file: CSV, figures and a summary.
 #[derive(clap::Args)]
 #[command(
-    after_help = "Scenario keys: docs/scenarios.md. Exit status: 0 when the run completed, 1 when \
-it failed (the summary still reports `failure` and `failure_time_s`), 2 on a bad scenario."
+    after_help = "Scenario keys: docs/scenarios.md. Exit status: 0 when the run \
+completed, 1 when it failed (diverged, controller failure: the files and the summary are still \
+written and report `failure` and `failure_time_s`), 2 when the scenario or the output directory \
+was refused before computing (nothing is written). With --json the files are still written."
 )]
 pub struct Args {
     /// Scenario file (TOML); relative paths inside it are relative to the file.
@@ -29,22 +38,44 @@ pub struct Args {
     pub no_figures: bool,
 }
 
+/// Reads, validates and budget-checks a scenario (everything that needs no plant).
+pub fn load(path: &std::path::Path, set: &[String]) -> anyhow::Result<Scenario> {
+    let scen = Scenario::from_file_limited(path, set, &limits()).map_err(refused)?;
+    Work::of(&scen)
+        .check(&scen, &scen.limits)
+        .map_err(refused)?;
+    Ok(scen)
+}
+
 pub fn run(args: Args) -> anyhow::Result<ExitCode> {
-    let scen =
-        Scenario::from_file(&args.scenario, &args.set).map_err(|e| anyhow::anyhow!("{e}"))?;
-    let (setup, out, summary) = run_scenario(&scen).map_err(|e| anyhow::anyhow!("{e}"))?;
-    for w in &summary.warnings {
-        eprintln!("warning: {w}");
-    }
+    let scen = load(&args.scenario, &args.set)?;
+    let mut setup = build(&scen).map_err(refused)?;
     let dir = args
         .out
         .clone()
         .unwrap_or_else(|| PathBuf::from("results").join(&scen.name));
-    let files = write_run(&dir, "run", &scen.name, &setup, &out, !args.no_figures)
-        .map_err(|e| anyhow::anyhow!("{e}"))?;
-    let json = serde_json::to_string_pretty(&summary)?;
-    std::fs::write(dir.join("summary.json"), &json)
-        .with_context(|| format!("writing {}", dir.join("summary.json").display()))?;
+    let out_dir = OutDir::prepare(&dir).map_err(refused)?;
+    let (out, summary) = run_setup(&mut setup).map_err(failed)?;
+    write_run(
+        out_dir.staging(),
+        "run",
+        &scen.name,
+        &setup,
+        &out,
+        !args.no_figures,
+    )
+    .map_err(failed)?;
+    let json = serde_json::to_string_pretty(&summary).map_err(failed)?;
+    out_dir
+        .write("summary.json", json.as_bytes())
+        .map_err(failed)?;
+    let files = out_dir.commit().map_err(failed)?;
+    if let Some(f) = &summary.failure {
+        eprintln!("error: run failed: {f}");
+    }
+    for w in &summary.warnings {
+        eprintln!("warning: {w}");
+    }
     if args.json {
         println!("{json}");
     } else {
@@ -66,8 +97,7 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         );
         println!("files      {} in {}", files.len(), dir.display());
     }
-    if let Some(f) = &summary.failure {
-        eprintln!("error: run failed: {f}");
+    if summary.failure.is_some() {
         return Ok(ExitCode::FAILURE);
     }
     Ok(ExitCode::SUCCESS)

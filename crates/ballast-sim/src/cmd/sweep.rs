@@ -1,10 +1,15 @@
 //! `ballast sweep SCENARIO.toml --param KEY=V1,V2,... [--jobs N]`
+use super::{failed, limits, refused};
+use ballast_sim::limits::Work;
+use ballast_sim::output::OutDir;
 use ballast_sim::scenario::Scenario;
-use ballast_sim::setup::run_scenario;
+use ballast_sim::setup::{build, run_scenario};
 use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
+use std::io::IsTerminal;
 use std::path::PathBuf;
 use std::process::ExitCode;
+use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
 
 /// Run a scenario over a parameter grid in parallel (rayon), with a progress bar on stderr and a
 /// CSV of the summaries.
@@ -12,7 +17,12 @@ use std::process::ExitCode;
 #[command(
     after_help = "Each --param KEY=V1,V2,... adds a grid axis (the grid is the cartesian \
 product). Values are TOML values; separate them with ';' instead of ',' when a value itself \
-contains commas, e.g. --param 'controller.R=[0.1,0.1,0.1];[1,1,1]'. Writes <DIR>/sweep.csv."
+contains commas, e.g. --param 'controller.R=[0.1,0.1,0.1];[1,1,1]'. Writes <DIR>/sweep.csv. \
+Every grid point is validated (keys, budgets, plant, controller) before the first run, with \
+progress on stderr (`validating: K/N points`, then `progress: K/N runs` every 10 % off a \
+terminal, a bar on one; --quiet silences it). The file is staged in <DIR>/.partial-<pid>/ and \
+moved in at the end. Exit status: 0 when the runs were made (diverged runs are results, in the \
+failure column), 1 when none could be made, 2 when the input was refused before computing."
 )]
 pub struct Args {
     /// Scenario file.
@@ -20,9 +30,12 @@ pub struct Args {
     /// Grid axis KEY=V1,V2,... (repeatable).
     #[arg(long, value_name = "KEY=V1,V2,...", required = true)]
     pub param: Vec<String>,
-    /// Parallel jobs (default: all cores).
+    /// Parallel jobs (default: all cores; capped at the available cores with a warning).
     #[arg(long)]
     pub jobs: Option<usize>,
+    /// No progress output on stderr.
+    #[arg(long)]
+    pub quiet: bool,
     /// Output directory (default: results/<scenario>-sweep).
     #[arg(long)]
     pub out: Option<PathBuf>,
@@ -47,63 +60,167 @@ fn axis(p: &str) -> anyhow::Result<(String, Vec<String>)> {
     Ok((k.trim().to_string(), v))
 }
 
+/// The overrides of grid point `i` (the last axis varies fastest).
+fn point(axes: &[(String, Vec<String>)], mut i: usize) -> Vec<String> {
+    let mut kv = vec![String::new(); axes.len()];
+    for (a, (k, vals)) in axes.iter().enumerate().rev() {
+        kv[a] = format!("{k}={}", vals[i % vals.len()]);
+        i /= vals.len();
+    }
+    kv
+}
+
+/// Progress on stderr: a bar on a terminal, else `<what>: K/N <unit>` every 10 %.
+struct Progress {
+    bar: Option<ProgressBar>,
+    done: AtomicUsize,
+    total: usize,
+    what: &'static str,
+    unit: &'static str,
+    quiet: bool,
+}
+
+impl Progress {
+    fn new(total: usize, what: &'static str, unit: &'static str, quiet: bool) -> Self {
+        let bar = (!quiet && std::io::stderr().is_terminal()).then(|| {
+            let pb = ProgressBar::new(total as u64);
+            if let Ok(st) = ProgressStyle::with_template(&format!(
+                "{what}: {{bar:40}} {{pos}}/{{len}} {unit}, {{elapsed}} elapsed, eta {{eta}}"
+            )) {
+                pb.set_style(st);
+            }
+            pb
+        });
+        Progress {
+            bar,
+            done: AtomicUsize::new(0),
+            total,
+            what,
+            unit,
+            quiet,
+        }
+    }
+
+    fn inc(&self) {
+        let k = self.done.fetch_add(1, Ordering::Relaxed) + 1;
+        if let Some(pb) = &self.bar {
+            pb.inc(1);
+        } else if !self.quiet {
+            // every 10 %: when k crosses a multiple of total / 10
+            let tenth = |k: usize| k * 10 / self.total.max(1);
+            if tenth(k) != tenth(k - 1) || k == self.total {
+                eprintln!("{}: {k}/{} {}", self.what, self.total, self.unit);
+            }
+        }
+    }
+
+    fn finish(&self) {
+        if let Some(pb) = &self.bar {
+            pb.finish_and_clear();
+        }
+    }
+}
+
 pub fn run(args: Args) -> anyhow::Result<ExitCode> {
-    let base =
-        Scenario::from_file(&args.scenario, &args.set).map_err(|e| anyhow::anyhow!("{e}"))?;
+    let lim = limits();
+    let table = Scenario::read_table(&args.scenario, &lim).map_err(refused)?;
+    let base = Scenario::from_table(&table, &args.scenario, &args.set, &lim).map_err(refused)?;
     let axes: Vec<(String, Vec<String>)> = args
         .param
         .iter()
         .map(|p| axis(p))
-        .collect::<Result<_, _>>()?;
-    let mut grid: Vec<Vec<String>> = vec![vec![]];
-    for (k, vals) in &axes {
-        grid = grid
-            .into_iter()
-            .flat_map(|g| {
-                vals.iter().map(move |v| {
-                    let mut g2 = g.clone();
-                    g2.push(format!("{k}={v}"));
-                    g2
-                })
-            })
-            .collect();
+        .collect::<Result<_, _>>()
+        .map_err(refused)?;
+    let n_points = axes
+        .iter()
+        .fold(1u128, |n, (_, v)| n.saturating_mul(v.len() as u128));
+    lim.check(
+        "grid_points",
+        "--param",
+        &format!(
+            "the grid ({})",
+            axes.iter()
+                .map(|(k, v)| format!("{} {k}", v.len()))
+                .collect::<Vec<_>>()
+                .join(" x ")
+        ),
+        n_points,
+    )
+    .map_err(refused)?;
+    // When no axis changes the work of a run, the total is known now.
+    if !axes
+        .iter()
+        .any(|(k, _)| k.starts_with("sim.") || k.starts_with("controller."))
+    {
+        let w = Work::of(&base);
+        lim.check(
+            "steps",
+            "--param",
+            &format!("all {n_points} runs of the sweep"),
+            w.steps.saturating_mul(n_points),
+        )
+        .map_err(refused)?;
     }
-    // Check every point parses before running anything.
-    for g in &grid {
+    let n_points = n_points as usize;
+    let jobs = super::jobs(args.jobs)?;
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(jobs)
+        .build()
+        .map_err(failed)?;
+    let overrides = |i: usize| {
         let mut ov = args.set.clone();
-        ov.extend(g.iter().cloned());
-        Scenario::from_file(&args.scenario, &ov).map_err(|e| anyhow::anyhow!("{e}"))?;
-    }
+        ov.extend(point(&axes, i));
+        ov
+    };
+    // Validate every point (keys, budgets, plant, controller) before the first run.
+    let total_steps = AtomicU64::new(0);
+    let progress = Progress::new(n_points, "validating", "points", args.quiet);
+    let checked: Result<(), anyhow::Error> = pool.install(|| {
+        (0..n_points).into_par_iter().try_for_each(|i| {
+            let ov = overrides(i);
+            let label = || format!("grid point {} ({})", i + 1, point(&axes, i).join(", "));
+            let s = Scenario::from_table(&table, &args.scenario, &ov, &lim)
+                .map_err(|e| refused(format!("{}: {e}", label())))?;
+            let w = Work::of(&s);
+            w.check(&s, &lim)
+                .map_err(|e| refused(format!("{}: {e}", label())))?;
+            let add = u64::try_from(w.steps).unwrap_or(u64::MAX);
+            let sum = total_steps
+                .fetch_add(add, Ordering::Relaxed)
+                .saturating_add(add);
+            lim.check("steps", "--param", "all runs of the sweep", sum as u128)
+                .map_err(refused)?;
+            build(&s).map_err(|e| refused(format!("{}: {e}", label())))?;
+            progress.inc();
+            Ok(())
+        })
+    });
+    progress.finish();
+    checked?;
     let dir = args
         .out
         .clone()
         .unwrap_or_else(|| PathBuf::from("results").join(format!("{}-sweep", base.name)));
-    std::fs::create_dir_all(&dir)?;
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(args.jobs.unwrap_or(0))
-        .build()?;
-    let pb = ProgressBar::new(grid.len() as u64);
-    pb.set_style(ProgressStyle::with_template(
-        "{bar:40} {pos}/{len} runs, {elapsed} elapsed, eta {eta}",
-    )?);
+    let out_dir = OutDir::prepare(&dir).map_err(refused)?;
+    let progress = Progress::new(n_points, "progress", "runs", args.quiet);
     let results: Vec<(Vec<String>, Result<ballast_sim::setup::RunSummary, String>)> =
         pool.install(|| {
-            grid.par_iter()
-                .map(|g| {
-                    let mut ov = args.set.clone();
-                    ov.extend(g.iter().cloned());
-                    let r = Scenario::from_file(&args.scenario, &ov)
+            (0..n_points)
+                .into_par_iter()
+                .map(|i| {
+                    let r = Scenario::from_table(&table, &args.scenario, &overrides(i), &lim)
                         .and_then(|s| run_scenario(&s))
                         .map(|(_, _, s)| s)
                         .map_err(|e| e.to_string());
-                    pb.inc(1);
-                    (g.clone(), r)
+                    progress.inc();
+                    (point(&axes, i), r)
                 })
                 .collect()
         });
-    pb.finish_and_clear();
-    let path = dir.join("sweep.csv");
-    let mut w = csv::Writer::from_path(&path)?;
+    progress.finish();
+    let path = out_dir.path("sweep.csv");
+    let csv_err = |e: csv::Error| failed(format!("Io: {}: {e}", path.display()));
+    let mut w = csv::Writer::from_path(&path).map_err(csv_err)?;
     let mut header: Vec<String> = axes.iter().map(|a| a.0.clone()).collect();
     for h in [
         "max_abs_joint_error_rad",
@@ -121,8 +238,8 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     ] {
         header.push(h.into());
     }
-    w.write_record(&header)?;
-    let mut failed = 0;
+    w.write_record(&header).map_err(csv_err)?;
+    let (mut n_failed, mut n_error) = (0, 0);
     for (g, r) in &results {
         let mut rec: Vec<String> = g
             .iter()
@@ -136,7 +253,7 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         match r {
             Ok(s) => {
                 if s.failure.is_some() {
-                    failed += 1;
+                    n_failed += 1;
                 }
                 rec.extend([
                     format!("{}", s.max_abs_joint_error_rad),
@@ -154,20 +271,32 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
                 ]);
             }
             Err(e) => {
-                failed += 1;
+                n_failed += 1;
+                n_error += 1;
                 rec.extend(std::iter::repeat_n(String::new(), 8));
                 rec.push(e.clone());
                 rec.extend(std::iter::repeat_n(String::new(), 3));
             }
         }
-        w.write_record(&rec)?;
+        w.write_record(&rec).map_err(csv_err)?;
     }
-    w.flush()?;
+    w.flush()
+        .map_err(|e| failed(format!("Io: {}: {e}", path.display())))?;
+    drop(w);
+    let final_path = out_dir.dir().join("sweep.csv");
+    out_dir.commit().map_err(failed)?;
     println!(
         "{} runs ({} failed), summaries in {}",
         results.len(),
-        failed,
-        path.display()
+        n_failed,
+        final_path.display()
     );
+    if n_error == results.len() {
+        return Err(failed(format!(
+            "none of the {} runs could be made (see the failure column of {})",
+            results.len(),
+            final_path.display()
+        )));
+    }
     Ok(ExitCode::SUCCESS)
 }
