@@ -198,11 +198,22 @@ fn fk_any(m: &Model, d: &mut Data, root: &Pose, qj: &[f64]) -> Result<(), Dynami
 fn forward_kinematics_inner(m: &Model, d: &mut Data, q: &[f64], root: &Pose) {
     let floating = m.base.is_some();
     for (i, b) in m.bodies.iter().enumerate() {
-        let li = body_placement(&b.tree, b.kind, &b.axis, q[i]);
-        d.o[i] = match b.parent {
-            Some(p) => d.o[p].compose(&li),
-            None if floating => root.compose(&li),
-            None => li,
+        let parent = match b.parent {
+            Some(p) => Some(d.o[p]),
+            None if floating => Some(*root),
+            None => None,
+        };
+        d.o[i] = match parent {
+            // o_p ∘ (E, t) ∘ X_J = X_J applied to (R_p, p_p + R_p t): no 3 × 3 product
+            Some(op) if b.tree_rot_identity => {
+                let base = Pose {
+                    r: op.r,
+                    p: op.p + op.r * b.tree.p,
+                };
+                body_placement(&base, b.kind, &b.axis, q[i])
+            }
+            Some(op) => op.compose(&body_placement(&b.tree, b.kind, &b.axis, q[i])),
+            None => body_placement(&b.tree, b.kind, &b.axis, q[i]),
         };
     }
 }
@@ -406,7 +417,18 @@ fn world_quantities(m: &Model, d: &mut Data, q: &[f64]) {
     forward_kinematics_inner(m, d, q, &Pose::IDENTITY);
     for (i, b) in m.bodies.iter().enumerate() {
         let o = d.o[i];
-        d.sw[i] = o.act_motion(&subspace(b.kind, &b.axis));
+        // the joint axis in the world: (R a, p × R a) or (0, R a)
+        let ra = o.r * b.axis;
+        d.sw[i] = match b.kind {
+            Kind::Revolute => Motion {
+                w: ra,
+                v: o.p.cross(&ra),
+            },
+            Kind::Prismatic => Motion {
+                w: V3::zeros(),
+                v: ra,
+            },
+        };
         d.ic[i] = b.inertia.transformed(&o);
     }
 }
@@ -670,8 +692,8 @@ pub fn aba<'d>(
         d.qdd[i] = tau[i] - d.qdd[i];
     }
     crba_any(m, d, qj)?;
-    cholesky_in_place(m, d)?;
-    cholesky_solve(&d.chol, &mut d.qdd);
+    factor_mass_matrix(m, d)?;
+    solve_factored(&d.chol, &mut d.qdd);
     Ok(&d.qdd)
 }
 
@@ -815,7 +837,7 @@ pub fn mass_matrix_inverse<'d>(
 ) -> Result<&'d DMatrix<f64>, DynamicsError> {
     let (_, qj) = check_q(m, d, q)?;
     crba_any(m, d, qj)?;
-    cholesky_in_place(m, d)?;
+    factor_mass_matrix(m, d)?;
     let n = m.nv();
     d.minv.fill_with_identity();
     ballast_linalg::chol_solve(n, d.chol.as_slice(), d.minv.as_mut_slice(), n);
@@ -830,7 +852,7 @@ pub fn mass_matrix_inverse<'d>(
 
 /// `d.chol` = the Cholesky factor of `d.m` (lower triangle); a pivot at or below
 /// `1e-13 max_i M_ii` is `SingularMassMatrix` naming its coordinate.
-fn cholesky_in_place(m: &Model, d: &mut Data) -> Result<(), DynamicsError> {
+fn factor_mass_matrix(m: &Model, d: &mut Data) -> Result<(), DynamicsError> {
     d.chol.copy_from(&d.m);
     let n = m.nv();
     ballast_linalg::cholesky_checked(n, d.chol.as_mut_slice(), 1e-13).map_err(|e| {
@@ -852,14 +874,14 @@ pub fn mass_matrix_solve<'d>(
     let (_, qj) = check_q(m, d, q)?;
     check(m, d, b, "b")?;
     crba_any(m, d, qj)?;
-    cholesky_in_place(m, d)?;
+    factor_mass_matrix(m, d)?;
     d.tmp.as_mut_slice().copy_from_slice(b);
-    cholesky_solve(&d.chol, &mut d.tmp);
+    solve_factored(&d.chol, &mut d.tmp);
     Ok(&d.tmp)
 }
 
 /// `x ← (L Lᵀ)⁻¹ x` with the lower triangle `L` of `l`.
-fn cholesky_solve(l: &DMatrix<f64>, x: &mut DVector<f64>) {
+fn solve_factored(l: &DMatrix<f64>, x: &mut DVector<f64>) {
     let n = x.len();
     ballast_linalg::chol_solve(n, l.as_slice(), x.as_mut_slice(), 1);
 }

@@ -313,6 +313,7 @@ pub(crate) fn build(
                 },
                 axis: unit_axis(j.axis),
                 tree: x,
+                tree_rot_identity: x.r == crate::spatial::M3::identity(),
                 inertia: Inertia::ZERO,
             });
             push_joint_data(

@@ -4,7 +4,7 @@ use std::collections::HashMap;
 use nalgebra::{DVector, Vector3};
 
 use crate::error::{DynamicsError, Warning};
-use crate::spatial::{axis_angle, Inertia, Pose, M3, V3};
+use crate::spatial::{axis_angle, sin_cos, Inertia, Pose, M3, V3};
 
 /// Options of the loader. `Default`: nothing locked, whole tree, not strict,
 /// gravity (0, 0, −9.81) m/s², mimic joints independent.
@@ -218,6 +218,8 @@ pub(crate) struct Body {
     pub axis: V3,
     /// Placement of the joint frame in the parent body frame at q = 0.
     pub tree: Pose,
+    /// `tree.r` is exactly the identity (forward kinematics then skips a 3 × 3 product).
+    pub tree_rot_identity: bool,
     /// Inertia of the body (all merged links) in the body (joint) frame.
     pub inertia: Inertia,
 }
@@ -630,21 +632,21 @@ pub(crate) fn body_placement(tree: &Pose, kind: Kind, axis: &V3, q: f64) -> Pose
             let r = &tree.r;
             let (c0, c1, c2) = (r.column(0), r.column(1), r.column(2));
             let m = if axis.x == 0.0 && axis.y == 0.0 {
-                let (s, c) = (q * axis.z).sin_cos();
+                let (s, c) = sin_cos(q * axis.z);
                 Some(M3::from_columns(&[
                     c0 * c + c1 * s,
                     c1 * c - c0 * s,
                     c2.into_owned(),
                 ]))
             } else if axis.x == 0.0 && axis.z == 0.0 {
-                let (s, c) = (q * axis.y).sin_cos();
+                let (s, c) = sin_cos(q * axis.y);
                 Some(M3::from_columns(&[
                     c0 * c - c2 * s,
                     c1.into_owned(),
                     c0 * s + c2 * c,
                 ]))
             } else if axis.y == 0.0 && axis.z == 0.0 {
-                let (s, c) = (q * axis.x).sin_cos();
+                let (s, c) = sin_cos(q * axis.x);
                 Some(M3::from_columns(&[
                     c0.into_owned(),
                     c1 * c + c2 * s,

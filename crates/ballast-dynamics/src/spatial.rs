@@ -92,10 +92,57 @@ pub(crate) fn rpy_matrix(rpy: [f64; 3]) -> M3 {
     )
 }
 
+/// `(sin x, cos x)` for the joint angles: Cody–Waite reduction by π/2 (three-part constant,
+/// exact products for |x| < 2^20 π/2) and the fdlibm kernel polynomials on [−π/4, π/4]
+/// (error below one ulp there, as libm's); |x| ≥ 1e5 or non-finite falls back to libm.
+/// About twice as fast as glibc's `sincos`, which was 11–17 % of a CRBA.
+// the constants as fdlibm publishes them
+#[allow(clippy::excessive_precision)]
+#[inline(always)]
+pub(crate) fn sin_cos(x: f64) -> (f64, f64) {
+    if !(x.abs() < 1e5) {
+        return x.sin_cos();
+    }
+    const PIO2_1: f64 = 1.570_796_326_734_125_614_17e+00; // first 33 bits of π/2
+    const PIO2_2: f64 = 6.077_100_506_303_965_976_60e-11; // next 33 bits
+    const PIO2_2T: f64 = 2.022_266_248_795_950_631_54e-21; // π/2 − PIO2_1 − PIO2_2
+    const TWO_OVER_PI: f64 = std::f64::consts::FRAC_2_PI;
+    // nearest integer by the 1.5·2^52 trick (`round` is a libm call without SSE4.1)
+    const SHIFT: f64 = 6_755_399_441_055_744.0;
+    let k = (x * TWO_OVER_PI + SHIFT) - SHIFT;
+    let y = ((x - k * PIO2_1) - k * PIO2_2) - k * PIO2_2T;
+    let z = y * y;
+    // fdlibm __kernel_sin / __kernel_cos (tail term 0)
+    const S1: f64 = -1.666_666_666_666_663_243_48e-01;
+    const S2: f64 = 8.333_333_333_322_489_461_24e-03;
+    const S3: f64 = -1.984_126_982_985_794_931_34e-04;
+    const S4: f64 = 2.755_731_370_707_006_767_89e-06;
+    const S5: f64 = -2.505_076_025_340_686_341_95e-08;
+    const S6: f64 = 1.589_690_995_211_550_102_21e-10;
+    const C1: f64 = 4.166_666_666_666_660_190_37e-02;
+    const C2: f64 = -1.388_888_888_887_410_957_49e-03;
+    const C3: f64 = 2.480_158_728_947_672_941_78e-05;
+    const C4: f64 = -2.755_731_435_139_066_330_35e-07;
+    const C5: f64 = 2.087_572_321_298_174_827_90e-09;
+    const C6: f64 = -1.135_964_755_778_819_482_65e-11;
+    let sr = S2 + z * (S3 + z * (S4 + z * (S5 + z * S6)));
+    let s = y + y * z * (S1 + z * sr);
+    let cr = z * (C1 + z * (C2 + z * (C3 + z * (C4 + z * (C5 + z * C6)))));
+    let hz = 0.5 * z;
+    let w = 1.0 - hz;
+    let c = w + (((1.0 - w) - hz) + z * cr);
+    match (k as i64) & 3 {
+        0 => (s, c),
+        1 => (c, -s),
+        2 => (-s, -c),
+        _ => (-c, s),
+    }
+}
+
 /// Rotation by angle `q` about the unit axis `a` (Rodrigues).
 #[inline(always)]
 pub(crate) fn axis_angle(a: &V3, q: f64) -> M3 {
-    let (s, c) = q.sin_cos();
+    let (s, c) = sin_cos(q);
     let t = 1.0 - c;
     let (x, y, z) = (a.x, a.y, a.z);
     M3::new(
@@ -316,6 +363,39 @@ impl ArtInertia {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn sin_cos_matches_libm() {
+        // within 2 ulp of libm's (both are within 1 ulp of the true value) over [-1e5, 1e5],
+        // denser near 0 and at the quadrant boundaries; exact 0 at 0
+        let mut worst: f64 = 0.0;
+        let mut x = -1.0e5f64;
+        let mut check = |x: f64| {
+            let (s, c) = sin_cos(x);
+            let (s0, c0) = x.sin_cos();
+            for (a, b) in [(s, s0), (c, c0)] {
+                let ulp = f64::EPSILON * b.abs().max(f64::MIN_POSITIVE);
+                worst = worst.max((a - b).abs() / ulp.max(1e-300));
+                assert!(
+                    (a - b).abs() <= 2.0 * f64::EPSILON * b.abs() + 1e-300,
+                    "{x}: {a} vs {b}"
+                );
+            }
+        };
+        while x < 1.0e5 {
+            check(x);
+            x += 0.987_654_321;
+        }
+        for k in -2000..2000 {
+            let b = k as f64 * std::f64::consts::FRAC_PI_4;
+            for d in [-1e-9, -1e-15, 0.0, 1e-15, 1e-9] {
+                check(b + d);
+            }
+            check(k as f64 * 1e-3);
+        }
+        assert_eq!(sin_cos(0.0), (0.0, 1.0));
+        assert!(worst <= 2.0, "worst {worst} ulp");
+    }
 
     fn rand_pose(k: f64) -> Pose {
         Pose {

@@ -10,6 +10,8 @@
 #include <pinocchio/parsers/urdf.hpp>
 
 #include <algorithm>
+#include <cmath>
+#include <cstdlib>
 #include <chrono>
 #include <cstdio>
 #include <string>
@@ -17,8 +19,16 @@
 
 using namespace pinocchio;
 
+// minimum over `reps` batches of ~2 ms (n calibrated on 1000 calls): on a loaded machine the
+// least disturbed batch (as benches/side_by_side.rs)
 template <class F>
 double time_us(F f, long n, int reps) {
+  if (n <= 0) {
+    auto t0 = std::chrono::steady_clock::now();
+    for (int i = 0; i < 1000; ++i) f();
+    double us = std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count() / 1000;
+    n = std::max(200L, (long)(2000.0 / us));
+  }
   std::vector<double> r;
   for (int k = 0; k < reps; ++k) {
     auto t0 = std::chrono::steady_clock::now();
@@ -26,8 +36,7 @@ double time_us(F f, long n, int reps) {
     auto t1 = std::chrono::steady_clock::now();
     r.push_back(std::chrono::duration<double, std::micro>(t1 - t0).count() / n);
   }
-  std::sort(r.begin(), r.end());
-  return r[r.size() / 2];  // median of the batches
+  return *std::min_element(r.begin(), r.end());
 }
 
 static void bench(const char* name, const Model& m) {
@@ -38,11 +47,18 @@ static void bench(const char* name, const Model& m) {
     v[i] = 0.5 + 0.11 * i;
     a[i] = -0.2 + 0.07 * i;
   }
-  // q: same angles as the Rust bench (continuous joints as (cos, sin))
+  // q: same angles as the Rust bench (continuous joints as (cos, sin)); a free-flyer at
+  // (0.1, -0.2, 0.3) with the quaternion (0.1, 0.2, 0.3, 0.9) normalised
   Eigen::VectorXd q(m.nq);
-  for (JointIndex j = 1; j < (JointIndex)m.njoints; ++j) {
+  const bool ff = m.joints[1].shortname() == "JointModelFreeFlyer";
+  const int off = ff ? 6 : 0;
+  if (ff) {
+    double qn = std::sqrt(0.01 + 0.04 + 0.09 + 0.81);
+    q.head<7>() << 0.1, -0.2, 0.3, 0.1 / qn, 0.2 / qn, 0.3 / qn, 0.9 / qn;
+  }
+  for (JointIndex j = ff ? 2 : 1; j < (JointIndex)m.njoints; ++j) {
     int iv = m.idx_vs[j], iq = m.idx_qs[j];
-    double ang = 0.3 - 0.17 * iv;
+    double ang = 0.3 - 0.17 * (iv - off);
     if (m.nqs[j] == 2) {
       q[iq] = std::cos(ang);
       q[iq + 1] = std::sin(ang);
@@ -50,8 +66,8 @@ static void bench(const char* name, const Model& m) {
       q[iq] = ang;
     }
   }
-  const long n = 200000;
-  const int reps = 7;
+  const long n = std::getenv("BENCH_N") ? std::atol(std::getenv("BENCH_N")) : 0;
+  const int reps = 31;
   volatile double sink = 0;
   double t_rnea = time_us([&] { rnea(m, d, q, v, a); sink = d.tau[0]; }, n, reps);
   double t_crba = time_us([&] { crba(m, d, q); sink = d.M(0, 0); }, n, reps);
@@ -70,8 +86,8 @@ static void bench(const char* name, const Model& m) {
     sink = d.Minv(0, 0);
   }, n, reps);
   (void)sink;
-  std::printf("%s nv=%d rnea %.3f crba %.3f crba+sym %.3f gravity %.3f coriolis %.3f aba %.3f nle %.3f minv+sym %.3f (us/call, median of %d x %ld)\n",
-              name, nv, t_rnea, t_crba, t_crba_sym, t_g, t_c, t_aba, t_nle, t_minv, reps, n);
+  std::printf("%s nv=%d rnea %.3f crba %.3f crba+sym %.3f gravity %.3f coriolis %.3f aba %.3f nle %.3f minv+sym %.3f (us/call, min of %d batches)\n",
+              name, nv, t_rnea, t_crba, t_crba_sym, t_g, t_c, t_aba, t_nle, t_minv, reps);
 }
 
 int main(int argc, char** argv) {
@@ -85,5 +101,18 @@ int main(int argc, char** argv) {
   Model arm;
   pinocchio::urdf::buildModel(root + "/models/paper_arm.urdf", arm);
   bench("paper_arm", arm);
+  // floating base (free-flyer): the Panda (fingers locked) and a humanoid-sized tree
+  Model ffull;
+  pinocchio::urdf::buildModel(root + "/tests/data/dynamics/panda.urdf", JointModelFreeFlyer(), ffull);
+  std::vector<JointIndex> flock = {ffull.getJointId("panda_finger_joint1"),
+                                   ffull.getJointId("panda_finger_joint2")};
+  Model fpanda = buildReducedModel(ffull, flock, neutral(ffull));
+  bench("panda7_floating", fpanda);
+  Model talos;
+  pinocchio::urdf::buildModel(root + "/tests/data/dynamics-floating/talos_reduced.urdf", JointModelFreeFlyer(), talos);
+  bench("talos_floating", talos);
+  Model solo;
+  pinocchio::urdf::buildModel(root + "/tests/data/dynamics-floating/solo12.urdf", JointModelFreeFlyer(), solo);
+  bench("solo12_floating", solo);
   return 0;
 }

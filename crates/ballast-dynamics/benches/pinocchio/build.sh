@@ -1,8 +1,8 @@
 #!/bin/sh
 # Build and run the Pinocchio side of docs/performance/dynamics.md.
-# Needs a venv with `pip install pin cmeel-eigen cmeel-urdfdom-headers` (default /work/venv-dyn), g++.
+# Needs a venv with `pip install pin cmeel-eigen cmeel-urdfdom-headers` (default /work/venv), g++.
 set -e
-VENV=${VENV:-/work/venv-dyn}
+VENV=${VENV:-/work/venv}
 P=$(ls -d "$VENV"/lib/python3*/site-packages)/cmeel.prefix
 HERE=$(cd "$(dirname "$0")" && pwd)
 ROOT=$(cd "$HERE/../../../.." && pwd)
@@ -13,4 +13,5 @@ g++ -O3 -DNDEBUG -std=c++17 "$HERE/bench.cpp" -o "$OUT" \
   -DBOOST_MPL_LIMIT_LIST_SIZE=30 -DBOOST_MPL_LIMIT_VECTOR_SIZE=30 \
   -DBOOST_MPL_CFG_NO_PREPROCESSED_HEADERS -DBOOST_FUSION_INVOKE_MAX_ARITY=12 \
   -L"$P/lib" -lpinocchio_default -lpinocchio_parsers -Wl,-rpath,"$P/lib"
+[ -n "$NORUN" ] && exit 0
 exec taskset -c 1 "$OUT" "$ROOT"
