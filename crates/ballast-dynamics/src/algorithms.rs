@@ -8,7 +8,7 @@ use nalgebra::{DMatrix, DVector, Isometry3, Matrix3, Translation3, UnitQuaternio
 use crate::data::{Data, Full};
 use crate::error::DynamicsError;
 use crate::model::{body_placement, Coupling, FrameId, Kind, Model};
-use crate::spatial::{ArtInertia, Force, Motion, Pose, V3};
+use crate::spatial::{ArtInertia, Force, Inertia, Motion, Pose, V3};
 
 #[inline(always)]
 fn subspace(kind: Kind, axis: &V3) -> Motion {
@@ -409,14 +409,39 @@ pub fn nonlinear_effects<'d>(
     Ok(&d.nle)
 }
 
-/// World-frame kinematics and inertias shared by CRBA and the Coriolis matrix. A floating
-/// base is put at the world origin: M and C do not depend on its placement (the base twist
-/// is taken in the base frame), so the "world" of these two is the base frame.
+/// World-frame kinematics and inertias shared by CRBA and the Coriolis matrix. Both are
+/// invariant under one rigid motion of all frames, so the "world" of these two is chosen to
+/// save work: a floating base is put at the origin (its placement does not matter, the base
+/// twist being in the base frame), and on a fixed base each root body's own frame is the
+/// world of its subtree (M and C do not depend on a root joint's coordinate; subtrees of
+/// different root bodies do not couple): no sincos, no pose product and no inertia
+/// transform for the root bodies.
 #[inline(always)]
 fn world_quantities(m: &Model, d: &mut Data, q: &[f64]) {
-    forward_kinematics_inner(m, d, q, &Pose::IDENTITY);
+    let floating = m.base.is_some();
     for (i, b) in m.bodies.iter().enumerate() {
-        let o = d.o[i];
+        let o = match b.parent {
+            Some(p) => {
+                let op = d.o[p];
+                if b.tree_rot_identity {
+                    let base = Pose {
+                        r: op.r,
+                        p: op.p + op.r * b.tree.p,
+                    };
+                    body_placement(&base, b.kind, &b.axis, q[i])
+                } else {
+                    op.compose(&body_placement(&b.tree, b.kind, &b.axis, q[i]))
+                }
+            }
+            None if floating => body_placement(&b.tree, b.kind, &b.axis, q[i]),
+            None => {
+                d.o[i] = Pose::IDENTITY;
+                d.sw[i] = subspace(b.kind, &b.axis);
+                d.ic[i] = b.inertia;
+                continue;
+            }
+        };
+        d.o[i] = o;
         // the joint axis in the world: (R a, p × R a) or (0, R a)
         let ra = o.r * b.axis;
         d.sw[i] = match b.kind {
@@ -429,7 +454,7 @@ fn world_quantities(m: &Model, d: &mut Data, q: &[f64]) {
                 v: ra,
             },
         };
-        d.ic[i] = b.inertia.transformed(&o);
+        d.ic[i] = Inertia::transformed_com(b.inertia.m, &b.com, &b.icom, &o);
     }
 }
 
@@ -908,7 +933,9 @@ pub fn frame_pose(
     Ok((p.r, p.p))
 }
 
-/// Like [`frame_pose`] but reuses the last [`forward_kinematics`] call.
+/// Like [`frame_pose`] but reuses the last [`forward_kinematics`] call (with no `crba`,
+/// `coriolis_matrix` or `mass_matrix_*` call in between: those keep placements relative to
+/// the root bodies in the same workspace).
 pub fn frame_placement_after_fk(
     m: &Model,
     d: &Data,

@@ -315,6 +315,8 @@ pub(crate) fn build(
                 tree: x,
                 tree_rot_identity: x.r == crate::spatial::M3::identity(),
                 inertia: Inertia::ZERO,
+                com: V3::zeros(),
+                icom: crate::spatial::M3::zeros(),
             });
             push_joint_data(
                 j,
@@ -591,7 +593,7 @@ fn finish(
     name: &str,
     opts: &LoadOptions,
     mut warnings: Vec<Warning>,
-    bodies: Vec<Body>,
+    mut bodies: Vec<Body>,
     jnames: Vec<String>,
     jtypes: Vec<JointType>,
     damping: Vec<f64>,
@@ -607,6 +609,9 @@ fn finish(
     base: Option<Inertia>,
 ) -> Result<Loaded, DynamicsError> {
     let n = bodies.len();
+    for b in bodies.iter_mut() {
+        (b.com, b.icom) = b.inertia.com_form();
+    }
     // subtree ends (DFS order: a body's subtree is contiguous)
     let mut subtree_end: Vec<usize> = (1..=n).collect();
     for i in (0..n).rev() {

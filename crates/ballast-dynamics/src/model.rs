@@ -222,6 +222,10 @@ pub(crate) struct Body {
     pub tree_rot_identity: bool,
     /// Inertia of the body (all merged links) in the body (joint) frame.
     pub inertia: Inertia,
+    /// The same as CoM `c` (body frame; 0 if massless) and rotational inertia about the CoM,
+    /// for the cheaper world-frame transform of CRBA and the Coriolis matrix.
+    pub com: V3,
+    pub icom: M3,
 }
 
 /// Mimic couplings of a model loaded with `enforce_mimic` (per body).

@@ -293,6 +293,38 @@ impl Inertia {
         self.h += o.h;
         self.i += o.i;
     }
+
+    /// CoM `c = h / m` (0 if massless) and the inertia about it, `I + m [c]²`.
+    pub fn com_form(&self) -> (V3, M3) {
+        if !(self.m > 0.0) {
+            return (V3::zeros(), self.i);
+        }
+        let c = self.h / self.m;
+        let cx = skew(&c);
+        (c, self.i + cx * cx * self.m)
+    }
+
+    /// [`Inertia::transformed`] from the CoM form `(m, c, I_c)` of the same inertia:
+    /// `c' = R c + p`, `I' = R I_c Rᵀ + m (|c'|² E − c' c'ᵀ)`, `h' = m c'` (about 25 fewer
+    /// multiplications; the six independent entries only).
+    #[inline(always)]
+    pub fn transformed_com(m: f64, c: &V3, ic: &M3, pose: &Pose) -> Inertia {
+        let r = &pose.r;
+        let cw = r * c + pose.p;
+        let a = r * ic;
+        let mc = cw * m;
+        let dd = mc.dot(&cw);
+        let e = |i: usize, j: usize| -> f64 {
+            a[(i, 0)] * r[(j, 0)] + a[(i, 1)] * r[(j, 1)] + a[(i, 2)] * r[(j, 2)] - mc[i] * cw[j]
+        };
+        let (i00, i11, i22) = (e(0, 0) + dd, e(1, 1) + dd, e(2, 2) + dd);
+        let (i01, i02, i12) = (e(0, 1), e(0, 2), e(1, 2));
+        Inertia {
+            m,
+            h: mc,
+            i: M3::new(i00, i01, i02, i01, i11, i12, i02, i12, i22),
+        }
+    }
 }
 
 /// Symmetric 6×6 articulated inertia in blocks, motion (w, v) to force (n, f):
@@ -420,6 +452,10 @@ mod tests {
         let lhs = i.transformed(&pose).mul_motion(&m);
         let rhs = pose.act_force(&i.mul_motion(&pose.inv_act_motion(&m)));
         assert!((lhs.n - rhs.n).norm() < 1e-13 && (lhs.f - rhs.f).norm() < 1e-13);
+        let (c, ic) = i.com_form();
+        let t = Inertia::transformed_com(i.m, &c, &ic, &pose);
+        let lhs3 = t.mul_motion(&m);
+        assert!((lhs3.n - rhs.n).norm() < 1e-13 && (lhs3.f - rhs.f).norm() < 1e-13);
         let a = ArtInertia::from_rigid(&i);
         let lhs2 = a.transformed(&pose).mul_motion(&m);
         assert!((lhs2.n - rhs.n).norm() < 1e-13 && (lhs2.f - rhs.f).norm() < 1e-13);
