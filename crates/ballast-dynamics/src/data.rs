@@ -37,6 +37,8 @@ pub struct Data {
     pub(crate) cor: DMatrix<f64>,
     pub(crate) minv: DMatrix<f64>,
     pub(crate) chol: DMatrix<f64>,
+    /// nv × nv scratch of `mass_matrix_inverse`.
+    pub(crate) scratch: DMatrix<f64>,
     pub(crate) jac: DMatrix<f64>,
     pub(crate) tmp: DVector<f64>,
     /// Body-sized scratch of a model with coupled mimic joints.
@@ -114,6 +116,7 @@ impl Data {
             cor: DMatrix::zeros(nv, nv),
             minv: DMatrix::zeros(nv, nv),
             chol: DMatrix::zeros(nv, nv),
+            scratch: DMatrix::zeros(nv, nv),
             jac: DMatrix::zeros(6, nv),
             tmp: DVector::zeros(nv),
             full,
