@@ -270,6 +270,15 @@ pub fn batch_out<'py>(
         shape.push(n);
     }
     shape.extend_from_slice(inner);
-    let a = PyArray1::from_vec(py, data);
-    Ok(a.reshape(shape)?.into_any())
+    if shape.len() == 1 {
+        return Ok(PyArray1::from_vec(py, data).into_any());
+    }
+    // SAFETY: a fresh C-ordered array of exactly data.len() elements, filled before use.
+    unsafe {
+        let a = PyArrayDyn::<f64>::new(py, IxDyn(&shape), false);
+        a.as_slice_mut()
+            .expect("fresh array is contiguous")
+            .copy_from_slice(&data);
+        Ok(a.into_any())
+    }
 }

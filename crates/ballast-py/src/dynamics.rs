@@ -6,6 +6,7 @@ use ballast_dynamics::{self as dynamics, Data, DynamicsError, IkOptions, LoadOpt
 use nalgebra::{DMatrix, Vector3};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
+use rayon::prelude::*;
 
 use crate::convert::{batch_out, rows, same_batch, vec_out, vector, Rows};
 use crate::errors::{invalid, PyResultExt};
@@ -40,6 +41,9 @@ impl Model {
     }
 }
 
+/// Batches at least this long are split over the rayon threads.
+const PARALLEL_BATCH: usize = 256;
+
 /// Per-sample kernel: inputs (rows), output slice.
 type Kernel<'a> = dyn Fn(&dynamics::Model, &mut Data, &[&[f64]], &mut [f64]) -> Result<(), DynamicsError>
     + Sync
@@ -59,21 +63,39 @@ impl Model {
         let batch = same_batch(&named)?;
         let count = batch.unwrap_or(1);
         let mut out = vec![0.0; count * width];
-        let run = |out: &mut Vec<f64>| -> Result<(), DynamicsError> {
-            self.with_data(|m, d| {
-                let mut ins: Vec<&[f64]> = Vec::with_capacity(args.len());
-                for i in 0..count {
-                    ins.clear();
-                    ins.extend(args.iter().map(|(_, r, w)| r.row(i, *w)));
-                    k(m, d, &ins, &mut out[i * width..(i + 1) * width])?;
-                }
-                Ok(())
-            })
+        // samples [start, start + len) into `out` (their rows) with workspace `d`
+        let run = |m: &dynamics::Model,
+                   d: &mut Data,
+                   start: usize,
+                   out: &mut [f64]|
+         -> Result<(), DynamicsError> {
+            let mut ins: Vec<&[f64]> = Vec::with_capacity(args.len());
+            for (j, o) in out.chunks_mut(width.max(1)).enumerate() {
+                ins.clear();
+                ins.extend(args.iter().map(|(_, r, w)| r.row(start + j, *w)));
+                k(m, d, &ins, o)?;
+            }
+            Ok(())
         };
-        if batch.is_some() {
-            py.detach(|| run(&mut out)).py()?;
-        } else {
-            run(&mut out).py()?;
+        match batch {
+            None => self.with_data(|m, d| run(m, d, 0, &mut out)).py()?,
+            // large batches: one slice per thread, each with its own workspace
+            Some(n) if n >= PARALLEL_BATCH && width > 0 => {
+                let threads = rayon::current_num_threads().max(1);
+                let per = n.div_ceil(threads);
+                py.detach(|| {
+                    out.par_chunks_mut(per * width)
+                        .enumerate()
+                        .try_for_each(|(c, o)| {
+                            let mut d = Data::new(&self.model);
+                            run(&self.model, &mut d, c * per, o)
+                        })
+                })
+                .py()?
+            }
+            Some(_) => py
+                .detach(|| self.with_data(|m, d| run(m, d, 0, &mut out)))
+                .py()?,
         }
         Ok((batch, out))
     }
