@@ -17,10 +17,10 @@ Criterion benches live in each crate's `benches/`; run them with `cargo bench -p
 is generated from `docs/performance/<crate>.md` by `bash docs/performance/merge.sh`.
 
 Contents: [dynamics](#ballast-dynamics) · [riccati](#ballast-riccati) · [control](#ballast-control) ·
-[multirotor](#ballast-multirotor) · [simulation](#ballast-sim)
+[multirotor](#ballast-multirotor) · [simulation](#ballast-sim) · [Python](#ballast-python)
 
 HDR
-for c in dynamics riccati control multirotor sim; do
+for c in dynamics riccati control multirotor sim python; do
   f=docs/performance/$c.md
   [ -f "$f" ] || continue
   echo "## ballast-$c"

@@ -3,8 +3,9 @@ Python, same process, same inputs (docs/performance/python.md has the results an
 
     OPENBLAS_NUM_THREADS=1 taskset -c 1 python docs/performance/python_bench.py [--quick]
 
-Each number is the best of 7 rounds of a timed loop (per-call mean within a round), so that other
-load on the machine inflates it as little as possible. Not a test: nothing here asserts.
+Each number is the best of 7 rounds of a timed loop (per-call mean within a round; the 10 000-sample
+batch and the Python loop: best of 21 single runs), so that other load on the machine inflates it
+as little as possible. Not a test: nothing here asserts.
 """
 import pathlib
 import sys
@@ -26,9 +27,9 @@ QUICK = "--quick" in sys.argv
 ROUNDS = 3 if QUICK else 7
 
 
-def best(f, calls):
+def best(f, calls, rounds=None):
     out = []
-    for _ in range(ROUNDS):
+    for _ in range(rounds or ROUNDS):
         t = time.perf_counter()
         for _ in range(calls):
             f()
@@ -102,7 +103,7 @@ def pin_loop():
     return out
 
 
-tb = best(lambda: bm.rnea(Qb, Vb, Ab), 3 if not QUICK else 1)
-tp = best(pin_loop, 1)
+tb = best(lambda: bm.rnea(Qb, Vb, Ab), 1, 3 * ROUNDS)
+tp = best(pin_loop, 1, 3 * ROUNDS)
 err = np.abs(bm.rnea(Qb, Vb, Ab) - pin_loop()).max()
 print(f"| Panda rnea, batch of {N} (one call vs a Python loop over pin.rnea) | {1e3 * tb:.2f} ms | {1e3 * tp:.1f} ms | {tp / tb:.0f}× | {err:.1e} |")

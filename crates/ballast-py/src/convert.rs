@@ -64,6 +64,13 @@ pub fn f64_array<'py>(
 }
 
 fn check_finite(name: &str, v: &ArrayViewD<'_, f64>) -> PyResult<()> {
+    let all_finite = match v.as_slice_memory_order() {
+        Some(s) => s.iter().all(|x| x.is_finite()),
+        None => v.iter().all(|x| x.is_finite()),
+    };
+    if all_finite {
+        return Ok(());
+    }
     if let Some((idx, _)) = v.indexed_iter().find(|(_, x)| !x.is_finite()) {
         return Err(invalid(
             "NonFinite",
