@@ -37,5 +37,6 @@ pub mod report;
 pub mod scenario;
 pub mod setup;
 pub mod sim;
+pub mod truth;
 
 pub use error::SimError;

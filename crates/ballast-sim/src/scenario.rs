@@ -262,6 +262,8 @@ pub struct Scenario {
     pub target: TargetSpec,
     /// Simulation settings.
     pub sim: SimSpec,
+    /// `[truth]`: the simulated plant's own parameters (`None`: the truth is the model).
+    pub truth: Option<crate::truth::TruthSpec>,
     /// Keys that are valid but have no effect with this plant and controller kind (one message
     /// each, naming the key), e.g. `controller.F` with `kind = "sdre"`. `ballast run` prints them.
     pub warnings: Vec<String>,
@@ -713,7 +715,15 @@ impl Scenario {
             file,
             "",
             &table,
-            &["name", "plant", "controller", "initial", "target", "sim"],
+            &[
+                "name",
+                "plant",
+                "controller",
+                "initial",
+                "target",
+                "sim",
+                "truth",
+            ],
         );
         let name = top.str_opt("name")?.unwrap_or_default();
         if !name.is_empty() {
@@ -729,6 +739,7 @@ impl Scenario {
         let init_t = top.table("initial")?;
         let target_t = top.table("target")?;
         let sim_t = top.table("sim")?;
+        let truth_t = top.table("truth")?;
         top.finish()?;
         let plant_t = plant_t.ok_or_else(|| missing("plant"))?;
         let ctrl_t = ctrl_t.ok_or_else(|| missing("controller"))?;
@@ -867,6 +878,11 @@ impl Scenario {
             }
         };
         p.finish()?;
+        let truth = truth_t
+            .map(|t| {
+                crate::truth::TruthSpec::parse(file, t, matches!(plant, PlantSpec::Vehicle { .. }))
+            })
+            .transpose()?;
 
         // [controller]
         let mut c = Section::new(
@@ -1174,6 +1190,7 @@ impl Scenario {
             initial_qd,
             target,
             sim,
+            truth,
             warnings,
             joint_limits,
             limits: Limits::default(),

@@ -71,6 +71,9 @@ pub struct Setup {
     pub info: PlantInfo,
     /// Loader warnings (URDF).
     pub warnings: Vec<String>,
+    /// Arms: the rest offset predicted from the gravity mismatch at the target through the
+    /// linearised loop (`crate::truth::predicted_offset`), rad.
+    pub predicted_offset: Option<Vec<f64>>,
 }
 
 fn scen_err(file: &str, key: &str, reason: impl Into<String>) -> SimError {
@@ -110,6 +113,10 @@ fn ctl_err(file: &str, key: &str, e: ballast_control::ControlError) -> SimError 
 /// instead, and the rotor speeds are only computed and reported (the paper's simulation).
 pub struct RotorActuator {
     vehicle: ActuatedVehicle,
+    /// `[truth]`: the vehicle the integrator flies and the per-rotor efficiency (the mixer
+    /// allocates with `vehicle`).
+    truth: Option<(ActuatedVehicle, Vec<f64>)>,
+    omega_sq_eff: Vec<f64>,
     hover_truth: bool,
     u_held: Vector6<f64>,
     omega_sq: Vec<f64>,
@@ -134,6 +141,8 @@ impl RotorActuator {
         let n = vehicle.mixer().rotor_count();
         RotorActuator {
             vehicle,
+            truth: None,
+            omega_sq_eff: vec![0.0; n],
             hover_truth: false,
             u_held: Vector6::zeros(),
             omega_sq: vec![0.0; n],
@@ -153,6 +162,13 @@ impl RotorActuator {
     /// speeds (`plant.dynamics = "hover"`): applied input = commanded, rotors reported only.
     pub fn hover_truth(mut self) -> Self {
         self.hover_truth = true;
+        self
+    }
+
+    /// Fly `truth` (its mass, inertia, rotor constants) with the rotor wrench columns scaled by
+    /// `efficiency` (one per rotor), while allocating with the nominal vehicle.
+    pub fn with_truth(mut self, truth: (ActuatedVehicle, Vec<f64>)) -> Self {
+        self.truth = Some(truth);
         self
     }
 
@@ -207,15 +223,28 @@ impl Actuator for RotorActuator {
         xdot: &mut DVector<f64>,
     ) -> Result<(), SimError> {
         self.xs.copy_from_slice(x.as_slice());
-        if self.hover_truth {
-            self.vehicle
-                .hover_model()
-                .derivative(&self.xs, &self.u_held, &mut self.xd)
-        } else {
-            self.vehicle
-                .dynamics_with_rotor_speeds(&self.xs, &self.omega_sq, &mut self.xd)
-        }
-        .map_err(mr_err)?;
+        let r = match (&self.truth, self.hover_truth) {
+            (None, true) => {
+                self.vehicle
+                    .hover_model()
+                    .derivative(&self.xs, &self.u_held, &mut self.xd)
+            }
+            (None, false) => {
+                self.vehicle
+                    .dynamics_with_rotor_speeds(&self.xs, &self.omega_sq, &mut self.xd)
+            }
+            (Some((t, _)), true) => {
+                t.hover_model()
+                    .derivative(&self.xs, &self.u_held, &mut self.xd)
+            }
+            (Some((t, eff)), false) => {
+                for (i, e) in eff.iter().enumerate() {
+                    self.omega_sq_eff[i] = self.omega_sq[i] * e;
+                }
+                t.dynamics_with_rotor_speeds(&self.xs, &self.omega_sq_eff, &mut self.xd)
+            }
+        };
+        r.map_err(mr_err)?;
         xdot.copy_from_slice(self.xd.as_slice());
         Ok(())
     }
@@ -616,11 +645,47 @@ pub fn build(s: &Scenario) -> Result<Setup, SimError> {
             let mut names: Vec<String> = (0..nv).map(|i| format!("q{i}")).collect();
             names.extend((0..nv).map(|i| format!("qd{i}")));
             let _ = frame_placement(&model, &mut data, &s.initial_q, tip_id)?;
+            let saturation: Box<dyn Actuator + Send> = Box::new(Saturation::new(lo, hi));
+            let (actuator, predicted_offset) = match &s.truth {
+                None => {
+                    let p = crate::truth::arm_predicted_offset(
+                        file,
+                        &s.controller,
+                        &mut plant,
+                        &x_des,
+                        None,
+                    );
+                    (saturation, p)
+                }
+                Some(t) => {
+                    let period = controller.sample_time().unwrap_or(settings.control_period);
+                    let mut at = crate::truth::arm_truth(
+                        file,
+                        t,
+                        urdf,
+                        &opts,
+                        &plant,
+                        &tip_name,
+                        saturation,
+                        period,
+                        settings.step,
+                    )?;
+                    let p = crate::truth::arm_predicted_offset(
+                        file,
+                        &s.controller,
+                        &mut plant,
+                        &x_des,
+                        Some((&mut at.truth_plant, &at.gain)),
+                    );
+                    (at.actuator, p)
+                }
+            };
             Ok(Setup {
                 name: s.name.clone(),
                 plant: Box::new(plant),
                 controller,
-                actuator: Box::new(Saturation::new(lo, hi)),
+                actuator,
+                predicted_offset,
                 x0,
                 x_des,
                 state_names: names,
@@ -754,10 +819,17 @@ pub fn build(s: &Scenario) -> Result<Setup, SimError> {
                 name: s.name.clone(),
                 plant: Box::new(plant),
                 controller,
-                actuator: Box::new(if dynamics == "hover" {
-                    RotorActuator::new(vehicle).hover_truth()
-                } else {
-                    RotorActuator::new(vehicle)
+                actuator: Box::new({
+                    let a = RotorActuator::new(vehicle);
+                    let a = if dynamics == "hover" {
+                        a.hover_truth()
+                    } else {
+                        a
+                    };
+                    match &s.truth {
+                        Some(t) => a.with_truth(vehicle_truth(file, t, &params, strategy)?),
+                        None => a,
+                    }
                 }),
                 x0,
                 x_des,
@@ -765,9 +837,45 @@ pub fn build(s: &Scenario) -> Result<Setup, SimError> {
                 settings,
                 info: PlantInfo::Vehicle { params, hover_rpm },
                 warnings,
+                predicted_offset: None,
             })
         }
     }
+}
+
+/// The truth vehicle of `[truth]`: `params` with mass, inertia and rotor constants scaled, and
+/// the per-rotor efficiencies (a scalar for every rotor, or one per rotor).
+fn vehicle_truth(
+    file: &str,
+    t: &crate::truth::TruthSpec,
+    params: &VehicleParams,
+    strategy: AllocationStrategy,
+) -> Result<(ActuatedVehicle, Vec<f64>), SimError> {
+    let mut p = params.clone();
+    p.mass *= t.mass_scale.unwrap_or(1.0);
+    for i in p.inertia.iter_mut() {
+        *i *= t.inertia_scale.unwrap_or(1.0);
+    }
+    p.lift_k *= t.thrust_coefficient_scale.unwrap_or(1.0);
+    p.drag_k *= t.drag_coefficient_scale.unwrap_or(1.0);
+    let eff = crate::truth::TruthSpec::per_joint(
+        file,
+        "truth.rotor_efficiency",
+        &t.rotor_efficiency,
+        p.rotor_count,
+        1.0,
+    )
+    .map_err(|e| match e {
+        SimError::Scenario { file, reason, .. } => SimError::Scenario {
+            file,
+            key: "truth.rotor_efficiency".into(),
+            reason: reason.replace("joint", "rotor"),
+        },
+        other => other,
+    })?;
+    let v = ActuatedVehicle::new(&p, strategy)
+        .map_err(|e| scen_err(file, "truth", format!("truth vehicle: {e}")))?;
+    Ok((v, eff.iter().copied().collect()))
 }
 
 /// Level-hover rotor speed in rpm: the unconstrained allocation ω² = M_X⁻¹ [0, 0, m g, 0, 0, 0].
@@ -950,6 +1058,14 @@ pub struct RunSummary {
     /// Largest |λ|·h of a continuous-time law (see `SimOutcome::pole_hold_product`); null for
     /// discrete controllers and adaptive continuous runs.
     pub pole_hold_product: Option<f64>,
+    /// Arms: q(t_end) − q_des, rad — the steady-state offset when the run has settled (the
+    /// robustness studies' error: with `[truth]` the regulator rests where the truth's gravity
+    /// meets the law).
+    pub steady_state_offset_rad: Option<Vec<f64>>,
+    /// Arms: the rest offset predicted from the gravity mismatch at the target through the
+    /// linearised loop's DC gain (`ballast_sim::truth`), rad; null for vehicles or when the
+    /// target gain cannot be formed.
+    pub predicted_offset_rad: Option<Vec<f64>>,
     /// Things the user should know that did not stop the run: keys without effect for this kind,
     /// a closed loop too fast for its control period or step (|λ|·h > 2), loader warnings.
     pub warnings: Vec<String>,
@@ -1057,7 +1173,7 @@ pub fn summarize(setup: &Setup, out: &SimOutcome, wall_s: f64) -> RunSummary {
         scenario: setup.name.clone(),
         controller: setup.controller.name().to_string(),
         final_time_s: out.final_t,
-        final_joint_error_rad: err,
+        final_joint_error_rad: err.clone(),
         max_abs_joint_error_rad: max_abs,
         final_tip_error_mm: tip_mm,
         final_tip_error_to_point_mm: tip_pt_mm,
@@ -1072,6 +1188,8 @@ pub fn summarize(setup: &Setup, out: &SimOutcome, wall_s: f64) -> RunSummary {
         failure: out.failure.as_ref().map(|e| e.to_string()),
         failure_time_s: out.failure.as_ref().and_then(|e| e.time()),
         pole_hold_product: (out.pole_hold_product > 0.0).then_some(out.pole_hold_product),
+        steady_state_offset_rad: matches!(setup.info, PlantInfo::Arm { .. }).then_some(err),
+        predicted_offset_rad: setup.predicted_offset.clone(),
         warnings: setup
             .warnings
             .iter()
