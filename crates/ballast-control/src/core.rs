@@ -35,6 +35,11 @@ pub struct Diagnostics {
     pub held_gain: bool,
     /// Variant name of the failure that made the gain be held, if any.
     pub failure: Option<&'static str>,
+    /// SDRE: whether this step's CARE solution came from the warm-started path (`Some(true)`)
+    /// or from a cold solve, including the fallbacks inside `Care::solve_warm` and the first
+    /// step (`Some(false)`); `None` for the other controllers and for a step that held the last
+    /// gain.
+    pub riccati_warm: Option<bool>,
     /// K: the Riccati solution (n × n) behind the gain (zeros for the baselines).
     pub gain: DMatrix<f64>,
     /// L: the feedback gain in use (m × n), u = −L e (+ g).
@@ -56,6 +61,7 @@ impl Diagnostics {
             saturated_inputs: 0,
             held_gain: false,
             failure: None,
+            riccati_warm: None,
             gain: DMatrix::zeros(n, n),
             feedback: DMatrix::zeros(m, n),
             u_unsaturated: DVector::zeros(m),

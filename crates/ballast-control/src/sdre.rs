@@ -64,6 +64,18 @@ pub struct Sdre {
     /// fails the same way (deterministic) and the failure policy applies. Warm-to-cold
     /// fallbacks inside the riccati crate are not counted.
     pub cold_fallbacks: usize,
+    /// Steps whose CARE solution came from the warm path (since construction or `reset`).
+    pub riccati_warm_steps: usize,
+    /// Steps whose CARE solution came from a cold solve, including fallbacks inside
+    /// `Care::solve_warm` and the first step (since construction or `reset`).
+    pub riccati_cold_steps: usize,
+    /// The solution of the step before the last one and the times of the last two solves,
+    /// for the linear predictor of the warm start (see [`Sdre::warm_guess`]).
+    k_prev: DMatrix<f64>,
+    guess: DMatrix<f64>,
+    t_prev: f64,
+    t_last: f64,
+    prev_valid: bool,
 }
 
 impl Sdre {
@@ -73,13 +85,20 @@ impl Sdre {
         check_weights(&cfg.q, &cfg.r, cfg.s.as_ref(), core.n, core.m)?;
         let care = Care::new(core.n, core.m);
         Ok(Sdre {
-            core,
             care,
             q: cfg.q,
             r: cfg.r,
             s: cfg.s,
             warm: cfg.warm_start,
             cold_fallbacks: 0,
+            riccati_warm_steps: 0,
+            riccati_cold_steps: 0,
+            k_prev: DMatrix::zeros(core.n, core.n),
+            guess: DMatrix::zeros(core.n, core.n),
+            t_prev: f64::NAN,
+            t_last: f64::NAN,
+            prev_valid: false,
+            core,
         })
     }
 
@@ -88,17 +107,46 @@ impl Sdre {
         self.core.set_target(x_des)
     }
 
+    /// Linear predictor of the warm start: `guess = K_k + θ (K_k − K_{k−1})`,
+    /// `θ = (t − t_k)/(t_k − t_{k−1})`, from the last two solutions when they were consecutive
+    /// solves and `0 < θ ≤ 1.5` (a uniform hold gives θ = 1). Along a smooth trajectory it removes
+    /// the first-order change of K, so the warm iteration starts about `‖ΔK‖/‖K‖` closer (one
+    /// or two Newton corrections fewer). The warm solve checks its start like any other (a
+    /// non-stabilizing guess falls back to the cold path). Returns whether `guess` was set.
+    fn warm_guess(&mut self, t: f64) -> bool {
+        if !self.prev_valid {
+            return false;
+        }
+        let theta = (t - self.t_last) / (self.t_last - self.t_prev);
+        if !(theta > 0.0 && theta <= 1.5) {
+            return false;
+        }
+        let k = &self.core.diag.gain;
+        for ((g, kk), kp) in self.guess.iter_mut().zip(k.iter()).zip(self.k_prev.iter()) {
+            *g = kk + theta * (kk - kp);
+        }
+        true
+    }
+
     fn solve(
         &mut self,
         t: f64,
         x: &DVector<f64>,
         plant: &mut dyn Plant,
     ) -> Result<(), ControlError> {
+        self.core.diag.riccati_warm = None;
         self.core.sdc(t, x, plant)?;
+        let predicted = self.warm && self.core.l_valid && self.warm_guess(t);
+        self.prev_valid = false; // set again only by a successful solve below
         let c = &mut self.core;
+        let had_k = c.l_valid;
+        if had_k {
+            self.k_prev.copy_from(&c.diag.gain);
+        }
+        let x0 = if predicted { &self.guess } else { &c.diag.gain };
         let warm_result = if self.warm && c.l_valid {
             self.care
-                .solve_warm(&c.a, &c.b, &self.q, &self.r, self.s.as_ref(), &c.diag.gain)
+                .solve_warm(&c.a, &c.b, &self.q, &self.r, self.s.as_ref(), x0)
                 .map(|sol| {
                     c.diag.gain.copy_from(&sol.x);
                     c.diag.feedback.copy_from(&sol.gain);
@@ -125,6 +173,16 @@ impl Sdre {
             }
         }
         c.l_valid = true;
+        self.prev_valid = had_k;
+        self.t_prev = self.t_last;
+        self.t_last = t;
+        let warm = warm_result && self.care.last_solve_warm();
+        c.diag.riccati_warm = Some(warm);
+        if warm {
+            self.riccati_warm_steps += 1;
+        } else {
+            self.riccati_cold_steps += 1;
+        }
         Ok(())
     }
 }
@@ -149,6 +207,9 @@ impl Controller for Sdre {
     fn reset(&mut self) {
         self.core.reset();
         self.cold_fallbacks = 0;
+        self.riccati_warm_steps = 0;
+        self.riccati_cold_steps = 0;
+        self.prev_valid = false;
     }
     fn diagnostics(&self) -> &Diagnostics {
         &self.core.diag

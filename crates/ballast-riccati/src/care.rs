@@ -18,7 +18,9 @@
 //! [`CARE_RESIDUAL_THRESHOLD`].
 use crate::fold::fold_cross_term;
 use crate::lyap::SchurLyap;
-use crate::rescale::{improve_suspicious, newton_from_reflected_zero, retry_rescaled, Rescalable};
+use crate::rescale::{
+    improve_suspicious, newton_from_reflected_zero, retry_rescaled, Rescalable, SUSPICIOUS_RESIDUAL,
+};
 use crate::validate::check_riccati_inputs;
 use crate::RiccatiError;
 use ballast_linalg::{
@@ -45,6 +47,11 @@ const MAX_NEWTON: usize = 10;
 const MAX_WARM: usize = 8;
 /// Newton stops once the relative residual is at the rounding level of its evaluation.
 const NEWTON_STOP: f64 = 8.0 * f64::EPSILON;
+/// Accuracy a warm result must certify when its closed loop has an eigenvalue within
+/// `1e-4 ‖Acl‖_F` of the imaginary axis (where the cold path would polish in double-double):
+/// the next simplified Newton correction `Acl₀ᵀδ + δAcl₀ = −Res(X)`, a forward-error estimate,
+/// must satisfy `‖δ‖_F ≤ WARM_ACCURACY ‖X‖_F`; otherwise the cold path decides.
+const WARM_ACCURACY: f64 = 1e-12;
 
 /// Result of a CARE solve.
 #[derive(Debug, Clone)]
@@ -106,6 +113,10 @@ pub struct Care {
     pcert: Vec<f64>,
     /// `ws` holds the Schur form of `acl0`, the closed loop of the last Newton step
     anchored: bool,
+    /// whether the last `solve_warm` returned the warm iterate (no cold solve behind it)
+    warm_taken: bool,
+    /// the warm anchor has an eigenvalue within `1e-4 ‖Acl‖_F` of the axis
+    anchor_near_axis: bool,
     ws: SchurLyap,
     hnorm: f64,
     sol: CareSolution,
@@ -155,6 +166,8 @@ impl Care {
             acl0: z(n * n),
             pcert: z(n * n),
             anchored: false,
+            warm_taken: false,
+            anchor_near_axis: false,
             ws: SchurLyap::new(n),
             hnorm: 0.0,
             sol: CareSolution {
@@ -204,6 +217,12 @@ impl Care {
         self.m
     }
 
+    /// Whether the last [`Care::solve_warm`] returned its warm iterate (true) or a cold solve,
+    /// including its internal fallbacks (false); false after [`Care::solve`].
+    pub fn last_solve_warm(&self) -> bool {
+        self.warm_taken
+    }
+
     /// Stabilizing solution of `AᵀX + XA − (XB + S)R⁻¹(BᵀX + Sᵀ) + Q = 0`.
     pub fn solve(
         &mut self,
@@ -213,6 +232,7 @@ impl Care {
         r: &DMatrix<f64>,
         s: Option<&DMatrix<f64>>,
     ) -> Result<&CareSolution, RiccatiError> {
+        self.warm_taken = false;
         self.load(a, b, q, r, s, 1.0)?;
         self.cold_checked(a, b, q, r, s)?;
         Ok(&self.sol)
@@ -271,6 +291,7 @@ impl Care {
         s: Option<&DMatrix<f64>>,
         x0: &DMatrix<f64>,
     ) -> Result<&CareSolution, RiccatiError> {
+        self.warm_taken = false;
         self.load(a, b, q, r, s, 1.0)?;
         let n = self.n;
         if x0.nrows() == n && x0.ncols() == n && x0.iter().all(|v| v.is_finite()) {
@@ -278,10 +299,19 @@ impl Care {
             symmetrize(n, self.sol.x.as_mut_slice());
             self.residual();
             match self.warm_iterate() {
-                Some(true) => return Ok(&self.sol),
+                Some(true) => {
+                    self.warm_taken = true;
+                    return Ok(&self.sol);
+                }
                 Some(false) => {
-                    // converged but not certified: the cold-solve eigenvalue test decides
-                    if self.finish(false).is_ok() {
+                    // converged (and, near the axis, certified accurate) but the Lyapunov
+                    // certificate failed: the cold-solve eigenvalue test decides on the final
+                    // closed loop (no polish needed: `warm_accurate` passed)
+                    if self.ws.eigenvalues(&self.acl).is_ok()
+                        && self.stability_violation(false).is_none()
+                    {
+                        self.sol.closed_loop_max_real_part = self.ws.max_real();
+                        self.warm_taken = true;
                         return Ok(&self.sol);
                     }
                     self.load(a, b, q, r, s, 1.0)?;
@@ -301,7 +331,53 @@ impl Care {
             return false;
         }
         self.acl0.copy_from_slice(&self.acl);
-        self.anchor_eigenvalues_clear()
+        let near = 1e-4 * fro(&self.acl);
+        self.anchor_near_axis = self.ws.wr.iter().any(|re| !(re.abs() >= near));
+        self.anchor_stable()
+    }
+
+    /// The eigenvalues of the factored anchor `acl0` (in `ws`) pass the cold-solve margin
+    /// `Re λ < −(8√eps |λ| + eps ‖H‖)` (relative to each eigenvalue's own magnitude, so a
+    /// multi-scale spectrum — slow position modes, fast wrist modes — passes).
+    fn anchor_stable(&self) -> bool {
+        let floor = f64::EPSILON * self.hnorm;
+        let tol = 8.0 * f64::EPSILON.sqrt();
+        self.ws
+            .wr
+            .iter()
+            .zip(&self.ws.wi)
+            .all(|(&re, &im)| re < -(tol * re.hypot(im) + floor))
+    }
+
+    /// Forward-error test of a converged warm iterate whose anchor has a near-axis eigenvalue
+    /// (where the cold path would add its double-double polish): the next simplified Newton
+    /// correction `δ = −Ω₀⁻¹(Res(X))` (a Lyapunov solve on the factored anchor, whose norm
+    /// estimates the error of X left by the rounding of the residual, amplified by the Lyapunov
+    /// operator's conditioning) must be below [`WARM_ACCURACY`] `‖X‖_F`. `res` holds the
+    /// residual of the current X. Scale aware: a closed loop with eigenvalues 1e4 apart whose
+    /// slow modes carry proportionally small residual entries passes; a genuinely
+    /// ill-conditioned one (CAREX 2.8-like, `‖Ω⁻¹‖‖Acl‖ ~ 1e12`) fails.
+    fn warm_accurate(&mut self) -> bool {
+        if !self.anchor_near_axis {
+            return true;
+        }
+        let nx = fro(self.sol.x.as_slice());
+        if self.sol.iterations > 0 && fro(&self.dx) <= WARM_ACCURACY * nx {
+            // the last accepted correction already is that small: it bounds the error before
+            // it, and the error after it is smaller still (the iteration contracts)
+            return true;
+        }
+        for (t, r) in self.t3.iter_mut().zip(&self.res) {
+            *t = -*r;
+        }
+        if self
+            .ws
+            .solve_continuous_sym(&self.t3, &mut self.dx)
+            .is_err()
+        {
+            return false;
+        }
+        fro(&self.dx) <= WARM_ACCURACY * nx
     }
 
     /// The eigenvalues of the factored anchor `acl0` (in `ws`) pass the cold-solve margin and lie
@@ -380,8 +456,9 @@ impl Care {
         }
         converged |= rel <= NEWTON_STOP;
         if !converged
-            || !(self.sol.rel_residual <= CARE_RESIDUAL_THRESHOLD)
+            || !(self.sol.rel_residual <= SUSPICIOUS_RESIDUAL)
             || !self.sol.x.iter().all(|v| v.is_finite())
+            || !self.warm_accurate()
         {
             return None;
         }
@@ -392,39 +469,52 @@ impl Care {
     /// from the factored anchor `acl0` (see [`Care::solve_warm`]).
     fn warm_certify(&mut self) -> bool {
         let margin = 8.0 * f64::EPSILON.sqrt() * fro(&self.acl) + f64::EPSILON * self.hnorm;
-        if !self.decay_bound().is_some_and(|decay| decay > margin) {
+        if !self.shifted_lyapunov_certificate(margin) {
             return false;
         }
         self.sol.closed_loop_max_real_part = self.ws.max_real();
         true
     }
 
-    /// Lower bound on the decay rate of the current closed loop `acl`, `min −Re λ`, from a
-    /// Lyapunov function of the factored anchor `acl0` (`ws` holds its Schur form):
-    /// `Acl₀ᵀP + PAcl₀ = −I`, `P ≻ 0`, then `(1 − 4‖P‖_F‖Acl − Acl₀‖_F)/(2‖P‖_F)` (the rounding of
-    /// the P solve covered by a 2x safety factor on the perturbation term); `None` if `P` is not
-    /// positive definite or the bound is not positive.
-    fn decay_bound(&mut self) -> Option<f64> {
+    /// Proof that every eigenvalue of the current closed loop `acl` has `Re λ < −margin`,
+    /// without computing them: `P` from the factored anchor (`Acl₀ᵀP + PAcl₀ = −I`, `ws` holds
+    /// the Schur form of `acl0`) is a Lyapunov function of `Acl + margin·I` if `P ≻ 0` and
+    /// `W = −(AclᵀP + PAcl) − 2·margin·P ≻ 0` (then `V = xᵀPx` decays along `ẋ = (Acl + margin I)x`).
+    /// Both are tested by Cholesky; `W`'s diagonal is first lowered by a bound on the rounding
+    /// of its evaluation (`4 n eps ‖Acl‖_F ‖P‖_F`), so the test is rigorous for the computed `P`
+    /// whatever its own accuracy (any `P ≻ 0` satisfying the inequality proves it). Sharper than
+    /// a norm bound on `Acl − Acl₀`: a multi-scale closed loop (slow position modes, fast wrist
+    /// modes, `‖P‖` set by the slow ones, `Acl − Acl₀` by the fast ones) passes.
+    fn shifted_lyapunov_certificate(&mut self, margin: f64) -> bool {
         let n = self.n;
         set_identity(n, &mut self.t3);
         for v in self.t3.iter_mut() {
             *v = -*v;
         }
-        self.ws
+        if self
+            .ws
             .solve_continuous_sym(&self.t3, &mut self.pcert)
-            .ok()?;
+            .is_err()
+        {
+            return false;
+        }
+        symmetrize(n, &mut self.pcert);
         let np = fro(&self.pcert);
         self.t3.copy_from_slice(&self.pcert);
         if !np.is_finite() || !cholesky(n, &mut self.t3, 0.0) {
-            return None;
+            return false;
         }
-        let mut ne2 = 0.0;
-        for (x, y) in self.acl.iter().zip(&self.acl0) {
-            ne2 += (x - y) * (x - y);
+        // t3 = P Acl; W = −(t3 + t3ᵀ) − 2 margin P − rounding·I
+        mm(n, 1.0, &self.pcert, &self.acl, 0.0, &mut self.t3);
+        let round = 4.0 * n as f64 * f64::EPSILON * fro(&self.acl) * np;
+        for j in 0..n {
+            for i in 0..n {
+                self.t2[i + j * n] = -(self.t3[i + j * n] + self.t3[j + i * n])
+                    - 2.0 * margin * self.pcert[i + j * n];
+            }
+            self.t2[j + j * n] -= round;
         }
-        let beta = 2.0 * np * ne2.sqrt();
-        let decay = (1.0 - 2.0 * beta) / (2.0 * np);
-        (decay > 0.0).then_some(decay)
+        self.t2.iter().all(|v| v.is_finite()) && cholesky(n, &mut self.t2, 0.0)
     }
 
     /// Anti-stabilizing solution (all eigenvalues of the closed loop `A − B gain` in the open

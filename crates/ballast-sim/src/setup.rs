@@ -1045,6 +1045,12 @@ pub struct RunSummary {
     pub saturated_steps: usize,
     /// Control steps in all.
     pub control_steps: usize,
+    /// Control updates whose Riccati solution came from the warm-started path (SDRE); null for
+    /// the other kinds.
+    pub riccati_warm_steps: Option<usize>,
+    /// Control updates whose Riccati solution came from a cold solve, including fallbacks inside
+    /// the warm-started solve and the first update (SDRE); null for the other kinds.
+    pub riccati_cold_steps: Option<usize>,
     /// Largest |Re λ| of the closed loop reported by the controller, rad/s.
     pub fastest_closed_loop_pole: Option<f64>,
     /// Wall-clock time of the simulation (excluding I/O), s.
@@ -1182,6 +1188,8 @@ pub fn summarize(setup: &Setup, out: &SimOutcome, wall_s: f64) -> RunSummary {
         final_input: out.final_u.iter().copied().collect(),
         saturated_steps: out.saturated_steps,
         control_steps: out.control_steps,
+        riccati_warm_steps: out.riccati_warm_steps,
+        riccati_cold_steps: out.riccati_cold_steps,
         fastest_closed_loop_pole: (out.fastest_pole > 0.0).then_some(out.fastest_pole),
         wall_s,
         rotors,

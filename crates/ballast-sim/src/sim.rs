@@ -180,6 +180,13 @@ pub struct SimOutcome {
     pub pole_hold_product: f64,
     /// Controller updates where the gain was held after a failed solve.
     pub held_gain_steps: usize,
+    /// Control updates whose Riccati solution came from the warm-started path
+    /// (`Diagnostics::riccati_warm == Some(true)`); `None` when the controller reports no warm
+    /// start (every kind but the SDRE).
+    pub riccati_warm_steps: Option<usize>,
+    /// Control updates whose Riccati solution came from a cold solve, including the fallbacks
+    /// inside a warm-started solve and the first update; `None` as for `riccati_warm_steps`.
+    pub riccati_cold_steps: Option<usize>,
     /// The failure that ended the run early, if any.
     pub failure: Option<SimError>,
 }
@@ -203,6 +210,9 @@ struct Loop<'a> {
     pole: f64,
     held: bool,
     sat: usize,
+    // updates whose Riccati solution was warm / cold (`Diagnostics::riccati_warm`)
+    riccati_warm: usize,
+    riccati_cold: usize,
 }
 
 impl Loop<'_> {
@@ -215,6 +225,11 @@ impl Loop<'_> {
         self.residual = d.riccati_residual;
         self.pole = d.fastest_closed_loop_pole;
         self.held = d.held_gain;
+        match d.riccati_warm {
+            Some(true) => self.riccati_warm += 1,
+            Some(false) => self.riccati_cold += 1,
+            None => {}
+        }
         self.sat = self.act.latch(t, x, &self.u)?;
         Ok(())
     }
@@ -320,6 +335,8 @@ pub fn simulate(
         residual: f64::NAN,
         pole: f64::NAN,
         held: false,
+        riccati_warm: 0,
+        riccati_cold: 0,
         sat: 0,
     };
     lp.held_output = held_output;
@@ -479,6 +496,8 @@ pub fn simulate(
         fastest_pole: fastest,
         pole_hold_product: pole_hold,
         held_gain_steps: held_steps,
+        riccati_warm_steps: (lp.riccati_warm + lp.riccati_cold > 0).then_some(lp.riccati_warm),
+        riccati_cold_steps: (lp.riccati_warm + lp.riccati_cold > 0).then_some(lp.riccati_cold),
         failure,
     })
 }
