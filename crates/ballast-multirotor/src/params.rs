@@ -112,6 +112,24 @@ fn check(key: &'static str, v: f64, ok: bool, reason: &'static str) -> Result<()
     }
 }
 
+/// The parser's message first (naming the key), then where, then the caret diagram on the lines
+/// below: `unknown field `x`, expected ... (TOML parse error at line 2, column 1)\n  |\n2 | ...`.
+fn toml_message(e: &toml::de::Error) -> String {
+    let full = e.to_string();
+    let msg = e.message().trim();
+    let body = full.trim_end().strip_suffix(msg).unwrap_or("").trim_end();
+    match body.split_once('\n') {
+        Some((location, diagram)) if !msg.is_empty() => {
+            format!(
+                "{} ({})\n{diagram}",
+                msg.replace('\n', " "),
+                location.trim()
+            )
+        }
+        _ => full.trim_end().to_string(),
+    }
+}
+
 impl VehicleParams {
     /// Parse a TOML document (unknown keys are errors naming the key) and validate it.
     pub fn from_toml_str(s: &str) -> Result<Self, MultirotorError> {
@@ -131,7 +149,7 @@ impl VehicleParams {
     fn parse(s: &str, path: &str) -> Result<Self, MultirotorError> {
         let p: VehicleParams = toml::from_str(s).map_err(|e| MultirotorError::Toml {
             path: path.to_string(),
-            message: e.to_string().trim().replace('\n', " "),
+            message: toml_message(&e),
         })?;
         p.validate()?;
         Ok(p)

@@ -57,14 +57,6 @@ pub const NAMES: [&str; 6] = [
     "input_bytes",
 ];
 
-/// One line per budget with its default, for `--help`.
-pub const HELP: &str = "Budgets (--limit NAME=VALUE, checked before any work; a run that would \
-exceed one is refused with exit 2): steps = 1e8 (integration steps + control updates, + N per \
-dsdre update, over all runs), rows = 1e7 (recorded rows; riccati gain matrices), grid_points = \
-1e6 (sweep runs), horizon = 1e6 (discrete horizon N), matrix_size = 2000 (largest matrix \
-dimension: 2*dof, Riccati n), input_bytes = 256MiB (per input file or stdin). VALUE: an integer, \
-1e8, or for input_bytes a size such as 64MiB or 1GB.";
-
 impl Limits {
     /// Applies one `NAME=VALUE` (VALUE: a non-negative integer, `1e8`, or with a `KiB`, `MiB`,
     /// `GiB`, `KB`, `MB`, `GB` suffix).

@@ -1125,9 +1125,7 @@ impl Scenario {
             ("atol", atol),
             ("divergence_limit", divergence_limit),
         ] {
-            if v <= 0.0 {
-                return Err(s.err(k, format!("must be > 0, got {v}")));
-            }
+            positive_normal(v).map_err(|r| s.err(k, r))?;
         }
         s.finish()?;
         let sim = SimSpec {
@@ -1175,8 +1173,8 @@ impl Scenario {
                     file: file.to_string(),
                     key: format!("{key}[{i}]"),
                     reason: format!(
-                        "{x} is beyond sim.divergence_limit = {divergence_limit} (the run would \
-                         count as diverged at t = 0)"
+                        "{x:e} is beyond sim.divergence_limit = {divergence_limit:e} (the run \
+                         would count as diverged at t = 0)"
                     ),
                 });
             }

@@ -60,18 +60,19 @@ pub fn refused(e: impl std::fmt::Display) -> anyhow::Error {
     })
 }
 
-/// Caps `--jobs` at the available cores (with a warning); `None` = all cores.
-pub fn jobs(requested: Option<usize>) -> anyhow::Result<usize> {
+/// Caps `--jobs` at the available cores; `None` = all cores. Returns the count and, when capped,
+/// the warning to print (after validation, so that an error stays the first stderr line).
+pub fn jobs(requested: Option<usize>) -> anyhow::Result<(usize, Option<String>)> {
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
     match requested {
-        None => Ok(cores),
+        None => Ok((cores, None)),
         Some(0) => Err(refused("--jobs: expected at least 1, got 0")),
-        Some(j) if j > cores => {
-            eprintln!(
+        Some(j) if j > cores => Ok((
+            cores,
+            Some(format!(
                 "warning: --jobs {j} is more than the {cores} available cores; using {cores}"
-            );
-            Ok(cores)
-        }
-        Some(j) => Ok(j),
+            )),
+        )),
+        Some(j) => Ok((j, None)),
     }
 }

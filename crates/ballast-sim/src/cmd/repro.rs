@@ -1,7 +1,11 @@
 //! `ballast repro [--out DIR] [--json]`: the paper's two simulations, with and without gravity
 //! compensation, a table against the paper, figures and CSVs.
+use super::{failed, refused};
+use ballast_sim::limits::Work;
+use ballast_sim::output::OutDir;
 use ballast_sim::paper::{
-    repo_root, reported, run_arm, run_hexa, run_hexa_unrotated, ArmResult, HexaResult,
+    paper_scenario, repo_root, reported, run_arm, run_hexa, run_hexa_unrotated, ArmResult,
+    HexaResult, ARM_SCENARIO, HEXA_SCENARIO,
 };
 use ballast_sim::report::write_run;
 use serde::Serialize;
@@ -63,6 +67,24 @@ fn vecs(v: &Option<Vec<f64>>, p: usize) -> String {
 
 pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     let root = repo_root();
+    // The overrides and budgets are checked on both paper scenarios before any run, and the
+    // output directory prepared (files are staged in <out>/.partial-<pid>/).
+    let lim = super::limits();
+    let (mut steps, mut rows) = (0u128, 0u128);
+    for (text, name) in [(ARM_SCENARIO, "arm"), (HEXA_SCENARIO, "hexacopter")] {
+        let s = paper_scenario(text, name, &root, &args.set).map_err(refused)?;
+        let w = Work::of(&s);
+        w.check(&s, &lim).map_err(refused)?;
+        // arm: 2 runs; hexacopter: 4 runs
+        let k = if name == "arm" { 2 } else { 4 };
+        steps = steps.saturating_add(w.steps * k);
+        rows = rows.saturating_add(w.rows * k);
+    }
+    lim.check("steps", "--set", "the six paper runs", steps)
+        .map_err(refused)?;
+    lim.check("rows", "--set", "recording the six paper runs", rows)
+        .map_err(refused)?;
+    let out_dir = OutDir::prepare(&args.out).map_err(refused)?;
     let t0 = std::time::Instant::now();
     // The runs are independent: run them on the rayon pool (one core: sequential).
     let mut band = args.set.clone();
@@ -92,7 +114,6 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         },
     );
     let sim_wall = t0.elapsed().as_secs_f64();
-    std::fs::create_dir_all(&args.out)?;
     let mut files = 0usize;
     for (name, run, figs) in [
         ("arm", &arm.run, true),
@@ -111,9 +132,16 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
                 "hexacopter_unrotated" => "Hexacopter, hover model, eq. 43 unrotated",
                 _ => "Hexacopter, discrete SDRE without gravity compensation",
             };
-            files += write_run(&args.out, name, title, setup, out, figs && !args.no_figures)
-                .map_err(|e| anyhow::anyhow!("{e}"))?
-                .len();
+            files += write_run(
+                out_dir.staging(),
+                name,
+                title,
+                setup,
+                out,
+                figs && !args.no_figures,
+            )
+            .map_err(failed)?
+            .len();
         }
     }
     let rep = Repro {
@@ -124,8 +152,11 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         hexacopter_paper_band: hexa_band.result,
         hexacopter_unrotated: hexa_unrot.result,
     };
-    let json = serde_json::to_string_pretty(&rep)?;
-    std::fs::write(args.out.join("repro.json"), &json)?;
+    let json = serde_json::to_string_pretty(&rep).map_err(failed)?;
+    out_dir
+        .write("repro.json", json.as_bytes())
+        .map_err(failed)?;
+    out_dir.commit().map_err(failed)?;
 
     let mut t = String::new();
     let a = &rep.arm;

@@ -8,11 +8,81 @@
 //! care and dare also print `gain` (m × n), the optimal state feedback u = −gain·x as
 //! python-control's `lqr` / `dlqr` return it: CARE R⁻¹(BᵀX + Sᵀ), DARE (R + BᵀXB)⁻¹(BᵀXA + Sᵀ).
 //! On failure stdout stays empty and the error line is `error: <category>: <Variant>: <msg>`.
+//!
+//! Bounds: the case is read through the bounded reader (`--limit input_bytes`, at most
+//! input_bytes/16 JSON values); the other keys of the reference format ([`CASE_KEYS`]) are
+//! accepted and ignored, any other key is refused by name; every matrix dimension is at most
+//! `--limit matrix_size`, `N` at most `--limit horizon`, and the entries of the printed gain
+//! sequence ((N+1)·n² + N·m·n for dre_d, len(times)·n² for dre_c) at most `--limit rows`.
+//! Exit 2 for a refused case (categories `invalid_input`, `invalid_R`, `non_finite`,
+//! `dimension_mismatch`, `limit`), 1 when the solver fails on a valid case.
+use super::{failed, limits};
 use ballast_riccati as ric;
 use nalgebra::DMatrix;
 use serde_json::{json, Map, Value};
-use std::io::Read;
 use std::process::ExitCode;
+
+/// Keys of a case: the inputs, and the reference-format keys (`tests/data/riccati/README.md`)
+/// that are accepted and ignored.
+pub const CASE_KEYS: &[&str] = &[
+    "kind",
+    "A",
+    "B",
+    "Q",
+    "R",
+    "S",
+    "F",
+    "tf",
+    "times",
+    "N",
+    // reference format, ignored
+    "name",
+    "group",
+    "expect",
+    "hard",
+    "n",
+    "m",
+    "notes",
+    "generator",
+    "source",
+    "parameters",
+    "seed",
+    "equation",
+    "X",
+    "X_published",
+    "expA",
+    "K",
+    "L",
+    "reference_method",
+    "reference_rel_residual",
+    "reference_est_rel_error",
+    "reference_peer_spread",
+    "exact_formula",
+    "conditioning",
+    "closed_loop_eigenvalues",
+    "peers",
+    "ode_check",
+    "double_recursion_max_rel_error",
+    "tolerance",
+    "stretch",
+    "why",
+    "error_category",
+    "norm_A_1",
+    "gain",
+];
+
+/// A JSON value's type and a short rendering, for messages (`got -1`, `got a string "x"`).
+fn got(v: &Value) -> String {
+    match v {
+        Value::Number(n) => format!("{n}"),
+        Value::String(s) if s.chars().count() <= 40 => format!("the string {s:?}"),
+        Value::String(_) => "a string".into(),
+        Value::Bool(b) => format!("{b}"),
+        Value::Null => "null".into(),
+        Value::Array(a) => format!("a list of {} items", a.len()),
+        Value::Object(_) => "an object".into(),
+    }
+}
 
 /// Arguments of `ballast riccati`.
 #[derive(clap::Args)]
@@ -31,7 +101,23 @@ fn input_err(msg: impl std::fmt::Display) -> anyhow::Error {
 
 fn ric_err(e: ric::RiccatiError) -> anyhow::Error {
     // Display of RiccatiError is already "<Variant>: <message>"
-    anyhow::anyhow!("error: {}: {}", e.category(), e)
+    let msg = format!("error: {}: {}", e.category(), e);
+    match e.category() {
+        "invalid_input" | "invalid_R" | "non_finite" | "dimension_mismatch" => {
+            anyhow::anyhow!(msg)
+        }
+        _ => failed(msg),
+    }
+}
+
+fn limit_err(e: ballast_sim::SimError) -> anyhow::Error {
+    match e {
+        ballast_sim::SimError::Input { path, reason } => input_err(format!("{path}: {reason}")),
+        ballast_sim::SimError::Io { path, source } => {
+            input_err(format!("{}: {source}", path.display()))
+        }
+        other => anyhow::anyhow!("error: limit: {}", other.to_string().replace('\n', " ")),
+    }
 }
 
 fn number(v: &Value, name: &str) -> anyhow::Result<f64> {
@@ -47,7 +133,10 @@ fn number(v: &Value, name: &str) -> anyhow::Result<f64> {
                 "{name}: unexpected string {other:?} in a matrix"
             ))),
         },
-        _ => Err(input_err(format!("{name}: expected a number"))),
+        other => Err(input_err(format!(
+            "{name}: expected a number, got {}",
+            got(other)
+        ))),
     }
 }
 
@@ -58,16 +147,34 @@ fn matrix(case: &Value, name: &str) -> anyhow::Result<Option<DMatrix<f64>>> {
     if v.is_null() {
         return Ok(None);
     }
-    let rows = v
-        .as_array()
-        .ok_or_else(|| input_err(format!("matrix {name} must be a list of rows")))?;
+    let rows = v.as_array().ok_or_else(|| {
+        input_err(format!(
+            "{name}: expected a matrix (a list of rows), got {}",
+            got(v)
+        ))
+    })?;
     let nr = rows.len();
+    let size = limits().matrix_size;
+    let check = |dim: usize, what: &str| {
+        limits()
+            .check(
+                "matrix_size",
+                name,
+                &format!("matrix {name} ({what})"),
+                dim as u128,
+            )
+            .map_err(limit_err)
+    };
+    check(nr, "rows")?;
     let mut data = Vec::new();
     let mut nc = None;
     for (i, row) in rows.iter().enumerate() {
         let row = row
             .as_array()
-            .ok_or_else(|| input_err(format!("matrix {name}: row {i} is not a list")))?;
+            .ok_or_else(|| input_err(format!("{name}: row {i} is not a list, got {}", got(row))))?;
+        if row.len() as u64 > size {
+            check(row.len(), "columns")?;
+        }
         if *nc.get_or_insert(row.len()) != row.len() {
             return Err(input_err(format!(
                 "matrix {name}: rows of different lengths"
@@ -115,10 +222,32 @@ fn feedback_gain(
 }
 
 fn solve(case: &Value) -> anyhow::Result<Value> {
-    let kind = case
-        .get("kind")
-        .and_then(Value::as_str)
-        .ok_or_else(|| input_err("missing string field kind"))?;
+    let Some(obj) = case.as_object() else {
+        return Err(input_err(format!(
+            "the case must be a JSON object, got {}",
+            got(case)
+        )));
+    };
+    if let Some(k) = obj.keys().find(|k| !CASE_KEYS.contains(&k.as_str())) {
+        return Err(input_err(format!(
+            "unknown key {k:?} (the case keys are kind, A, B, Q, R, S, F, tf, times, N and the \
+             reference-format keys of tests/data/riccati/README.md)"
+        )));
+    }
+    let kind = match case.get("kind") {
+        None => {
+            return Err(input_err(
+                "kind: missing (care, dare, lyap_c, lyap_d, expm, dre_c, dre_d)",
+            ))
+        }
+        Some(Value::String(s)) => s.as_str(),
+        Some(v) => {
+            return Err(input_err(format!(
+                "kind: expected a string, got {}",
+                got(v)
+            )))
+        }
+    };
     let mut out = Map::new();
     out.insert("kind".into(), json!(kind));
     match kind {
@@ -180,14 +309,34 @@ fn solve(case: &Value) -> anyhow::Result<Value> {
                 need(case, "F")?,
             );
             let s = matrix(case, "S")?;
-            let tf = number(case.get("tf").ok_or_else(|| input_err("missing tf"))?, "tf")?;
-            let times: Vec<f64> = case
-                .get("times")
-                .and_then(Value::as_array)
-                .ok_or_else(|| input_err("missing list times"))?
-                .iter()
-                .map(|v| number(v, "times"))
-                .collect::<anyhow::Result<_>>()?;
+            let tf = number(
+                case.get("tf")
+                    .ok_or_else(|| input_err("tf: missing (the horizon, s)"))?,
+                "tf",
+            )?;
+            let times: Vec<f64> = match case.get("times") {
+                None => return Err(input_err("times: missing (a list of instants in [0, tf])")),
+                Some(Value::Array(a)) => a
+                    .iter()
+                    .enumerate()
+                    .map(|(i, v)| number(v, &format!("times[{i}]")))
+                    .collect::<anyhow::Result<_>>()?,
+                Some(v) => {
+                    return Err(input_err(format!(
+                        "times: expected a list of numbers, got {}",
+                        got(v)
+                    )))
+                }
+            };
+            let n = a.nrows() as u128;
+            limits()
+                .check(
+                    "rows",
+                    "times",
+                    "the printed gains (len(times) x n^2 entries)",
+                    (times.len() as u128).saturating_mul(n * n),
+                )
+                .map_err(limit_err)?;
             // closed form when the stabilizing CARE solution exists, else integration
             let (k, route) = match ric::dre_c(
                 &a,
@@ -234,11 +383,27 @@ fn solve(case: &Value) -> anyhow::Result<Value> {
                 need(case, "F")?,
             );
             let s = matrix(case, "S")?;
-            let n_steps = case
-                .get("N")
-                .and_then(Value::as_u64)
-                .ok_or_else(|| input_err("missing non-negative integer N"))?
-                as usize;
+            let n_steps = match case.get("N") {
+                None => return Err(input_err("N: missing (a non-negative integer)")),
+                Some(v) => v.as_u64().ok_or_else(|| {
+                    input_err(format!(
+                        "N: expected a non-negative integer, got {}",
+                        got(v)
+                    ))
+                })?,
+            };
+            let lim = limits();
+            lim.check("horizon", "N", "the discrete horizon", n_steps as u128)
+                .map_err(limit_err)?;
+            let (n, m) = (a.nrows() as u128, b.ncols() as u128);
+            lim.check(
+                "rows",
+                "N",
+                "the printed gains ((N+1) n^2 + N m n entries)",
+                (n_steps as u128 + 1) * n * n + n_steps as u128 * m * n,
+            )
+            .map_err(limit_err)?;
+            let n_steps = n_steps as usize;
             let (k, l) = ric::dre_d(&a, &b, &q, &r, s.as_ref(), &f, n_steps).map_err(ric_err)?;
             out.insert("K".into(), Value::Array(k.iter().map(rows).collect()));
             out.insert("L".into(), Value::Array(l.iter().map(rows).collect()));
@@ -250,18 +415,16 @@ fn solve(case: &Value) -> anyhow::Result<Value> {
 
 /// Run `ballast riccati`.
 pub fn run(args: Args) -> anyhow::Result<ExitCode> {
-    let text = if args.case == "-" {
-        let mut s = String::new();
-        std::io::stdin()
-            .read_to_string(&mut s)
-            .map_err(|e| input_err(format!("reading stdin: {e}")))?;
-        s
+    let lim = limits();
+    let name = if args.case == "-" {
+        ballast_sim::input::STDIN_NAME
     } else {
-        std::fs::read_to_string(&args.case)
-            .map_err(|e| input_err(format!("reading {}: {e}", args.case)))?
+        args.case.as_str()
     };
-    let case: Value = serde_json::from_str(&text)
-        .map_err(|e| input_err(format!("case is not valid JSON: {e}")))?;
+    let text = ballast_sim::input::read_text(&args.case, lim.input_bytes).map_err(limit_err)?;
+    let case =
+        ballast_sim::input::parse_json(&text, name, lim.input_bytes / 16).map_err(limit_err)?;
+    drop(text);
     let out = solve(&case)?;
     println!("{}", serde_json::to_string(&out)?);
     Ok(ExitCode::SUCCESS)

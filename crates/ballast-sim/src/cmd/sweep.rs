@@ -10,6 +10,7 @@ use std::io::IsTerminal;
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
+use std::time::{Duration, Instant};
 
 /// Run a scenario over a parameter grid in parallel (rayon), with a progress bar on stderr and a
 /// CSV of the summaries.
@@ -60,6 +61,19 @@ fn axis(p: &str) -> anyhow::Result<(String, Vec<String>)> {
     Ok((k.trim().to_string(), v))
 }
 
+/// The keys that change the work of a run ([`Work::of`]).
+const WORK_KEYS: [&str; 9] = [
+    "sim.duration",
+    "sim.step",
+    "sim.control_period",
+    "sim.record_period",
+    "sim.integrator",
+    "controller.kind",
+    "controller.sample_time",
+    "controller.steps",
+    "controller.horizon",
+];
+
 /// The overrides of grid point `i` (the last axis varies fastest).
 fn point(axes: &[(String, Vec<String>)], mut i: usize) -> Vec<String> {
     let mut kv = vec![String::new(); axes.len()];
@@ -78,10 +92,19 @@ struct Progress {
     what: &'static str,
     unit: &'static str,
     quiet: bool,
+    /// Lines are printed only after this much time (quick phases stay silent, so that an
+    /// error is the first stderr line).
+    after: Option<Instant>,
 }
 
 impl Progress {
-    fn new(total: usize, what: &'static str, unit: &'static str, quiet: bool) -> Self {
+    fn new(
+        total: usize,
+        what: &'static str,
+        unit: &'static str,
+        quiet: bool,
+        delay: Duration,
+    ) -> Self {
         let bar = (!quiet && std::io::stderr().is_terminal()).then(|| {
             let pb = ProgressBar::new(total as u64);
             if let Ok(st) = ProgressStyle::with_template(&format!(
@@ -98,6 +121,7 @@ impl Progress {
             what,
             unit,
             quiet,
+            after: (!delay.is_zero()).then(|| Instant::now() + delay),
         }
     }
 
@@ -105,7 +129,7 @@ impl Progress {
         let k = self.done.fetch_add(1, Ordering::Relaxed) + 1;
         if let Some(pb) = &self.bar {
             pb.inc(1);
-        } else if !self.quiet {
+        } else if !self.quiet && self.after.is_none_or(|t| Instant::now() >= t) {
             // every 10 %: when k crosses a multiple of total / 10
             let tenth = |k: usize| k * 10 / self.total.max(1);
             if tenth(k) != tenth(k - 1) || k == self.total {
@@ -148,10 +172,7 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     )
     .map_err(refused)?;
     // When no axis changes the work of a run, the total is known now.
-    if !axes
-        .iter()
-        .any(|(k, _)| k.starts_with("sim.") || k.starts_with("controller."))
-    {
+    if !axes.iter().any(|(k, _)| WORK_KEYS.contains(&k.as_str())) {
         let w = Work::of(&base);
         lim.check(
             "steps",
@@ -162,7 +183,7 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         .map_err(refused)?;
     }
     let n_points = n_points as usize;
-    let jobs = super::jobs(args.jobs)?;
+    let (jobs, jobs_warning) = super::jobs(args.jobs)?;
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(jobs)
         .build()
@@ -174,7 +195,13 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     };
     // Validate every point (keys, budgets, plant, controller) before the first run.
     let total_steps = AtomicU64::new(0);
-    let progress = Progress::new(n_points, "validating", "points", args.quiet);
+    let progress = Progress::new(
+        n_points,
+        "validating",
+        "points",
+        args.quiet,
+        Duration::from_secs(1),
+    );
     let checked: Result<(), anyhow::Error> = pool.install(|| {
         (0..n_points).into_par_iter().try_for_each(|i| {
             let ov = overrides(i);
@@ -197,12 +224,15 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     });
     progress.finish();
     checked?;
+    if let Some(w) = jobs_warning {
+        eprintln!("{w}");
+    }
     let dir = args
         .out
         .clone()
         .unwrap_or_else(|| PathBuf::from("results").join(format!("{}-sweep", base.name)));
     let out_dir = OutDir::prepare(&dir).map_err(refused)?;
-    let progress = Progress::new(n_points, "progress", "runs", args.quiet);
+    let progress = Progress::new(n_points, "progress", "runs", args.quiet, Duration::ZERO);
     let results: Vec<(Vec<String>, Result<ballast_sim::setup::RunSummary, String>)> =
         pool.install(|| {
             (0..n_points)
