@@ -54,3 +54,15 @@ def test_pickle_round_trip():
     e = errors.NoStabilizingSolution("NoStabilizingSolution: x", "NoStabilizingSolution")
     f = pickle.loads(pickle.dumps(e))
     assert type(f) is errors.NoStabilizingSolution and f.variant == e.variant and str(f) == str(e)
+
+
+def test_control_errors_from_a_step():
+    """A controller step whose CARE has no stabilizing solution (Q = 0 leaves the undamped
+    position modes on the imaginary axis) raises ControlNoStabilizingSolution: a ControlError
+    (.variant "Riccati", the Rust variant) and a NoStabilizingSolution."""
+    arm = ballast.Model.from_urdf(DATA.parent.parent / "models" / "paper_arm.urdf")
+    c = ballast.Sdre(arm, Q=0.0, R=1.0, x_des=np.zeros(6))
+    with pytest.raises(ballast.ControlError) as e:
+        c.step(0.0, np.r_[0.1, 0.2, 0.3, 0, 0, 0])
+    assert isinstance(e.value, ballast.NoStabilizingSolution)
+    assert e.value.variant == "Riccati" and str(e.value).startswith("Riccati: NoStabilizingSolution:")
