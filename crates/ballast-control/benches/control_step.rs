@@ -6,9 +6,14 @@
 //!   without the per-step diagnostics (eigenvalues, rank test) and the plant's SDC alone.
 //! - `dsdre_sweep_12`: discrete finite-horizon SDRE, 12-state chain of double integrators,
 //!   N_d = 49 (ZOH + one 48-step sweep of eq. 33 per call).
+//! - `sdre_panda_scenario`: the weights and move of `scenarios/panda.toml` (R = 0.1 I);
+//!   `sdre_ur10_multiscale`: the UR10 at Q = diag(10 I, 0.01 I), R = I (issue 13's multi-scale
+//!   case, `docs/performance/scenarios/ur10-sdre.toml`); both along their own 1 ms RK4 runs.
 //!
 //! The recorded trajectories are written to `$CTL_TRAJ_DIR` (default: the system temp dir) as
 //! CSV for the Python side (`docs/performance/control.md`).
+// joint values copied from the scenario files (4 decimals), not the π constants
+#![allow(clippy::approx_constant)]
 
 #[path = "../tests/common/mod.rs"]
 mod common;
@@ -151,6 +156,20 @@ fn panda(c: &mut Criterion) {
     cold.warm_start = false;
     let mut ctrl = Sdre::new(cold, &mut plant).unwrap();
     bench_step(c, "sdre_panda_cold", &mut ctrl, &mut plant, &states);
+    // the weights and move of the shipped `scenarios/panda.toml` (R = 0.1 I), 1 ms steps
+    let q0s = [0.0, -0.7854, 0.0, -2.3562, 0.0, 1.5708, 0.7854];
+    let qds = [0.5, -0.4854, -0.4, -1.8562, 0.3, 1.1708, 1.2854];
+    let mut w = vec![100.0; 7];
+    w.extend(vec![1.0; 7]);
+    sdre_arm(
+        c,
+        "sdre_panda_scenario",
+        &mut plant,
+        &q0s,
+        &qds,
+        w,
+        vec![0.1; 7],
+    );
     let (mut a, mut b) = (DMatrix::zeros(14, 14), DMatrix::zeros(14, 7));
     let mut i = 0usize;
     c.bench_function("panda_sdc_only", |bch| {
@@ -161,6 +180,47 @@ fn panda(c: &mut Criterion) {
             black_box(a[(7, 7)])
         })
     });
+}
+
+/// SDRE step of an arm along its own recorded closed loop (RK4, 1 ms, 5 s), diagonal weights.
+fn sdre_arm(
+    c: &mut Criterion,
+    name: &str,
+    plant: &mut ArmPlant,
+    q0: &[f64],
+    q_des: &[f64],
+    q_weights: Vec<f64>,
+    r_weights: Vec<f64>,
+) {
+    let n = 2 * q0.len();
+    let mut x0 = DVector::zeros(n);
+    let mut x_des = DVector::zeros(n);
+    x0.rows_mut(0, q0.len()).copy_from_slice(q0);
+    x_des.rows_mut(0, q0.len()).copy_from_slice(q_des);
+    let q = DMatrix::from_diagonal(&DVector::from_vec(q_weights));
+    let r = DMatrix::from_diagonal(&DVector::from_vec(r_weights));
+    let mut ctrl = Sdre::new(SdreConfig::new(q, r, x_des), plant).unwrap();
+    let states = record(&mut ctrl, plant, &x0, 1e-3, 5.0);
+    bench_step(c, name, &mut ctrl, plant, &states);
+}
+
+/// The multi-scale case of issue 13: the UR10 at Q = diag(10 I, 0.01 I), R = I
+/// (`docs/performance/scenarios/ur10-sdre.toml`).
+fn ur10(c: &mut Criterion) {
+    let path = models().join("../tests/data/dynamics-extra/ur10_robot.urdf");
+    let loaded = Model::from_urdf_file(path, &LoadOptions::default()).unwrap();
+    let mut plant = ArmPlant::new(Arc::new(loaded.model)).unwrap();
+    let mut w = vec![10.0; 6];
+    w.extend(vec![0.01; 6]);
+    sdre_arm(
+        c,
+        "sdre_ur10_multiscale",
+        &mut plant,
+        &[0.0, -1.5708, 1.5708, -1.5708, -1.5708, 0.0],
+        &[0.6, -1.2, 1.2, -1.2, -1.0, 0.5],
+        w,
+        vec![1.0; 6],
+    );
 }
 
 fn sweep12(c: &mut Criterion) {
@@ -187,5 +247,5 @@ fn sweep12(c: &mut Criterion) {
     bench_step(c, "dsdre_sweep_12_nd49", &mut ctrl, &mut plant, &states);
 }
 
-criterion_group!(benches, paper_arm, panda, sweep12);
+criterion_group!(benches, paper_arm, panda, ur10, sweep12);
 criterion_main!(benches);
