@@ -421,6 +421,10 @@ fn world_quantities(m: &Model, d: &mut Data, q: &[f64]) {
     let floating = m.base.is_some();
     for (i, b) in m.bodies.iter().enumerate() {
         let o = match b.parent {
+            // the parent is a fixed root body, the reference frame itself
+            Some(p) if !floating && m.bodies[p].parent.is_none() => {
+                body_placement(&b.tree, b.kind, &b.axis, q[i])
+            }
             Some(p) => {
                 let op = d.o[p];
                 if b.tree_rot_identity {
