@@ -103,6 +103,15 @@ fn ctl_err(file: &str, key: &str, e: ballast_control::ControlError) -> SimError 
         },
         _ => key,
     };
+    // A dynamics failure while the controller is built (a massless link makes M(q) singular)
+    // is the model's fault: blame the URDF, without the construction's `t = NaN`.
+    if let ballast_control::ControlError::Dynamics { source, .. } = &e {
+        return scen_err(
+            file,
+            "plant.urdf",
+            format!("{source} (while building the controller at the target state)"),
+        );
+    }
     scen_err(file, key, e.to_string())
 }
 
@@ -510,6 +519,23 @@ pub fn build(s: &Scenario) -> Result<Setup, SimError> {
                 };
                 scen_err(file, key, format!("{e}{hint}"))
             })?;
+            // A joint that moves no mass makes M(q) singular everywhere: nothing can be
+            // simulated or controlled; refuse the model (not the controller, not at a time).
+            if let Some(ballast_dynamics::Warning::MasslessSubtree { joint }) = loaded
+                .warnings
+                .iter()
+                .find(|w| matches!(w, ballast_dynamics::Warning::MasslessSubtree { .. }))
+            {
+                return Err(scen_err(
+                    file,
+                    "plant.urdf",
+                    format!(
+                        "joint {joint:?} moves no mass (the links below it are massless): the \
+                         mass matrix is singular, the arm cannot be simulated; give those links \
+                         a mass or lock the joint with plant.lock"
+                    ),
+                ));
+            }
             let mut warnings: Vec<String> = loaded.warnings.iter().map(|w| w.to_string()).collect();
             warnings.extend(s.warnings.iter().cloned());
             let model = Arc::new(loaded.model);
