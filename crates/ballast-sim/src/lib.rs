@@ -34,6 +34,7 @@ pub mod paper;
 pub mod plot;
 pub mod record;
 pub mod report;
+pub mod sample;
 pub mod scenario;
 pub mod setup;
 pub mod sim;

@@ -36,6 +36,44 @@ pub struct Args {
     /// Skip the figures (CSV and summary only).
     #[arg(long)]
     pub no_figures: bool,
+    /// Replay one run of a sampled sweep: `sweep.csv:RUN` applies the `--param` and `--sample`
+    /// values of the row whose `run` column is RUN (before any --set).
+    #[arg(long, value_name = "SWEEP.CSV:RUN")]
+    pub replay: Option<String>,
+}
+
+/// The overrides of run `RUN` of a `sweep.csv` (the columns before `run` are scenario keys).
+fn replay_overrides(arg: &str) -> anyhow::Result<Vec<String>> {
+    let (path, run) = arg
+        .rsplit_once(':')
+        .ok_or_else(|| refused(format!("--replay {arg:?}: expected SWEEP.CSV:RUN")))?;
+    let run: usize = run
+        .trim()
+        .parse()
+        .map_err(|_| refused(format!("--replay {arg:?}: RUN must be a run index")))?;
+    let mut rd =
+        csv::Reader::from_path(path).map_err(|e| refused(format!("--replay: {path}: {e}")))?;
+    let header = rd
+        .headers()
+        .map_err(|e| refused(format!("--replay: {path}: {e}")))?
+        .clone();
+    let idx = header.iter().position(|h| h == "run").ok_or_else(|| {
+        refused(format!(
+            "--replay: {path} has no `run` column (only sampled sweeps can be replayed)"
+        ))
+    })?;
+    for rec in rd.records() {
+        let rec = rec.map_err(|e| refused(format!("--replay: {path}: {e}")))?;
+        if rec.get(idx).and_then(|v| v.parse::<usize>().ok()) == Some(run) {
+            return Ok(header
+                .iter()
+                .zip(rec.iter())
+                .take(idx)
+                .map(|(k, v)| format!("{k}={v}"))
+                .collect());
+        }
+    }
+    Err(refused(format!("--replay: {path} has no run {run}")))
 }
 
 /// Reads, validates and budget-checks a scenario (everything that needs no plant).
@@ -48,7 +86,12 @@ pub fn load(path: &std::path::Path, set: &[String]) -> anyhow::Result<Scenario> 
 }
 
 pub fn run(args: Args) -> anyhow::Result<ExitCode> {
-    let scen = load(&args.scenario, &args.set)?;
+    let mut set = match &args.replay {
+        Some(r) => replay_overrides(r)?,
+        None => Vec::new(),
+    };
+    set.extend(args.set.iter().cloned());
+    let scen = load(&args.scenario, &set)?;
     let mut setup = build(&scen).map_err(refused)?;
     let dir = args
         .out

@@ -28,9 +28,19 @@ failure column), 1 when none could be made, 2 when the input was refused before 
 pub struct Args {
     /// Scenario file.
     pub scenario: PathBuf,
-    /// Grid axis KEY=V1,V2,... (repeatable).
-    #[arg(long, value_name = "KEY=V1,V2,...", required = true)]
+    /// Grid axis KEY=V1,V2,... (repeatable; optional with --sample).
+    #[arg(long, value_name = "KEY=V1,V2,...", required_unless_present = "sample")]
     pub param: Vec<String>,
+    /// Monte Carlo: sample KEY from DIST = uniform(a,b) | normal(mu,sigma) | loguniform(a,b)
+    /// (repeatable); every grid point gets --samples draws.
+    #[arg(long, value_name = "KEY=DIST")]
+    pub sample: Vec<String>,
+    /// Samples per grid point (with --sample).
+    #[arg(long, default_value_t = 100)]
+    pub samples: usize,
+    /// Seed of the sampling (sample k depends only on the seed and k).
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
     /// Parallel jobs (default: all cores; capped at the available cores with a warning).
     #[arg(long)]
     pub jobs: Option<usize>,
@@ -182,7 +192,42 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         )
         .map_err(refused)?;
     }
+    let sampled: Vec<(String, ballast_sim::sample::Dist)> = args
+        .sample
+        .iter()
+        .map(|a| ballast_sim::sample::parse_sample(a))
+        .collect::<Result<_, _>>()
+        .map_err(refused)?;
+    let n_samples = if sampled.is_empty() {
+        1
+    } else {
+        if args.samples == 0 {
+            return Err(refused("--samples: must be >= 1"));
+        }
+        args.samples
+    };
+    lim.check(
+        "grid_points",
+        "--samples",
+        &format!("{n_points} grid points x {n_samples} samples"),
+        n_points.saturating_mul(n_samples as u128),
+    )
+    .map_err(refused)?;
     let n_points = n_points as usize;
+    let n_runs = n_points * n_samples;
+    // Run r = point (r / n_samples), sample k = r % n_samples.
+    let draw = |r: usize| ballast_sim::sample::draw(&sampled, args.seed, (r % n_samples) as u64);
+    let sample_kv = |r: usize| -> Vec<String> {
+        if sampled.is_empty() {
+            return Vec::new();
+        }
+        let (_, v) = draw(r);
+        sampled
+            .iter()
+            .zip(v)
+            .map(|((k, _), x)| format!("{k}={}", ballast_sim::sample::toml_number(x)))
+            .collect()
+    };
     let (jobs, jobs_warning) = super::jobs(args.jobs)?;
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(jobs)
@@ -191,6 +236,12 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     let overrides = |i: usize| {
         let mut ov = args.set.clone();
         ov.extend(point(&axes, i));
+        ov
+    };
+    // Overrides of run r (its grid point, then its sample's values).
+    let run_overrides = |r: usize| {
+        let mut ov = overrides(r / n_samples);
+        ov.extend(sample_kv(r));
         ov
     };
     // Validate every point (keys, budgets, plant, controller) before the first run.
@@ -204,14 +255,17 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     );
     let checked: Result<(), anyhow::Error> = pool.install(|| {
         (0..n_points).into_par_iter().try_for_each(|i| {
-            let ov = overrides(i);
+            // Each grid point is validated with its first sample.
+            let ov = run_overrides(i * n_samples);
             let label = || format!("grid point {} ({})", i + 1, point(&axes, i).join(", "));
             let s = Scenario::from_table(&table, &args.scenario, &ov, &lim)
                 .map_err(|e| refused(format!("{}: {e}", label())))?;
             let w = Work::of(&s);
             w.check(&s, &lim)
                 .map_err(|e| refused(format!("{}: {e}", label())))?;
-            let add = u64::try_from(w.steps).unwrap_or(u64::MAX);
+            let add = u64::try_from(w.steps)
+                .unwrap_or(u64::MAX)
+                .saturating_mul(n_samples as u64);
             let sum = total_steps
                 .fetch_add(add, Ordering::Relaxed)
                 .saturating_add(add);
@@ -232,26 +286,33 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         .clone()
         .unwrap_or_else(|| PathBuf::from("results").join(format!("{}-sweep", base.name)));
     let out_dir = OutDir::prepare(&dir).map_err(refused)?;
-    let progress = Progress::new(n_points, "progress", "runs", args.quiet, Duration::ZERO);
+    let progress = Progress::new(n_runs, "progress", "runs", args.quiet, Duration::ZERO);
+    let t_runs = std::time::Instant::now();
     let results: Vec<(Vec<String>, Result<ballast_sim::setup::RunSummary, String>)> =
         pool.install(|| {
-            (0..n_points)
+            (0..n_runs)
                 .into_par_iter()
-                .map(|i| {
-                    let r = Scenario::from_table(&table, &args.scenario, &overrides(i), &lim)
+                .map(|r| {
+                    let res = Scenario::from_table(&table, &args.scenario, &run_overrides(r), &lim)
                         .and_then(|s| run_scenario(&s))
                         .map(|(_, _, s)| s)
                         .map_err(|e| e.to_string());
                     progress.inc();
-                    (point(&axes, i), r)
+                    (point(&axes, r / n_samples), res)
                 })
                 .collect()
         });
+    let runs_wall = t_runs.elapsed().as_secs_f64();
     progress.finish();
     let path = out_dir.path("sweep.csv");
     let csv_err = |e: csv::Error| failed(format!("Io: {}: {e}", path.display()));
     let mut w = csv::Writer::from_path(&path).map_err(csv_err)?;
     let mut header: Vec<String> = axes.iter().map(|a| a.0.clone()).collect();
+    if !sampled.is_empty() {
+        header.extend(sampled.iter().map(|(k, _)| k.clone()));
+        header.push("run".into());
+        header.push("seed".into());
+    }
     for h in [
         "max_abs_joint_error_rad",
         "final_tip_error_mm",
@@ -270,7 +331,7 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     }
     w.write_record(&header).map_err(csv_err)?;
     let (mut n_failed, mut n_error) = (0, 0);
-    for (g, r) in &results {
+    for (run, (g, r)) in results.iter().enumerate() {
         let mut rec: Vec<String> = g
             .iter()
             .map(|kv| {
@@ -279,6 +340,12 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
                     .unwrap_or_default()
             })
             .collect();
+        if !sampled.is_empty() {
+            let (seed, v) = draw(run);
+            rec.extend(v.iter().map(|x| ballast_sim::sample::toml_number(*x)));
+            rec.push(run.to_string());
+            rec.push(seed.to_string());
+        }
         let o = |v: Option<f64>| v.map_or(String::new(), |x| format!("{x}"));
         match r {
             Ok(s) => {
@@ -313,6 +380,12 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     w.flush()
         .map_err(|e| failed(format!("Io: {}: {e}", path.display())))?;
     drop(w);
+    if !sampled.is_empty() {
+        let summary = summary_json(&axes, n_samples, &results, jobs, runs_wall);
+        let sp = out_dir.path("sweep_summary.json");
+        std::fs::write(&sp, serde_json::to_string_pretty(&summary).map_err(failed)?)
+            .map_err(|e| failed(format!("Io: {}: {e}", sp.display())))?;
+    }
     let final_path = out_dir.dir().join("sweep.csv");
     out_dir.commit().map_err(failed)?;
     println!(
@@ -329,4 +402,76 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         )));
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// Error columns summarised per grid point (controller) in `sweep_summary.json`.
+const ERROR_COLUMNS: [&str; 3] = [
+    "max_abs_joint_error_rad",
+    "final_tip_error_mm",
+    "position_error_mm",
+];
+
+/// `sweep_summary.json`: per grid point its `--param` values, runs, failed runs and the p50,
+/// p95, p99 and max of every error column over the runs that have it (`ballast_sim::sample`).
+fn summary_json(
+    axes: &[(String, Vec<String>)],
+    n_samples: usize,
+    results: &[(Vec<String>, Result<ballast_sim::setup::RunSummary, String>)],
+    jobs: usize,
+    wall_s: f64,
+) -> serde_json::Value {
+    use ballast_sim::sample::quantile;
+    let mut groups = Vec::new();
+    for (i, chunk) in results.chunks(n_samples).enumerate() {
+        let params: serde_json::Map<String, serde_json::Value> = point(axes, i)
+            .iter()
+            .filter_map(|kv| kv.split_once('='))
+            .map(|(k, v)| (k.to_string(), serde_json::Value::String(v.to_string())))
+            .collect();
+        let failed = chunk
+            .iter()
+            .filter(|(_, r)| r.as_ref().map_or(true, |s| s.failure.is_some()))
+            .count();
+        let mut cols = serde_json::Map::new();
+        for c in ERROR_COLUMNS {
+            let mut v: Vec<f64> = chunk
+                .iter()
+                .filter_map(|(_, r)| r.as_ref().ok())
+                .filter(|s| s.failure.is_none())
+                .filter_map(|s| match c {
+                    "max_abs_joint_error_rad" => Some(s.max_abs_joint_error_rad),
+                    "final_tip_error_mm" => s.final_tip_error_mm,
+                    _ => s.position_error_mm,
+                })
+                .filter(|x| x.is_finite())
+                .collect();
+            if v.is_empty() {
+                continue;
+            }
+            v.sort_by(|a, b| a.total_cmp(b));
+            cols.insert(
+                c.into(),
+                serde_json::json!({
+                    "n": v.len(),
+                    "p50": quantile(&v, 0.5),
+                    "p95": quantile(&v, 0.95),
+                    "p99": quantile(&v, 0.99),
+                    "max": v.last(),
+                }),
+            );
+        }
+        groups.push(serde_json::json!({
+            "params": params,
+            "runs": chunk.len(),
+            "failed": failed,
+            "quantiles": cols,
+        }));
+    }
+    serde_json::json!({
+        "samples_per_point": n_samples,
+        "jobs": jobs,
+        "wall_s": wall_s,
+        "runs_per_s": results.len() as f64 / wall_s.max(1e-12),
+        "points": groups,
+    })
 }
