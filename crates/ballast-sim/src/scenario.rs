@@ -575,8 +575,28 @@ fn check_name(file: &str, key: &str, name: &str) -> Result<(), SimError> {
 
 /// Parses TOML text; a syntax error names the line and carries the caret diagram below.
 fn parse_toml(text: &str, file: &str) -> Result<Table, SimError> {
-    toml::from_str(text).map_err(|e| {
-        let (line, msg) = crate::input::toml_error(text, &e);
+    // Whitespace around the document is cut before parsing (the TOML parser takes ~50 bytes of
+    // memory per byte of whitespace); whole leading lines only, so columns stay right, and the
+    // error's line counts them.
+    let ws = text.len() - text.trim_start().len();
+    let start = text[..ws].rfind('\n').map_or(0, |i| i + 1);
+    let lead_lines = text[..start].matches('\n').count();
+    let body = text[start..].trim_end();
+    toml::from_str(body).map_err(|e| {
+        let (line, msg) = crate::input::toml_error(body, &e);
+        let (line, msg) = if lead_lines == 0 || line == 0 {
+            (line, msg)
+        } else {
+            // renumber the diagram's line too
+            let real = line + lead_lines;
+            let msg = msg
+                .replacen(&format!("\n{line} | "), &format!("\n{real} | "), 1)
+                .replace(
+                    &format!("{:w$} |", "", w = line.to_string().len()),
+                    &format!("{:w$} |", "", w = real.to_string().len()),
+                );
+            (real, msg)
+        };
         SimError::Scenario {
             file: file.to_string(),
             key: format!("line {line}"),
