@@ -3,10 +3,10 @@
 //! for `wall_s` (sample k depends only on the seed and k), the sampled column lies in its
 //! bounds, and the quantiles of `sweep_summary.json` equal the order statistics of the CSV's
 //! column recomputed here.
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::Command;
 
-fn sweep(jobs: &str, out: &PathBuf) {
+fn sweep(jobs: &str, out: &Path) {
     let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..");
     let st = Command::new(env!("CARGO_BIN_EXE_ballast"))
         .args([
@@ -33,7 +33,7 @@ fn sweep(jobs: &str, out: &PathBuf) {
     assert!(st.success());
 }
 
-fn rows(out: &PathBuf) -> (Vec<String>, Vec<Vec<String>>) {
+fn rows(out: &Path) -> (Vec<String>, Vec<Vec<String>>) {
     let mut r = csv::Reader::from_path(out.join("sweep.csv")).unwrap();
     let h: Vec<String> = r.headers().unwrap().iter().map(str::to_string).collect();
     let rows = r
