@@ -102,3 +102,73 @@ fn tilted_hexacopter_variant_reaches_its_pose() {
     );
     assert!(sum.position_error_mm.unwrap() > 1000.0);
 }
+
+/// `sim.integrator = "auto"` (the default when the key is absent) is bit-identical to the
+/// named `rk4` on every shipped RK4 scenario: none of their plants is stiff at its step, so
+/// auto resolves to RK4 and runs the very same arithmetic (0.3 s of each).
+#[test]
+fn auto_is_bit_identical_to_rk4_on_the_shipped_rk4_scenarios() {
+    let dir = repo_root().join("scenarios");
+    let mut n = 0;
+    for e in std::fs::read_dir(&dir).unwrap() {
+        let p = e.unwrap().path();
+        let Ok(text) = std::fs::read_to_string(&p) else {
+            continue;
+        };
+        if p.extension().and_then(|x| x.to_str()) != Some("toml")
+            || !text
+                .lines()
+                .any(|l| l.trim_start().starts_with("integrator = \"rk4\""))
+        {
+            continue;
+        }
+        let stripped: String = text
+            .lines()
+            .filter(|l| !l.trim_start().starts_with("integrator"))
+            .map(|l| format!("{l}\n"))
+            .collect();
+        let ov = ["sim.duration=0.3".to_string()];
+        let named = Scenario::parse_str(&text, "named.toml", &dir, &ov).unwrap();
+        let auto = Scenario::parse_str(&stripped, "auto.toml", &dir, &ov).unwrap();
+        let (_, a, sa) = run_scenario(&named).unwrap();
+        let (_, b, sb) = run_scenario(&auto).unwrap();
+        assert_eq!(sb.integrator, "rk4", "{}", p.display());
+        assert_eq!(
+            sa.final_joint_error_rad,
+            sb.final_joint_error_rad,
+            "{}",
+            p.display()
+        );
+        assert_eq!(a.final_x, b.final_x, "{}", p.display());
+        assert_eq!(a.record.rows(), b.record.rows());
+        n += 1;
+    }
+    assert!(n >= 5, "expected the shipped RK4 scenarios, found {n}");
+}
+
+/// The xArm7 scenario (no integrator key, URDF damping giving a 1.5e4 rad/s pole) resolves to
+/// the implicit integrator, and the same file with `rk4` named diverges at once.
+#[test]
+fn auto_picks_implicit_on_the_stiff_xarm7_where_rk4_diverges() {
+    let s = shipped("xarm7.toml", &["sim.duration=0.3"]);
+    assert_eq!(s.integrator, "implicit");
+    assert!(s.failure.is_none());
+    let p = repo_root().join("scenarios/xarm7.toml");
+    let rk = Scenario::from_file(
+        &p,
+        &["sim.duration=0.3".into(), "sim.integrator=\"rk4\"".into()],
+    )
+    .unwrap();
+    let (_, out, sum) = run_scenario(&rk).unwrap();
+    assert!(
+        matches!(out.failure, Some(ballast_sim::SimError::Diverged { .. })),
+        "{:?}",
+        out.failure
+    );
+    assert!(sum.failure_time_s.unwrap() < 0.05);
+    assert!(
+        sum.warnings.iter().any(|w| w.contains("implicit")),
+        "{:?}",
+        sum.warnings
+    );
+}

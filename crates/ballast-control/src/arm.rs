@@ -13,6 +13,13 @@
 //! ```
 //!
 //! so that ẋ = A(x)x + B(x)τ − B(x)g(q) exactly (paper eq. 7 with g_r = −B g).
+//!
+//! D is the model's damping (`LoadOptions::damping`: the URDF's by default, or none, or given
+//! values) unless replaced with [`ArmPlant::set_damping`]. Note that Pinocchio's `aba` ignores
+//! URDF damping: to compare a run with Pinocchio's dynamics, load with `Damping::None`.
+//! [`Plant::stiff_jacobian`] returns the damping block `[[0, I], [0, −M⁻¹D]]`, which holds the
+//! stiff modes of a lightly-built, heavily-damped joint (eigenvalues −eig(M⁻¹D), up to
+//! 1.5e4 rad/s on the xArm7 wrist).
 
 use std::path::Path;
 use std::sync::Arc;
@@ -37,6 +44,7 @@ pub struct ArmPlant {
     lo: DVector<f64>,
     hi: DVector<f64>,
     bounded: bool,
+    damping: DVector<f64>,
     warnings: Vec<String>,
 }
 
@@ -61,7 +69,7 @@ impl ArmPlant {
         let hi = eff.map(|v| if v > 0.0 { v } else { f64::INFINITY });
         let lo = -&hi;
         Ok(ArmPlant {
-            model,
+            model: model.clone(),
             data,
             nv,
             minv: DMatrix::zeros(nv, nv),
@@ -71,6 +79,7 @@ impl ArmPlant {
             lo,
             hi,
             bounded,
+            damping: model.damping().clone(),
             warnings: Vec::new(),
         })
     }
@@ -125,6 +134,28 @@ impl ArmPlant {
         Ok(())
     }
 
+    /// The joint damping D the plant applies (N m s/rad or N s/m per joint).
+    pub fn damping(&self) -> &DVector<f64> {
+        &self.damping
+    }
+
+    /// Replace the joint damping D (one finite value ≥ 0 per joint); the model is unchanged.
+    pub fn set_damping(&mut self, d: DVector<f64>) -> Result<(), ControlError> {
+        crate::plant::check_vec("damping", &d, self.nv)?;
+        if let Some(i) = d.iter().position(|v| !(*v >= 0.0)) {
+            return Err(crate::error::invalid(
+                "damping",
+                format!(
+                    "joint '{}': damping {} must be >= 0",
+                    self.model.joint_names()[i],
+                    d[i]
+                ),
+            ));
+        }
+        self.damping = d;
+        Ok(())
+    }
+
     /// Remove the input bounds.
     pub fn clear_input_bounds(&mut self) {
         self.bounded = false;
@@ -160,7 +191,7 @@ impl Plant for ArmPlant {
         let c = dynamics::coriolis_matrix(&self.model, &mut self.data, q, qd)
             .map_err(|e| dyn_err(x, e))?;
         self.cd.copy_from(c);
-        let damping = self.model.damping();
+        let damping = &self.damping;
         for i in 0..nv {
             self.cd[(i, i)] += damping[i];
         }
@@ -191,7 +222,7 @@ impl Plant for ArmPlant {
         crate::plant::check_vec("u", u, self.nv)?;
         let nv = self.nv;
         let (q, qd) = x.as_slice().split_at(nv);
-        let damping = self.model.damping();
+        let damping = &self.damping;
         for i in 0..nv {
             self.tau[i] = u[i] - damping[i] * qd[i];
         }
@@ -210,6 +241,32 @@ impl Plant for ArmPlant {
             None
         }
     }
+    fn stiff_jacobian(
+        &mut self,
+        x: &DVector<f64>,
+        _u: &DVector<f64>,
+        jac: &mut DMatrix<f64>,
+    ) -> Result<bool, ControlError> {
+        self.split(x)?;
+        let nv = self.nv;
+        let q = &x.as_slice()[..nv];
+        jac.fill(0.0);
+        for i in 0..nv {
+            jac[(i, nv + i)] = 1.0;
+        }
+        if self.damping.iter().all(|d| *d == 0.0) {
+            return Ok(true);
+        }
+        let minv = dynamics::mass_matrix_inverse(&self.model, &mut self.data, q)
+            .map_err(|e| dyn_err(x, e))?;
+        for j in 0..nv {
+            let d = self.damping[j];
+            for i in 0..nv {
+                jac[(nv + i, nv + j)] = -minv[(i, j)] * d;
+            }
+        }
+        Ok(true)
+    }
     fn mechanical(
         &mut self,
         x: &DVector<f64>,
@@ -224,7 +281,7 @@ impl Plant for ArmPlant {
         let h = dynamics::nonlinear_effects(&self.model, &mut self.data, q, qd)
             .map_err(|e| dyn_err(x, e))?;
         bias.copy_from(h);
-        let damping = self.model.damping();
+        let damping = &self.damping;
         for i in 0..nv {
             bias[i] += damping[i] * qd[i];
         }

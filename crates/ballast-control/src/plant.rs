@@ -48,6 +48,19 @@ pub trait Plant {
     ) -> Result<bool, ControlError> {
         Ok(false)
     }
+    /// The stiff part of the Jacobian ∂f/∂x of the true dynamics at (x, u) with u held, for
+    /// linearly implicit integrators: writes an n × n approximation `jac` that contains the
+    /// fast linear modes (arms: the joint damping, `[[0, I], [0, −M⁻¹D]]`) and returns
+    /// Ok(true), or Ok(false) when the plant offers none (the integrator then differences
+    /// `dynamics`). No allocation.
+    fn stiff_jacobian(
+        &mut self,
+        _x: &DVector<f64>,
+        _u: &DVector<f64>,
+        _jac: &mut DMatrix<f64>,
+    ) -> Result<bool, ControlError> {
+        Ok(false)
+    }
     /// Number of generalized coordinates (state is [q; q̇] for mechanical plants); default n/2.
     fn dof(&self) -> usize {
         self.state_dim() / 2

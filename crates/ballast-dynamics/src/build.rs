@@ -662,6 +662,33 @@ fn finish(
     let jnames = filter(jnames, &keep);
     let jtypes = filter(jtypes, &keep);
     let damping = filter(damping, &keep);
+    let damping = match &opts.damping {
+        crate::model::Damping::Urdf => damping,
+        crate::model::Damping::None => vec![0.0; damping.len()],
+        crate::model::Damping::Values(v) => {
+            if v.len() != damping.len() {
+                return Err(DynamicsError::InvalidOption {
+                    option: "damping",
+                    reason: format!(
+                        "expected {} values (one per moving joint: {}), got {}",
+                        damping.len(),
+                        jnames.join(", "),
+                        v.len()
+                    ),
+                });
+            }
+            if let Some(i) = v.iter().position(|d| !(d.is_finite() && *d >= 0.0)) {
+                return Err(DynamicsError::InvalidOption {
+                    option: "damping",
+                    reason: format!(
+                        "joint '{}': damping {} must be finite and >= 0",
+                        jnames[i], v[i]
+                    ),
+                });
+            }
+            v.clone()
+        }
+    };
     let friction = filter(friction, &keep);
     let effort = filter(effort, &keep);
     let velocity = filter(velocity, &keep);

@@ -76,8 +76,8 @@ pub use error::{DynamicsError, Warning};
 pub use ik::{inverse_kinematics, IkOptions};
 pub use liegroup::{difference, integrate, QUATERNION_NORM_TOLERANCE};
 pub use model::{
-    FrameId, FrameKind, InertialSpec, JointSpec, JointType, LinkSpec, LoadOptions, Loaded, Model,
-    ModelBuilder,
+    Damping, FrameId, FrameKind, InertialSpec, JointSpec, JointType, LinkSpec, LoadOptions, Loaded,
+    Model, ModelBuilder,
 };
 
 #[cfg(test)]

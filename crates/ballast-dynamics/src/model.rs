@@ -35,6 +35,24 @@ pub struct LoadOptions {
     /// joint rates…]` with the base twist in the base frame; `nq = nv + 1`. The root link and
     /// the links welded to it form the base body. Default `false` (fixed base).
     pub floating_base: bool,
+    /// Viscous joint damping the model carries ([`Model::damping`]): the URDF's
+    /// `<dynamics damping>` (default), none, or one value per moving joint (after locking and
+    /// mimic coupling, in the model's joint order; N m s/rad or N s/m, finite, ≥ 0). The
+    /// rigid-body algorithms never apply it (Pinocchio's `aba` ignores URDF damping too); the
+    /// control crate's arm plant adds −D q̇.
+    pub damping: Damping,
+}
+
+/// Joint damping choice of [`LoadOptions::damping`].
+#[derive(Clone, Debug, Default, PartialEq)]
+pub enum Damping {
+    /// The URDF's `<dynamics damping>` values (0 where absent).
+    #[default]
+    Urdf,
+    /// No damping (zeros), e.g. to compare with Pinocchio's `aba`.
+    None,
+    /// One value per moving joint, in the model's order.
+    Values(Vec<f64>),
 }
 
 impl Default for LoadOptions {
@@ -46,6 +64,7 @@ impl Default for LoadOptions {
             gravity: Vector3::new(0.0, 0.0, -9.81),
             enforce_mimic: false,
             floating_base: false,
+            damping: Damping::Urdf,
         }
     }
 }

@@ -748,3 +748,57 @@ fn floating_and_planar_joints_above_a_chain_base_are_cut_off() {
     let m = Model::from_urdf_str(&s, &chain).unwrap().model;
     assert_eq!(m.joint_names(), &["joint2", "joint3"]);
 }
+
+/// `LoadOptions::damping`: the URDF values by default, zeros with `None`, the given values
+/// with `Values` (length and sign checked, naming the joint). xArm7 URDF damping: 10, 10, 5,
+/// 5, 5, 2, 2 N m s/rad (example-robot-data `xarm7.urdf`).
+#[test]
+fn damping_option_urdf_none_values() {
+    use ballast_dynamics::{Damping, DynamicsError, LoadOptions, Model};
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../tests/data/dynamics-extra/xarm7.urdf"
+    );
+    let load = |d: Damping| {
+        Model::from_urdf_file(
+            path,
+            &LoadOptions {
+                damping: d,
+                ..Default::default()
+            },
+        )
+    };
+    let urdf = load(Damping::Urdf).unwrap().model;
+    assert_eq!(
+        urdf.damping().as_slice(),
+        &[10.0, 10.0, 5.0, 5.0, 5.0, 2.0, 2.0]
+    );
+    let none = load(Damping::None).unwrap().model;
+    assert!(none.damping().iter().all(|d| *d == 0.0) && none.damping().len() == 7);
+    let v = vec![0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7];
+    assert_eq!(
+        load(Damping::Values(v.clone()))
+            .unwrap()
+            .model
+            .damping()
+            .as_slice(),
+        &v[..]
+    );
+    match load(Damping::Values(vec![1.0; 3])) {
+        Err(DynamicsError::InvalidOption {
+            option: "damping",
+            reason,
+        }) => {
+            assert!(reason.contains("expected 7"), "{reason}")
+        }
+        other => panic!("{other:?}"),
+    }
+    let mut bad = v.clone();
+    bad[4] = -1.0;
+    match load(Damping::Values(bad)) {
+        Err(DynamicsError::InvalidOption { reason, .. }) => {
+            assert!(reason.contains(&urdf.joint_names()[4]), "{reason}")
+        }
+        other => panic!("{other:?}"),
+    }
+}

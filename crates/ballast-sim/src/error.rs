@@ -32,6 +32,14 @@ pub enum SimError {
         /// Step size, s.
         step: f64,
     },
+    /// The implicit integrator's iteration matrix I − γhJ was singular.
+    #[error("SingularIteration: at t = {time:.6} s: {reason}")]
+    SingularIteration {
+        /// Simulation time, s.
+        time: f64,
+        /// Which matrix and step.
+        reason: String,
+    },
     /// The controller failed (and the failure policy was `stop`).
     #[error("Control: at t = {time:.6} s: {source}")]
     Control {
@@ -124,6 +132,7 @@ impl SimError {
         match self {
             SimError::Diverged { .. } => "Diverged",
             SimError::StepSizeTooSmall { .. } => "StepSizeTooSmall",
+            SimError::SingularIteration { .. } => "SingularIteration",
             SimError::Control { .. } => "Control",
             SimError::Dynamics(_) => "Dynamics",
             SimError::Multirotor(_) => "Multirotor",
@@ -142,6 +151,7 @@ impl SimError {
         match self {
             SimError::Diverged { time, .. }
             | SimError::StepSizeTooSmall { time, .. }
+            | SimError::SingularIteration { time, .. }
             | SimError::Control { time, .. } => Some(*time),
             _ => None,
         }

@@ -1,16 +1,222 @@
-//! Explicit integrators for `ẋ = f(t, x)`: fixed-step classical Runge–Kutta 4 and adaptive
-//! Dormand–Prince 5(4) with local error control.
+//! Integrators for `ẋ = f(t, x)`: fixed-step classical Runge–Kutta 4, adaptive
+//! Dormand–Prince 5(4) with local error control, and the fixed-step linearly implicit
+//! Rosenbrock method ROS2 ([`Ros2`]) for stiff plants (heavily damped light joints).
 //!
-//! Both own their stage buffers (allocated once in `new`), so a step makes no heap allocation.
+//! All own their stage buffers (allocated once in `new`), so a step makes no heap allocation.
 //! The right-hand side is an [`OdeSystem`]; an error it returns aborts the step unchanged.
+//!
+//! Stability on ẋ = λx (z = hλ): RK4 is stable for |1 + z + z²/2 + z³/6 + z⁴/24| ≤ 1 (on the
+//! negative real axis down to z = −2.785); ROS2 is L-stable (stable on the whole left
+//! half-plane, R(z) → 0 as z → −∞) when its matrix J is the exact Jacobian, and stays stable
+//! where J captures the stiff modes.
 
 use crate::SimError;
-use nalgebra::DVector;
+use nalgebra::{DMatrix, DVector};
 
 /// A right-hand side `ẋ = f(t, x)`.
 pub trait OdeSystem {
     /// Writes `f(t, x)` into `xdot` (same length as `x`).
     fn rhs(&mut self, t: f64, x: &DVector<f64>, xdot: &mut DVector<f64>) -> Result<(), SimError>;
+    /// For linearly implicit methods: writes J ≈ ∂f/∂x at `(t, x)` into `jac` (n × n) and
+    /// returns Ok(true), or Ok(false) when the system has none (the integrator then uses
+    /// forward differences of `rhs`). Default: Ok(false).
+    fn jacobian(
+        &mut self,
+        _t: f64,
+        _x: &DVector<f64>,
+        _jac: &mut DMatrix<f64>,
+    ) -> Result<bool, SimError> {
+        Ok(false)
+    }
+}
+
+/// The stability function of classical RK4, R(z) = 1 + z + z²/2 + z³/6 + z⁴/24: a mode
+/// ẋ = λx is damped by one RK4 step of size h when |R(hλ)| ≤ 1.
+pub fn rk4_amplification(z: nalgebra::Complex<f64>) -> f64 {
+    let z2 = z * z;
+    let r = nalgebra::Complex::new(1.0, 0.0) + z + z2 / 2.0 + z2 * z / 6.0 + z2 * z2 / 24.0;
+    r.norm()
+}
+
+/// γ of ROS2: 1 + 1/√2 (L-stability).
+pub const ROS2_GAMMA: f64 = 1.0 + std::f64::consts::FRAC_1_SQRT_2;
+
+/// The two-stage, second-order, L-stable linearly implicit Rosenbrock method ROS2 (Verwer,
+/// Spee, Blom & Hundsdorfer, SIAM J. Sci. Comput. 20, 1999), fixed step h:
+///
+/// ```text
+///   W  = I − γ h J,  γ = 1 + 1/√2,  J ≈ ∂f/∂x at (t, x)
+///   W k1 = f(t, x)
+///   W k2 = f(t + h, x + h k1) − 2 k1
+///   x⁺ = x + 3/2 h k1 + 1/2 h k2
+/// ```
+///
+/// - **Order 2 for any J** (it is a W-method: the order conditions do not involve J), so J may
+///   hold only the stiff part — for an arm the joint damping `[[0, I], [0, −M⁻¹D]]` (the
+///   implicit-damping idea of MuJoCo's integrator, here inside a second-order scheme).
+/// - **Stability:** with J exact, R(z) = (1 + (1 − 2γ) z + (γ² − 2γ + ½) z²)/(1 − γz)², with
+///   |R| ≤ 1 on Re z ≤ 0 and R(−∞) = 0 (L-stable: a 1.5e4 rad/s damping mode at h = 1 ms is
+///   damped in one step, not rung).
+/// - **Cost per step:** two evaluations of f, one of J, one LU factorisation of the n × n
+///   matrix W (n³/3 flops; n = 14 for a 7-joint arm) and two triangular solves. Allocation-free:
+///   W, the pivots and the stage vectors are allocated in `new`.
+#[derive(Debug, Clone)]
+pub struct Ros2 {
+    w: DMatrix<f64>,
+    jac: DMatrix<f64>,
+    piv: Vec<usize>,
+    k1: DVector<f64>,
+    k2: DVector<f64>,
+    tmp: DVector<f64>,
+    f0: DVector<f64>,
+    /// Steps taken whose J came from forward differences (the system offered none).
+    pub fd_jacobians: usize,
+}
+
+impl Ros2 {
+    /// Buffers for an `n`-dimensional state.
+    pub fn new(n: usize) -> Self {
+        let z = DVector::zeros(n);
+        Ros2 {
+            w: DMatrix::zeros(n, n),
+            jac: DMatrix::zeros(n, n),
+            piv: vec![0; n],
+            k1: z.clone(),
+            k2: z.clone(),
+            tmp: z.clone(),
+            f0: z,
+            fd_jacobians: 0,
+        }
+    }
+
+    /// One step of size `h` from `(t, x)`; `x` is overwritten with the new state. Fails with
+    /// [`SimError::SingularIteration`] when `I − γ h J` is singular.
+    pub fn step(
+        &mut self,
+        sys: &mut dyn OdeSystem,
+        t: f64,
+        x: &mut DVector<f64>,
+        h: f64,
+    ) -> Result<(), SimError> {
+        let n = x.len();
+        sys.rhs(t, x, &mut self.f0)?;
+        if !sys.jacobian(t, x, &mut self.jac)? {
+            self.fd_jacobians += 1;
+            forward_difference_jacobian(
+                |y, fy| sys.rhs(t, y, fy),
+                x,
+                &self.f0,
+                &mut self.tmp,
+                &mut self.k1,
+                &mut self.jac,
+            )?;
+        }
+        let gh = ROS2_GAMMA * h;
+        for j in 0..n {
+            for i in 0..n {
+                self.w[(i, j)] = -gh * self.jac[(i, j)];
+            }
+            self.w[(j, j)] += 1.0;
+        }
+        lu_in_place(&mut self.w, &mut self.piv).map_err(|col| SimError::SingularIteration {
+            time: t,
+            reason: format!("ROS2: I - gamma h J is singular at column {col} (h = {h:e} s)"),
+        })?;
+        self.k1.copy_from(&self.f0);
+        lu_solve(&self.w, &self.piv, &mut self.k1);
+        self.tmp.copy_from(x);
+        self.tmp.axpy(h, &self.k1, 1.0);
+        sys.rhs(t + h, &self.tmp, &mut self.k2)?;
+        self.k2.axpy(-2.0, &self.k1, 1.0);
+        lu_solve(&self.w, &self.piv, &mut self.k2);
+        for i in 0..n {
+            x[i] += h * (1.5 * self.k1[i] + 0.5 * self.k2[i]);
+        }
+        Ok(())
+    }
+}
+
+/// Forward-difference Jacobian of `f` at `x` (with `fx = f(x)` given): column j is
+/// (f(x + δ_j e_j) − f(x))/δ_j, δ_j = √ε · max(|x_j|, 1). `xp`, `fp` are scratch vectors of
+/// the state's length; no allocation.
+pub fn forward_difference_jacobian(
+    mut f: impl FnMut(&DVector<f64>, &mut DVector<f64>) -> Result<(), SimError>,
+    x: &DVector<f64>,
+    fx: &DVector<f64>,
+    xp: &mut DVector<f64>,
+    fp: &mut DVector<f64>,
+    jac: &mut DMatrix<f64>,
+) -> Result<(), SimError> {
+    for j in 0..x.len() {
+        let d = f64::EPSILON.sqrt() * x[j].abs().max(1.0);
+        xp.copy_from(x);
+        xp[j] += d;
+        f(xp, fp)?;
+        for i in 0..x.len() {
+            jac[(i, j)] = (fp[i] - fx[i]) / d;
+        }
+    }
+    Ok(())
+}
+
+/// LU factorisation with partial pivoting in place (`P a = L U`, unit L below the diagonal,
+/// U on and above it; `piv[k]` is the row swapped with row k). Err(k) when column k has no
+/// usable pivot (|pivot| ≤ 1e-300 or not finite).
+fn lu_in_place(a: &mut DMatrix<f64>, piv: &mut [usize]) -> Result<(), usize> {
+    let n = a.nrows();
+    for k in 0..n {
+        let mut p = k;
+        let mut best = a[(k, k)].abs();
+        for i in k + 1..n {
+            if a[(i, k)].abs() > best {
+                best = a[(i, k)].abs();
+                p = i;
+            }
+        }
+        if !(best > 1e-300) || !best.is_finite() {
+            return Err(k);
+        }
+        piv[k] = p;
+        if p != k {
+            a.swap_rows(k, p);
+        }
+        let d = a[(k, k)];
+        for i in k + 1..n {
+            a[(i, k)] /= d;
+        }
+        for j in k + 1..n {
+            let akj = a[(k, j)];
+            if akj != 0.0 {
+                for i in k + 1..n {
+                    a[(i, j)] -= a[(i, k)] * akj;
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Solves `a x = b` in place with the factors of [`lu_in_place`].
+fn lu_solve(lu: &DMatrix<f64>, piv: &[usize], b: &mut DVector<f64>) {
+    let n = lu.nrows();
+    for k in 0..n {
+        b.swap_rows(k, piv[k]);
+    }
+    for j in 0..n {
+        let bj = b[j];
+        if bj != 0.0 {
+            for i in j + 1..n {
+                b[i] -= lu[(i, j)] * bj;
+            }
+        }
+    }
+    for j in (0..n).rev() {
+        b[j] /= lu[(j, j)];
+        let bj = b[j];
+        for i in 0..j {
+            b[i] -= lu[(i, j)] * bj;
+        }
+    }
 }
 
 /// Classical fourth-order Runge–Kutta, fixed step `h`:
@@ -351,5 +557,124 @@ mod tests {
         }
         let (xe, _) = exact(3.0);
         assert!((x[0] - xe).abs() < 1e-7);
+    }
+
+    #[test]
+    fn ros2_is_second_order() {
+        // Halving h divides the global error by ~4 (3.5..4.5).
+        let err = |h: f64| {
+            let mut ro = Ros2::new(2);
+            let mut x = DVector::from_vec(vec![1.0, 0.0]);
+            let n = (2.0 / h).round() as usize;
+            for i in 0..n {
+                ro.step(&mut Osc, i as f64 * h, &mut x, h).unwrap();
+            }
+            let (xe, ve) = exact(2.0);
+            ((x[0] - xe).powi(2) + (x[1] - ve).powi(2)).sqrt()
+        };
+        let ratio = err(0.01) / err(0.005);
+        assert!((3.5..4.5).contains(&ratio), "ratio {ratio}");
+    }
+
+    /// A stiff autonomous pair: s' = −s, y' = λ(y − s) − s with λ = −1e5 (z = hλ = −100 at
+    /// h = 1 ms); from y(0) = s(0) = 1 the exact solution is y = s = e^(−t) (the stiff mode is
+    /// never excited, a stable method must not excite it). J exact.
+    struct Stiff;
+    const LAMBDA: f64 = -1e5;
+    impl OdeSystem for Stiff {
+        fn rhs(
+            &mut self,
+            _t: f64,
+            x: &DVector<f64>,
+            xd: &mut DVector<f64>,
+        ) -> Result<(), SimError> {
+            xd[0] = LAMBDA * (x[0] - x[1]) - x[1];
+            xd[1] = -x[1];
+            Ok(())
+        }
+        fn jacobian(
+            &mut self,
+            _t: f64,
+            _x: &DVector<f64>,
+            jac: &mut DMatrix<f64>,
+        ) -> Result<bool, SimError> {
+            jac.copy_from_slice(&[LAMBDA, 0.0, -LAMBDA - 1.0, -1.0]);
+            Ok(true)
+        }
+    }
+
+    #[test]
+    fn ros2_is_stable_where_rk4_is_not() {
+        let h = 1e-3;
+        let (mut ro, mut rk) = (Ros2::new(2), Rk4::new(2));
+        let x0 = DVector::from_vec(vec![1.0, 1.0]);
+        let (mut xr, mut xk) = (x0.clone(), x0);
+        // A perturbation of the stiff mode, as a step error would make.
+        xr[0] += 1e-3;
+        xk[0] += 1e-3;
+        for i in 0..2000 {
+            let t = i as f64 * h;
+            ro.step(&mut Stiff, t, &mut xr, h).unwrap();
+            rk.step(&mut Stiff, t, &mut xk, h).unwrap();
+        }
+        let e = (-2.0f64).exp();
+        // Second order on the slow mode: |error| ≈ h²/12·e^(−t) ≈ 1e-8; 1e-6 allows 100×.
+        assert!(
+            (xr[0] - e).abs() < 1e-6 && (xr[1] - e).abs() < 1e-6,
+            "ROS2 {xr:?}"
+        );
+        assert!(!(xk[0].abs() < 1e3), "RK4 should have blown up: {}", xk[0]);
+        assert_eq!(ro.fd_jacobians, 0);
+        // The stability function behind it: |R_RK4(-100)| ≫ 1, and RK4's real-axis limit.
+        assert!(rk4_amplification(nalgebra::Complex::new(-100.0, 0.0)) > 1e5);
+        assert!(rk4_amplification(nalgebra::Complex::new(-2.78, 0.0)) < 1.0);
+        assert!(rk4_amplification(nalgebra::Complex::new(-2.79, 0.0)) > 1.0);
+    }
+
+    /// The oscillator with its exact Jacobian.
+    struct OscJ;
+    impl OdeSystem for OscJ {
+        fn rhs(&mut self, t: f64, x: &DVector<f64>, xd: &mut DVector<f64>) -> Result<(), SimError> {
+            Osc.rhs(t, x, xd)
+        }
+        fn jacobian(
+            &mut self,
+            _t: f64,
+            _x: &DVector<f64>,
+            jac: &mut DMatrix<f64>,
+        ) -> Result<bool, SimError> {
+            jac.copy_from_slice(&[0.0, -4.0, 1.0, -0.4]);
+            Ok(true)
+        }
+    }
+
+    #[test]
+    fn ros2_differences_a_missing_jacobian() {
+        // Osc has no jacobian(): forward differences (relative error ~1e-8 of the entries)
+        // give the same steps as the exact J to ~1e-9 over 400 steps.
+        let (mut a, mut b) = (Ros2::new(2), Ros2::new(2));
+        let mut xa = DVector::from_vec(vec![1.0, 0.0]);
+        let mut xb = xa.clone();
+        for i in 0..400 {
+            a.step(&mut Osc, i as f64 * 0.005, &mut xa, 0.005).unwrap();
+            b.step(&mut OscJ, i as f64 * 0.005, &mut xb, 0.005).unwrap();
+        }
+        assert!((&xa - &xb).norm() < 1e-7, "{xa:?} vs {xb:?}");
+        let (xe, _) = exact(2.0);
+        assert!((xb[0] - xe).abs() < 1e-3);
+        assert_eq!((a.fd_jacobians, b.fd_jacobians), (400, 0));
+    }
+
+    #[test]
+    fn lu_solves_a_pivoting_system() {
+        let a = DMatrix::from_row_slice(3, 3, &[0.0, 2.0, 1.0, 1.0, 1.0, 0.0, 3.0, 0.0, 1.0]);
+        let xs = DVector::from_vec(vec![1.0, -2.0, 0.5]);
+        let mut b = &a * &xs;
+        let (mut lu, mut piv) = (a.clone(), vec![0; 3]);
+        lu_in_place(&mut lu, &mut piv).unwrap();
+        lu_solve(&lu, &piv, &mut b);
+        assert!((b - xs).norm() < 1e-14);
+        let mut sing = DMatrix::from_row_slice(2, 2, &[1.0, 2.0, 2.0, 4.0]);
+        assert_eq!(lu_in_place(&mut sing, &mut piv[..2]), Err(1));
     }
 }

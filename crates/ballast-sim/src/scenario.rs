@@ -33,6 +33,8 @@ pub enum PlantSpec {
         enforce_mimic: bool,
         /// World gravity, m/s² (default (0, 0, −9.81)).
         gravity: [f64; 3],
+        /// Joint damping (`plant.damping`: `"urdf"` default, `"none"`, or one value per joint).
+        damping: ballast_dynamics::Damping,
     },
     /// A multirotor from a vehicle TOML file (`ballast_multirotor::VehicleParams`).
     Vehicle {
@@ -212,13 +214,31 @@ pub enum TargetSpec {
     },
 }
 
-/// Integrator choice.
+/// Integrator choice (`sim.integrator`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum IntegratorKind {
     /// Fixed-step RK4.
     Rk4,
     /// Adaptive Dormand–Prince 5(4).
     Dopri5,
+    /// Fixed-step linearly implicit Rosenbrock ROS2 (order 2, L-stable; `ode::Ros2`).
+    Implicit,
+    /// The default when the key is absent: RK4 when every mode of the plant's stiff Jacobian at
+    /// the initial state lies inside RK4's stability region at `sim.step` with a 25 % margin,
+    /// else `Implicit` (`sim::resolve_integrator`).
+    Auto,
+}
+
+impl IntegratorKind {
+    /// The scenario spelling (`"rk4"`, `"dopri5"`, `"implicit"`, `"auto"`).
+    pub fn as_str(self) -> &'static str {
+        match self {
+            IntegratorKind::Rk4 => "rk4",
+            IntegratorKind::Dopri5 => "dopri5",
+            IntegratorKind::Implicit => "implicit",
+            IntegratorKind::Auto => "auto",
+        }
+    }
 }
 
 /// The `[sim]` table.
@@ -780,6 +800,7 @@ impl Scenario {
                 "base",
                 "enforce_mimic",
                 "gravity",
+                "damping",
                 "allocation",
                 "rotor_limits_rpm",
                 "mixer_force",
@@ -832,6 +853,20 @@ impl Scenario {
                         [g[0], g[1], g[2]]
                     }
                 };
+                let damping = match p.get("damping") {
+                    None => ballast_dynamics::Damping::Urdf,
+                    Some(Value::String(x)) if x == "urdf" => ballast_dynamics::Damping::Urdf,
+                    Some(Value::String(x)) if x == "none" => ballast_dynamics::Damping::None,
+                    Some(v @ Value::Array(_)) => ballast_dynamics::Damping::Values(
+                        vector(v).map_err(|(_, r)| p.err("damping", r))?,
+                    ),
+                    Some(_) => {
+                        return Err(p.err(
+                            "damping",
+                            "expected \"urdf\", \"none\" or one value per joint [d1, ...]",
+                        ))
+                    }
+                };
                 for k in ["allocation", "rotor_limits_rpm", "mixer_force", "dynamics"] {
                     if p.table.contains_key(k) {
                         return Err(p.err(k, "only valid with `vehicle`"));
@@ -844,6 +879,7 @@ impl Scenario {
                     base: base_link,
                     enforce_mimic,
                     gravity,
+                    damping,
                 }
             }
             (None, Some(v)) => {
@@ -854,6 +890,7 @@ impl Scenario {
                     "enforce_mimic",
                     "gravity",
                     "joint_limits",
+                    "damping",
                 ] {
                     if p.table.contains_key(k) {
                         return Err(p.err(k, "only valid with `urdf`"));
@@ -1100,12 +1137,14 @@ impl Scenario {
         let duration = s.f64_req("duration")?;
         positive_normal(duration).map_err(|r| s.err("duration", r))?;
         let integrator = match s.str_opt("integrator")?.as_deref() {
-            None | Some("rk4") => IntegratorKind::Rk4,
+            None | Some("auto") => IntegratorKind::Auto,
+            Some("rk4") => IntegratorKind::Rk4,
             Some("dopri5") => IntegratorKind::Dopri5,
+            Some("implicit") => IntegratorKind::Implicit,
             Some(o) => {
                 return Err(s.err(
                     "integrator",
-                    format!("unknown {o:?} (expected rk4 or dopri5)"),
+                    format!("unknown {o:?} (expected auto, rk4, dopri5 or implicit)"),
                 ))
             }
         };

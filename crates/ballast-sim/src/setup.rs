@@ -483,7 +483,6 @@ fn settings_of(s: &Scenario) -> SimSettings {
 pub fn build(s: &Scenario) -> Result<Setup, SimError> {
     let file = s.file.as_str();
     let settings = settings_of(s);
-    let _ = IntegratorKind::Rk4;
     match &s.plant {
         PlantSpec::Arm {
             urdf,
@@ -492,6 +491,7 @@ pub fn build(s: &Scenario) -> Result<Setup, SimError> {
             base,
             enforce_mimic,
             gravity,
+            damping,
         } => {
             crate::input::check_file(urdf, s.limits.input_bytes)
                 .map_err(|e| scen_err(file, "plant.urdf", e.to_string()))?;
@@ -500,6 +500,7 @@ pub fn build(s: &Scenario) -> Result<Setup, SimError> {
                 chain: base.clone().zip(tip.clone()),
                 enforce_mimic: *enforce_mimic,
                 gravity: Vector3::new(gravity[0], gravity[1], gravity[2]),
+                damping: damping.clone(),
                 ..LoadOptions::default()
             };
             let loaded = Model::from_urdf_file(urdf, &opts).map_err(|e| {
@@ -510,6 +511,9 @@ pub fn build(s: &Scenario) -> Result<Setup, SimError> {
                     D::UnknownJoint { joint, .. } if lock.iter().any(|(j, _)| j == joint) => {
                         "plant.lock"
                     }
+                    D::InvalidOption {
+                        option: "damping", ..
+                    } => "plant.damping",
                     _ => "plant.urdf",
                 };
                 let hint = if matches!(e, D::UnknownLink { .. }) {
@@ -921,10 +925,11 @@ pub fn hover_rpm(vehicle: &ActuatedVehicle, p: &VehicleParams) -> f64 {
 /// Setup checks of an arm run that do not stop it:
 /// - with gravity compensation, a joint whose gravity torque g_i(q_des) at the target lies outside
 ///   its input limits: the arm cannot be held at the target (it settles where the limit meets g);
-/// - an open-loop damping pole beyond explicit RK4's reach: the largest eigenvalue p of
-///   M(q0)⁻¹D (D = diag of the URDF `<dynamics damping>`; computed as the symmetric
-///   L⁻¹ D L⁻ᵀ with M = L Lᵀ) with p·h > 2.785 for the RK4 step h — the plant itself is too
-///   stiff for the step, whatever the controller.
+/// - with `integrator = "rk4"` named: an open-loop damping pole beyond explicit RK4's reach:
+///   the largest eigenvalue p of M(q0)⁻¹D (D = diag of the model's damping, `plant.damping`;
+///   computed as the symmetric L⁻¹ D L⁻ᵀ with M = L Lᵀ) with p·h > 2.785 for the RK4 step h —
+///   the plant itself is too stiff for the step, whatever the controller (`auto`, the default,
+///   switches to the implicit integrator there).
 pub fn arm_warnings(
     model: &Model,
     q0: &[f64],
@@ -969,9 +974,10 @@ pub fn arm_warnings(
                     .fold(0.0f64, |a, b| a.max(*b));
                 if p * settings.step > 2.785 {
                     w.push(format!(
-                        "the URDF joint damping gives an open-loop pole of {p:.4e} rad/s at \
+                        "the joint damping gives an open-loop pole of {p:.4e} rad/s at \
                          initial.q; RK4 with sim.step = {:e} s is unstable beyond |lambda| h = \
-                         2.785: use sim.step < {:.3e} s or integrator = \"dopri5\"",
+                         2.785: use integrator = \"implicit\" (or leave sim.integrator out: \
+                         \"auto\" picks it), or sim.step < {:.3e} s",
                         settings.step,
                         2.785 / p
                     ));
@@ -1081,6 +1087,8 @@ pub struct RunSummary {
     pub fastest_closed_loop_pole: Option<f64>,
     /// Wall-clock time of the simulation (excluding I/O), s.
     pub wall_s: f64,
+    /// The integrator used (`"rk4"`, `"dopri5"`, `"implicit"`; `auto` resolved).
+    pub integrator: &'static str,
     /// Rotor facts (vehicles).
     pub rotors: Option<RotorSummary>,
     /// Why the run stopped early, null on success.
@@ -1218,6 +1226,7 @@ pub fn summarize(setup: &Setup, out: &SimOutcome, wall_s: f64) -> RunSummary {
         riccati_cold_steps: out.riccati_cold_steps,
         fastest_closed_loop_pole: (out.fastest_pole > 0.0).then_some(out.fastest_pole),
         wall_s,
+        integrator: out.integrator.as_str(),
         rotors,
         failure: out.failure.as_ref().map(|e| e.to_string()),
         failure_time_s: out.failure.as_ref().and_then(|e| e.time()),

@@ -1,5 +1,14 @@
 //! The closed-loop simulation: controller → actuator (saturation, mixer, held commands) → plant,
-//! integrated with RK4 or Dormand–Prince, recorded at a chosen rate.
+//! integrated with RK4, Dormand–Prince or the implicit ROS2, recorded at a chosen rate.
+//!
+//! Integrators (`SimSettings::integrator`): `Rk4` (fixed step), `Dopri5` (adaptive),
+//! `Implicit` (fixed-step linearly implicit ROS2, order 2, L-stable; its matrix J is the
+//! plant's [`Plant::stiff_jacobian`] with the input held — for arms the joint damping — or,
+//! when the plant offers none, forward differences of the plant dynamics with the input held;
+//! the control law itself is never differenced, under continuous control it stays explicit),
+//! and `Auto`, resolved once before the run by [`resolve_integrator`]: RK4 when every
+//! eigenvalue λ of J at x0 has |R_RK4(1.25·hλ)| ≤ 1 (inside RK4's stability region with a
+//! 25 % margin for the configuration dependence of M(q)), else `Implicit`.
 //!
 //! Timing model:
 //! - **sampled control** (period `Ts > 0`, or the controller's own `sample_time()`): at
@@ -14,12 +23,14 @@
 //! `divergence_limit`, ends the run with [`SimError::Diverged`] at that time. The outcome keeps
 //! what was recorded up to the failure.
 
-use crate::ode::{Dopri5, Dopri5Options, OdeSystem, Rk4};
+use crate::ode::{
+    forward_difference_jacobian, rk4_amplification, Dopri5, Dopri5Options, OdeSystem, Rk4, Ros2,
+};
 use crate::record::Recorder;
 use crate::scenario::IntegratorKind;
 use crate::SimError;
 use ballast_control::{Controller, Diagnostics, Plant};
-use nalgebra::DVector;
+use nalgebra::{DMatrix, DVector};
 
 /// Between the controller's output `u` and the plant: input saturation, a mixer, anything held
 /// over a control period. `latch` is called when the controller output changes; `dynamics` then
@@ -41,6 +52,17 @@ pub trait Actuator {
     /// so the controller's `held_output` (continuous g(q(t)) after the hold) is not consulted.
     fn holds_commands(&self) -> bool {
         false
+    }
+    /// The stiff part of ∂ẋ/∂x with the latched command held (for the implicit integrator):
+    /// writes it into `jac` and returns Ok(true), or Ok(false) when there is none (the
+    /// simulation then differences [`Actuator::dynamics`]). Default: Ok(false).
+    fn jacobian(
+        &mut self,
+        _plant: &mut dyn Plant,
+        _x: &DVector<f64>,
+        _jac: &mut DMatrix<f64>,
+    ) -> Result<bool, SimError> {
+        Ok(false)
     }
     /// Downcasting hook for summaries.
     fn as_any(&self) -> Option<&dyn std::any::Any> {
@@ -110,6 +132,20 @@ impl Actuator for Saturation {
     fn applied(&self) -> &DVector<f64> {
         &self.u
     }
+
+    fn jacobian(
+        &mut self,
+        plant: &mut dyn Plant,
+        x: &DVector<f64>,
+        jac: &mut DMatrix<f64>,
+    ) -> Result<bool, SimError> {
+        plant
+            .stiff_jacobian(x, &self.u, jac)
+            .map_err(|e| SimError::Control {
+                time: f64::NAN,
+                source: e,
+            })
+    }
 }
 
 /// Settings of one run.
@@ -119,7 +155,7 @@ pub struct SimSettings {
     pub duration: f64,
     /// Integrator.
     pub integrator: IntegratorKind,
-    /// RK4 step, or dopri5 first trial step and max step, s.
+    /// RK4 / implicit step, or dopri5 first trial step and max step, s.
     pub step: f64,
     /// Control period, s; 0 = evaluate at every stage. Ignored for controllers with a
     /// `sample_time()`.
@@ -187,6 +223,8 @@ pub struct SimOutcome {
     /// Control updates whose Riccati solution came from a cold solve, including the fallbacks
     /// inside a warm-started solve and the first update; `None` as for `riccati_warm_steps`.
     pub riccati_cold_steps: Option<usize>,
+    /// The integrator used (`Auto` resolved).
+    pub integrator: IntegratorKind,
     /// The failure that ended the run early, if any.
     pub failure: Option<SimError>,
 }
@@ -213,6 +251,10 @@ struct Loop<'a> {
     // updates whose Riccati solution was warm / cold (`Diagnostics::riccati_warm`)
     riccati_warm: usize,
     riccati_cold: usize,
+    // forward-difference buffers of the implicit integrator's J (allocated once)
+    fd_x: DVector<f64>,
+    fd_f0: DVector<f64>,
+    fd_f1: DVector<f64>,
 }
 
 impl Loop<'_> {
@@ -248,13 +290,104 @@ impl OdeSystem for Loop<'_> {
                 self.sat = self.act.latch(t, x, &self.u)?;
             }
         }
-        self.act.dynamics(self.plant, x, xdot).map_err(|e| match e {
-            SimError::Control { time, source } if time.is_nan() => {
-                SimError::Control { time: t, source }
-            }
-            other => other,
-        })
+        self.act
+            .dynamics(self.plant, x, xdot)
+            .map_err(|e| timed(e, t))
     }
+
+    fn jacobian(
+        &mut self,
+        t: f64,
+        x: &DVector<f64>,
+        jac: &mut DMatrix<f64>,
+    ) -> Result<bool, SimError> {
+        if self
+            .act
+            .jacobian(self.plant, x, jac)
+            .map_err(|e| timed(e, t))?
+        {
+            return Ok(true);
+        }
+        // Forward differences of the plant with the latched command (the law is not
+        // differenced), δ_j = √ε · max(|x_j|, 1).
+        self.act
+            .dynamics(self.plant, x, &mut self.fd_f0)
+            .map_err(|e| timed(e, t))?;
+        let (act, plant) = (&mut *self.act, &mut *self.plant);
+        forward_difference_jacobian(
+            |y, fy| act.dynamics(plant, y, fy).map_err(|e| timed(e, t)),
+            x,
+            &self.fd_f0,
+            &mut self.fd_x,
+            &mut self.fd_f1,
+            jac,
+        )?;
+        Ok(true)
+    }
+}
+
+/// Stamps the simulation time on a plant error raised without one.
+fn timed(e: SimError, t: f64) -> SimError {
+    match e {
+        SimError::Control { time, source } if time.is_nan() => {
+            SimError::Control { time: t, source }
+        }
+        other => other,
+    }
+}
+
+/// Safety factor of [`resolve_integrator`]: RK4 is chosen only when 1.25·hλ is still inside
+/// its stability region for every eigenvalue λ of the stiff Jacobian at x0.
+pub const AUTO_MARGIN: f64 = 1.25;
+
+/// Resolves `IntegratorKind::Auto` for a run from `x0` with the actuator's latched command:
+/// `Rk4` when every eigenvalue λ of the stiff Jacobian J (as the implicit integrator uses it)
+/// satisfies |R_RK4(AUTO_MARGIN·hλ)| ≤ 1 + 1e-12 (the zero eigenvalues of positions give
+/// |R| = 1), else `Implicit`. Other kinds are returned unchanged. Also returns the largest
+/// |λ| of J (rad/s). Allocates (an eigenvalue solve): call once before a run.
+pub fn resolve_integrator(
+    plant: &mut dyn Plant,
+    act: &mut dyn Actuator,
+    x0: &DVector<f64>,
+    settings: &SimSettings,
+) -> Result<(IntegratorKind, f64), SimError> {
+    let n = x0.len();
+    let mut jac = DMatrix::zeros(n, n);
+    if !act
+        .jacobian(plant, x0, &mut jac)
+        .map_err(|e| timed(e, 0.0))?
+    {
+        let (mut f0, mut f1, mut xp) = (DVector::zeros(n), DVector::zeros(n), x0.clone());
+        act.dynamics(plant, x0, &mut f0)
+            .map_err(|e| timed(e, 0.0))?;
+        forward_difference_jacobian(
+            |y, fy| act.dynamics(plant, y, fy).map_err(|e| timed(e, 0.0)),
+            x0,
+            &f0,
+            &mut xp,
+            &mut f1,
+            &mut jac,
+        )?;
+    }
+    if jac.iter().any(|v| !v.is_finite()) {
+        return Ok((
+            match settings.integrator {
+                IntegratorKind::Auto => IntegratorKind::Implicit,
+                k => k,
+            },
+            f64::INFINITY,
+        ));
+    }
+    let eig = jac.complex_eigenvalues();
+    let fastest = eig.iter().fold(0.0f64, |a, l| a.max(l.norm()));
+    let h = settings.step * AUTO_MARGIN;
+    let inside = eig.iter().all(|l| rk4_amplification(l * h) <= 1.0 + 1e-12);
+    let kind = match settings.integrator {
+        IntegratorKind::Auto if inside => IntegratorKind::Rk4,
+        IntegratorKind::Auto => IntegratorKind::Implicit,
+        k => k,
+    };
+    Ok((kind, fastest))
 }
 
 fn check_state(t: f64, x: &DVector<f64>, limit: f64, names: &[String]) -> Result<(), SimError> {
@@ -338,8 +471,20 @@ pub fn simulate(
         riccati_warm: 0,
         riccati_cold: 0,
         sat: 0,
+        fd_x: DVector::zeros(n),
+        fd_f0: DVector::zeros(n),
+        fd_f1: DVector::zeros(n),
     };
     lp.held_output = held_output;
+    let integrator = match s.integrator {
+        IntegratorKind::Auto => resolve_integrator(lp.plant, lp.act, x0, s)?.0,
+        k => k,
+    };
+    let mut ros2 = Ros2::new(if integrator == IntegratorKind::Implicit {
+        n
+    } else {
+        0
+    });
     let mut x = x0.clone();
     let mut t = 0.0;
     let mut rk4 = Rk4::new(n);
@@ -356,11 +501,11 @@ pub fn simulate(
     let mut fastest = 0.0f64;
     let mut pole_hold = 0.0f64;
     // The interval a continuous-time law's output is held (sampled) or integrated over (RK4).
-    let hold = match (ctrl_is_discrete, continuous, s.integrator) {
+    let hold = match (ctrl_is_discrete, continuous, integrator) {
         (true, _, _) => 0.0,
         (false, false, _) => period,
-        (false, true, IntegratorKind::Rk4) => s.step,
         (false, true, IntegratorKind::Dopri5) => 0.0,
+        (false, true, _) => s.step,
     };
     let (mut control_steps, mut saturated_steps, mut held_steps) = (0usize, 0usize, 0usize);
     let eps = 1e-9 * s.step.min(if continuous { s.step } else { period });
@@ -437,15 +582,19 @@ pub fn simulate(
             } else {
                 t_end
             };
-            let res = match s.integrator {
-                IntegratorKind::Rk4 => {
+            let res = match integrator {
+                IntegratorKind::Rk4 | IntegratorKind::Implicit | IntegratorKind::Auto => {
                     let span = t_end - t;
                     let nsteps = ((span / s.step) - 1e-9).ceil().max(1.0) as usize;
                     let h = span / nsteps as f64;
                     let mut r = Ok(());
                     for i in 0..nsteps {
                         let ti = t + i as f64 * h;
-                        r = rk4.step(&mut lp, ti, &mut x, h);
+                        r = if integrator == IntegratorKind::Implicit {
+                            ros2.step(&mut lp, ti, &mut x, h)
+                        } else {
+                            rk4.step(&mut lp, ti, &mut x, h)
+                        };
                         if r.is_err() {
                             break;
                         }
@@ -498,6 +647,7 @@ pub fn simulate(
         held_gain_steps: held_steps,
         riccati_warm_steps: (lp.riccati_warm + lp.riccati_cold > 0).then_some(lp.riccati_warm),
         riccati_cold_steps: (lp.riccati_warm + lp.riccati_cold > 0).then_some(lp.riccati_cold),
+        integrator,
         failure,
     })
 }

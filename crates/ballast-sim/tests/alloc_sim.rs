@@ -100,3 +100,34 @@ fn hexacopter_loop_does_not_allocate_per_step() {
         "allocations grow with the number of steps: {a} vs {b}"
     );
 }
+
+#[test]
+fn implicit_integrator_does_not_allocate_per_step() {
+    // ROS2 on the damped xArm7 (the plant's damping Jacobian, `auto` resolving to implicit)
+    // and on the hexacopter (forward-difference Jacobian): 0.2 s vs 0.4 s / 1 s vs 2 s.
+    for (file, base, d) in [
+        (
+            "xarm7.toml",
+            ["controller.kind=\"lqr\"", "sim.record_period=0.01"],
+            [0.2, 0.4],
+        ),
+        (
+            "paper-hexacopter.toml",
+            ["controller.kind=\"lqr\"", "sim.integrator=\"implicit\""],
+            [1.0, 2.0],
+        ),
+    ] {
+        let a = allocs_of(
+            file,
+            &[&base[..], &[&format!("sim.duration={}", d[0])]].concat(),
+        );
+        let b = allocs_of(
+            file,
+            &[&base[..], &[&format!("sim.duration={}", d[1])]].concat(),
+        );
+        assert_eq!(
+            a, b,
+            "{file}: allocations grow with the number of steps: {a} vs {b}"
+        );
+    }
+}
