@@ -173,7 +173,7 @@ fn lu_in_place(a: &mut DMatrix<f64>, piv: &mut [usize]) -> Result<(), usize> {
                 p = i;
             }
         }
-        if !(best > 1e-300) || !best.is_finite() {
+        if best.is_nan() || best <= 1e-300 || best.is_infinite() {
             return Err(k);
         }
         piv[k] = p;
@@ -199,8 +199,8 @@ fn lu_in_place(a: &mut DMatrix<f64>, piv: &mut [usize]) -> Result<(), usize> {
 /// Solves `a x = b` in place with the factors of [`lu_in_place`].
 fn lu_solve(lu: &DMatrix<f64>, piv: &[usize], b: &mut DVector<f64>) {
     let n = lu.nrows();
-    for k in 0..n {
-        b.swap_rows(k, piv[k]);
+    for (k, &p) in piv.iter().enumerate().take(n) {
+        b.swap_rows(k, p);
     }
     for j in 0..n {
         let bj = b[j];
@@ -623,7 +623,11 @@ mod tests {
             (xr[0] - e).abs() < 1e-6 && (xr[1] - e).abs() < 1e-6,
             "ROS2 {xr:?}"
         );
-        assert!(!(xk[0].abs() < 1e3), "RK4 should have blown up: {}", xk[0]);
+        assert!(
+            xk[0].is_nan() || xk[0].abs() >= 1e3,
+            "RK4 should have blown up: {}",
+            xk[0]
+        );
         assert_eq!(ro.fd_jacobians, 0);
         // The stability function behind it: |R_RK4(-100)| ≫ 1, and RK4's real-axis limit.
         assert!(rk4_amplification(nalgebra::Complex::new(-100.0, 0.0)) > 1e5);
