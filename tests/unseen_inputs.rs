@@ -197,7 +197,18 @@ q = [0.0]
 duration = 0.01
 step = 0.001
 "#;
+    // No integrator key: `auto` sees the stiff damping and integrates implicitly, no warning.
     let s = Scenario::parse_str(text, "t.toml", &d, &[]).unwrap();
+    let (_, out, sum) = run_scenario(&s).unwrap();
+    assert_eq!(sum.integrator, "implicit");
+    assert!(out.failure.is_none(), "{:?}", out.failure);
+    assert!(
+        !sum.warnings.iter().any(|w| w.contains("damping")),
+        "{:?}",
+        sum.warnings
+    );
+    // RK4 named: the warning.
+    let s = Scenario::parse_str(text, "t.toml", &d, &["sim.integrator=\"rk4\"".into()]).unwrap();
     let (_, _, sum) = run_scenario(&s).unwrap();
     let w = sum
         .warnings
