@@ -126,10 +126,11 @@ fn a_law_too_fast_for_its_control_period_is_reported() {
     assert!(
         sum.warnings
             .iter()
-            .any(|w| w.contains("fastest closed-loop pole") && w.contains("control period")),
+            .any(|w| w.contains("spectral radius") && w.contains("control_period")),
         "{:?}",
         sum.warnings
     );
+    assert!(sum.sampled_loop_spectral_radius.unwrap() > 1.0);
     // The paper case itself is not flagged: its poles stay below ~94 rad/s until the last
     // tenth of a second, where K(τ → 0) → F raises them to 212 rad/s at τ = 5 ms (1.06 for the
     // 5 ms hold, measured); the pole of K = F at the final instant t = t_f (1.75e4 rad/s, never

@@ -74,6 +74,9 @@ pub struct Setup {
     /// Arms: the rest offset predicted from the gravity mismatch at the target through the
     /// linearised loop (`crate::truth::predicted_offset`), rad.
     pub predicted_offset: Option<Vec<f64>>,
+    /// Spectral radius of the closed loop sampled under the zero-order hold
+    /// ([`sampled_loop_spectral_radius`]); `None` under continuous control.
+    pub sampled_loop_spectral_radius: Option<f64>,
 }
 
 fn scen_err(file: &str, key: &str, reason: impl Into<String>) -> SimError {
@@ -481,6 +484,64 @@ fn settings_of(s: &Scenario) -> SimSettings {
 /// Builds the run described by a scenario (loads the URDF or vehicle file, solves the IK target,
 /// checks every size against the plant).
 pub fn build(s: &Scenario) -> Result<Setup, SimError> {
+    let mut setup = build_parts(s)?;
+    let vehicle = matches!(setup.info, PlantInfo::Vehicle { .. });
+    setup.sampled_loop_spectral_radius =
+        sampled_loop_spectral_radius(&s.file, &s.controller, &mut setup, s.sim.duration, vehicle);
+    Ok(setup)
+}
+
+/// Spectral radius ρ of the sampled closed loop at the hold h (the controller's own sample
+/// time, else `sim.control_period`), linearised at the start and at the target, the larger of
+/// the two: with the SDC pair (A(x), B(x)) the controller sees, the zero-order-hold pair
+/// (Φ, Γ) = (e^{Ah}, ∫₀ʰ e^{As} ds B) and the controller's gain L at x (u = −L e, a probe
+/// controller built like the run's), ρ = max |eig(Φ − Γ L)|. ρ < 1: the held law is stable
+/// near both points; ρ ≥ 1: it chatters or diverges. Unlike |λ_fastest|·h this counts a fast
+/// passive mode (a heavily damped light joint: e^{λh} ≈ 0) as the stable mode it is. `None`
+/// under continuous control or when a probe step fails. Allocates (setup only).
+pub fn sampled_loop_spectral_radius(
+    file: &str,
+    spec: &ControllerSpec,
+    setup: &mut Setup,
+    duration: f64,
+    gravity_at_sample: bool,
+) -> Option<f64> {
+    let h = setup
+        .controller
+        .sample_time()
+        .unwrap_or(setup.settings.control_period);
+    if h.is_nan() || h <= 0.0 {
+        return None;
+    }
+    let plant = setup.plant.as_mut();
+    let (n, m) = (plant.state_dim(), plant.input_dim());
+    let mut probe =
+        build_controller(file, spec, plant, &setup.x_des, duration, gravity_at_sample).ok()?;
+    let (mut a, mut b, mut u) = (
+        DMatrix::zeros(n, n),
+        DMatrix::zeros(n, m),
+        DVector::zeros(m),
+    );
+    let mut rho = 0.0f64;
+    for x in [setup.x0.clone(), setup.x_des.clone()] {
+        probe.reset();
+        let l = probe.control(0.0, &x, plant, &mut u).ok()?.feedback.clone();
+        plant.sdc(&x, &mut a, &mut b).ok()?;
+        let (ad, bd) = ballast_riccati::zoh(&a, &b, h).ok()?;
+        let cl = ad - bd * l;
+        if cl.iter().any(|v| !v.is_finite()) {
+            return None;
+        }
+        rho = rho.max(
+            cl.complex_eigenvalues()
+                .iter()
+                .fold(0.0, |r, z| r.max(z.norm())),
+        );
+    }
+    Some(rho)
+}
+
+fn build_parts(s: &Scenario) -> Result<Setup, SimError> {
     let file = s.file.as_str();
     let settings = settings_of(s);
     match &s.plant {
@@ -727,6 +788,7 @@ pub fn build(s: &Scenario) -> Result<Setup, SimError> {
                     tip_target,
                 },
                 warnings,
+                sampled_loop_spectral_radius: None,
             })
         }
         PlantSpec::Vehicle {
@@ -868,6 +930,7 @@ pub fn build(s: &Scenario) -> Result<Setup, SimError> {
                 info: PlantInfo::Vehicle { params, hover_rpm },
                 warnings,
                 predicted_offset: None,
+                sampled_loop_spectral_radius: None,
             })
         }
     }
@@ -1106,6 +1169,10 @@ pub struct RunSummary {
     /// linearised loop's DC gain (`ballast_sim::truth`), rad; null for vehicles or when the
     /// target gain cannot be formed.
     pub predicted_offset_rad: Option<Vec<f64>>,
+    /// Spectral radius of the closed loop sampled under the zero-order hold at the control
+    /// period, linearised at the start and at the target (the larger); ≥ 1: the held law
+    /// chatters or diverges. Null under continuous control.
+    pub sampled_loop_spectral_radius: Option<f64>,
     /// Things the user should know that did not stop the run: keys without effect for this kind,
     /// a closed loop too fast for its control period or step (|λ|·h > 2), loader warnings.
     pub warnings: Vec<String>,
@@ -1129,23 +1196,44 @@ pub fn saturation_warning(out: &SimOutcome) -> Option<String> {
 /// a gain k on an integrator held for h gives x⁺ = (1 − k h) x, unstable for k h > 2.
 pub const POLE_HOLD_LIMIT: f64 = 2.0;
 
-/// The warning for a closed loop too fast for its hold / RK4 step, if any.
-pub fn pole_hold_warning(s: &SimSettings, out: &SimOutcome) -> Option<String> {
+/// Sampled-loop spectral radius at or beyond which the hold is reported (no margin: ρ < 1 is
+/// a stable held loop; slow modes sit at ρ = e^{−|λ|h} just below 1 and must not be flagged).
+pub const SAMPLED_RADIUS_LIMIT: f64 = 1.0;
+
+/// The warning for a law too fast for its hold or step, if any:
+/// - sampled control (`radius` known): when the sampled closed loop's spectral radius is
+///   ≥ [`SAMPLED_RADIUS_LIMIT`] (a fast but passive damping mode under a slow law does not
+///   count; `pole_hold_product` is still reported in the summary);
+/// - continuous control under RK4: when |λ_fastest|·step > [`POLE_HOLD_LIMIT`] (the law is
+///   evaluated at every RK4 stage, so its pole meets RK4's stability limit).
+pub fn pole_hold_warning(s: &SimSettings, out: &SimOutcome, radius: Option<f64>) -> Option<String> {
     let r = out.pole_hold_product;
+    if let Some(rho) = radius {
+        if rho.is_nan() || rho < SAMPLED_RADIUS_LIMIT {
+            return None;
+        }
+        return Some(format!(
+            "the closed loop sampled under the zero-order hold at sim.control_period {:e} s has \
+             spectral radius {rho:.4} >= {SAMPLED_RADIUS_LIMIT} (fastest closed-loop pole \
+             {:.4e} rad/s): the held law chatters at the input bounds or diverges; shorten the \
+             period, soften the law (larger R, smaller velocity weights or kd), or use a \
+             discrete controller (dlqr, dsdre)",
+            s.control_period, out.fastest_pole
+        ));
+    }
+    if s.control_period > 0.0 || out.integrator != IntegratorKind::Rk4 {
+        return None;
+    }
     if r.is_nan() || r <= POLE_HOLD_LIMIT {
         return None;
     }
-    let (what, h) = if s.control_period > 0.0 {
-        ("control period (sim.control_period)", s.control_period)
-    } else {
-        ("RK4 step (sim.step)", s.step)
-    };
     Some(format!(
-        "fastest closed-loop pole {:.4e} rad/s x {what} {h:e} s = {r:.3} > {POLE_HOLD_LIMIT}: \
-         the held/integrated law is unstable or chatters at the input bounds; shorten the period \
-         below {:.3e} s, soften the law (larger R, smaller velocity weights or kd), or use a \
-         discrete controller (dlqr, dsdre)",
+        "fastest closed-loop pole {:.4e} rad/s x RK4 step (sim.step) {:e} s = {r:.3} > \
+         {POLE_HOLD_LIMIT}: the integrated law is unstable; shorten the step below {:.3e} s, \
+         soften the law (larger R, smaller velocity weights or kd), or use a discrete controller \
+         (dlqr, dsdre)",
         out.fastest_pole,
+        s.step,
         POLE_HOLD_LIMIT / out.fastest_pole.max(f64::MIN_POSITIVE)
     ))
 }
@@ -1233,11 +1321,16 @@ pub fn summarize(setup: &Setup, out: &SimOutcome, wall_s: f64) -> RunSummary {
         pole_hold_product: (out.pole_hold_product > 0.0).then_some(out.pole_hold_product),
         steady_state_offset_rad: matches!(setup.info, PlantInfo::Arm { .. }).then_some(err),
         predicted_offset_rad: setup.predicted_offset.clone(),
+        sampled_loop_spectral_radius: setup.sampled_loop_spectral_radius,
         warnings: setup
             .warnings
             .iter()
             .cloned()
-            .chain(pole_hold_warning(&setup.settings, out))
+            .chain(pole_hold_warning(
+                &setup.settings,
+                out,
+                setup.sampled_loop_spectral_radius,
+            ))
             .chain(saturation_warning(out))
             .collect(),
     }
