@@ -54,6 +54,13 @@ mod sdre;
 
 use nalgebra::DVector;
 
+/// The rigid-body crate the arm plant composes (`Model`, `LoadOptions`, `Damping`, ...),
+/// re-exported for the same reason.
+pub use ballast_dynamics;
+/// The linear-algebra crate of every public signature (nalgebra 0.35), re-exported so that a
+/// library user builds matrices of the same version: `ballast_control::nalgebra::DMatrix`.
+pub use nalgebra;
+
 pub use crate::baseline::{ComputedTorque, PdConfig, PdGravity};
 pub use crate::core::{
     AfterHorizon, CommonOptions, Diagnostics, FailurePolicy, GravityEvaluation, Saturation,
