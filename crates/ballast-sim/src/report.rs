@@ -72,18 +72,20 @@ pub fn write_run(
                 ylabel: "q [rad]".into(),
                 ..Default::default()
             };
+            // Legends name the URDF joint with its 0-based index (the CSV's `q{i}`); every
+            // target is a grey dashed line, labelled once.
+            let names = model.joint_names();
             for i in 0..nq {
-                fig.series.push(Series::new(
-                    format!("q{}", i + 1),
-                    t.clone(),
-                    col(out, &format!("q{i}")),
-                ));
+                let label = match names.get(i) {
+                    Some(n) if names.len() == nq => format!("q{i} {n}"),
+                    _ => format!("q{i}"),
+                };
+                fig.series
+                    .push(Series::new(label, t.clone(), col(out, &format!("q{i}"))));
             }
             for i in 0..nq {
-                fig.hlines.push((format!("q{} des", i + 1), setup.x_des[i]));
-            }
-            if nq > 4 {
-                fig.hlines.clear();
+                let label = if i == 0 { "target (dashed)" } else { "" };
+                fig.hlines.push((label.to_string(), setup.x_des[i]));
             }
             files.extend(line_chart(&stem("joints"), &fig)?);
             let mut fig = LineFigure {
@@ -94,7 +96,7 @@ pub fn write_run(
             };
             for i in 0..m {
                 fig.series.push(Series::new(
-                    format!("tau{}", i + 1),
+                    format!("tau{i}"),
                     t.clone(),
                     col(out, &format!("u{i}")),
                 ));
