@@ -86,4 +86,18 @@ def test_model_loading_option_errors():
     with pytest.raises(ballast.InvalidInput):
         ballast.Model.from_urdf(urdf, base="base_link")
     with pytest.raises(ballast.InvalidInput):
-        ballast.Model.from_urdf(urdf, damping="none")
+        ballast.Model.from_urdf(urdf, damping="stiff")
+    with pytest.raises(ballast.BallastError):
+        ballast.Model.from_urdf(urdf, damping=[0.1, 0.2, 0.3])
+
+
+def test_model_damping_choice():
+    urdf = DATA / "dynamics" / "double_pendulum.urdf"
+    none = ballast.Model.from_urdf(urdf, damping="none")
+    assert none.damping.shape == (none.nv,) and not none.damping.any()
+    vals = ballast.Model.from_urdf(urdf, damping=[0.25, 0.5])
+    assert vals.damping.tolist() == [0.25, 0.5]
+    # The rigid-body algorithms never see damping: same ABA as the URDF model.
+    urdf_model = ballast.Model.from_urdf(urdf)
+    q, v, tau = np.array([0.3, -0.2]), np.array([1.0, 0.5]), np.array([0.1, 0.2])
+    assert np.array_equal(vals.aba(q, v, tau), urdf_model.aba(q, v, tau))

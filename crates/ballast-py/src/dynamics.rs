@@ -130,15 +130,16 @@ impl Model {
     /// ``base``, ``tip``: keep the chain between these links (both needed for a chain); ``tip``
     /// alone only names the default frame of ``frame_placement``/``frame_jacobian``/IK (without
     /// it, the model's single leaf; ``tip=None`` never raises on a tree).
-    /// ``gravity``: world gravity (m/s²). ``damping``: ``"urdf"`` (the URDF joint damping, used
-    /// by the controllers' plant; the rigid-body algorithms never include it).
+    /// ``gravity``: world gravity (m/s²). ``damping``: ``"urdf"`` (the URDF joint damping),
+    /// ``"none"`` (zeros, as Pinocchio's ``aba`` sees the robot) or one value per moving joint
+    /// (N m s/rad or N s/m); used by the controllers' plant, never by the rigid-body algorithms.
     /// ``enforce_mimic``: couple ``<mimic>`` joints (nv shrinks). ``strict``: physically
     /// questionable inertias are errors instead of warnings. ``floating_base``: a free-flyer
     /// joint between the world and the root (or ``base``) link, as Pinocchio's
     /// ``JointModelFreeFlyer``: q = [x, y, z, qx, qy, qz, qw, joints…] (nq = nv + 1),
     /// v = [linear, angular (base frame), joint rates…].
     #[staticmethod]
-    #[pyo3(signature = (path, *, lock=None, base=None, tip=None, gravity=None, damping="urdf", enforce_mimic=false, strict=false, floating_base=false))]
+    #[pyo3(signature = (path, *, lock=None, base=None, tip=None, gravity=None, damping=None, enforce_mimic=false, strict=false, floating_base=false))]
     #[allow(clippy::too_many_arguments)]
     fn from_urdf(
         py: Python<'_>,
@@ -147,7 +148,7 @@ impl Model {
         base: Option<String>,
         tip: Option<String>,
         gravity: Option<&Bound<'_, PyAny>>,
-        damping: &str,
+        damping: Option<&Bound<'_, PyAny>>,
         enforce_mimic: bool,
         strict: bool,
         floating_base: bool,
@@ -195,14 +196,22 @@ impl Model {
             }
             _ => {}
         }
-        if damping != "urdf" {
-            return Err(invalid(
-                "InvalidOption",
-                format!(
-                    "InvalidOption: damping: {damping:?} is not supported by this build; only \"urdf\" (the URDF joint damping)"
-                ),
-            ));
-        }
+        opts.damping = match damping {
+            None => dynamics::Damping::Urdf,
+            Some(d) => match d.extract::<String>() {
+                Ok(s) if s == "urdf" => dynamics::Damping::Urdf,
+                Ok(s) if s == "none" => dynamics::Damping::None,
+                Ok(s) => {
+                    return Err(invalid(
+                        "InvalidOption",
+                        format!(
+                            "InvalidOption: damping: expected \"urdf\", \"none\" or one value per moving joint, got {s:?}"
+                        ),
+                    ))
+                }
+                Err(_) => dynamics::Damping::Values(vector(d, "damping", None)?.as_slice().to_vec()),
+            },
+        };
         let loaded = py
             .detach(|| dynamics::Model::from_urdf_file(&path, &opts))
             .py()?;

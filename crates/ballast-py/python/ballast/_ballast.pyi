@@ -24,7 +24,7 @@ class Model:
         base: Optional[str] = None,
         tip: Optional[str] = None,
         gravity: Optional[ArrayLike] = None,
-        damping: Literal["urdf"] = "urdf",
+        damping: Literal["urdf", "none"] | ArrayLike = "urdf",
         enforce_mimic: bool = False,
         strict: bool = False,
         floating_base: bool = False,
