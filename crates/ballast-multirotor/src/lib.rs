@@ -60,4 +60,4 @@ pub use mixer::{AllocationReport, AllocationStrategy, AllocationWeights, Mixer};
 pub use model::{
     ActuatedVehicle, AllocationStats, HoverModel, MixerForceInput, RigidBodyModel, State,
 };
-pub use params::{rad_s_to_rpm, rpm_to_rad_s, Spin, VehicleParams};
+pub use params::{rad_s_to_rpm, rpm_to_rad_s, Spin, VehicleParams, MAX_TOML_LINES};

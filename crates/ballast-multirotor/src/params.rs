@@ -147,6 +147,19 @@ impl VehicleParams {
     }
 
     fn parse(s: &str, path: &str) -> Result<Self, MultirotorError> {
+        // Trailing whitespace is cut, and the line count bounded, before the TOML parser runs
+        // (its memory grows by about 50 bytes per line).
+        let s = s.trim_end();
+        let lines = s.matches('\n').count() + 1;
+        if lines > MAX_TOML_LINES {
+            return Err(MultirotorError::Toml {
+                path: path.to_string(),
+                message: format!(
+                    "{lines} lines; a TOML file may have at most {MAX_TOML_LINES} (the parser \
+                     needs about 50 bytes per line)"
+                ),
+            });
+        }
         let p: VehicleParams = toml::from_str(s).map_err(|e| MultirotorError::Toml {
             path: path.to_string(),
             message: toml_message(&e),
@@ -277,8 +290,19 @@ impl VehicleParams {
     }
 }
 
+/// Most lines a TOML file (vehicle or scenario) may have: the parser takes about 50 bytes of
+/// memory per line, so this keeps a hostile file of blank lines near 50 MB.
+pub const MAX_TOML_LINES: usize = 1_000_000;
+
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn blank_lines_inside_a_vehicle_file_are_bounded() {
+        let text = format!("mass = 1.0\n{}g = 9.81\n", "\n".repeat(MAX_TOML_LINES + 1));
+        let e = VehicleParams::from_toml_str(&text).unwrap_err().to_string();
+        assert!(e.contains("lines"), "{e}");
+    }
+
     use super::*;
 
     #[test]

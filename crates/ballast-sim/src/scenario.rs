@@ -602,6 +602,20 @@ fn parse_toml(text: &str, file: &str) -> Result<Table, SimError> {
     let start = text[..ws].rfind('\n').map_or(0, |i| i + 1);
     let lead_lines = text[..start].matches('\n').count();
     let body = text[start..].trim_end();
+    // The parser's memory grows with the number of lines (~50 bytes each), so blank lines inside
+    // the document are bounded here, before it runs.
+    let lines = body.matches('\n').count() + 1;
+    if lines > ballast_multirotor::MAX_TOML_LINES {
+        return Err(SimError::Scenario {
+            file: file.to_string(),
+            key: "lines".into(),
+            reason: format!(
+                "{lines} lines after the surrounding whitespace is cut; a TOML file may have at \
+                 most {} (the parser needs about 50 bytes per line)",
+                ballast_multirotor::MAX_TOML_LINES
+            ),
+        });
+    }
     toml::from_str(body).map_err(|e| {
         let (line, msg) = crate::input::toml_error(body, &e);
         let (line, msg) = if lead_lines == 0 || line == 0 {
@@ -1257,6 +1271,22 @@ impl Scenario {
 
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn blank_lines_inside_a_scenario_are_bounded_before_parsing() {
+        let text = format!(
+            "name = \"x\"\n{}[sim]\nduration = 1.0\n",
+            "\n".repeat(ballast_multirotor::MAX_TOML_LINES + 1)
+        );
+        let e = parse_toml(&text, "big.toml").unwrap_err().to_string();
+        assert!(e.contains("big.toml") && e.contains("lines"), "{e}");
+        // Trailing whitespace is cut first, so it does not count.
+        let text = format!(
+            "name = \"x\"\n{}",
+            "\n".repeat(2 * ballast_multirotor::MAX_TOML_LINES)
+        );
+        assert!(parse_toml(&text, "tail.toml").is_ok());
+    }
+
     use super::*;
 
     /// The example of issue 6, verbatim.
