@@ -136,13 +136,13 @@ impl Default for CommonOptions {
 /// When the gravity term g(q) is evaluated for a sampled (discrete) controller.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
 pub enum GravityEvaluation {
-    /// u_gc(t) = u(t) + g(q(t)): the feedback part u[k] is held, g is evaluated continuously
+    /// u_gc(t) = u(t) + g(q(t)): the feedback part u\[k\] is held, g is evaluated continuously
     /// at the current state (the paper's Implementation paragraph, Section 4). Needs the
     /// simulator to call [`crate::Controller::held_output`] between samples. Default.
     #[default]
     Continuous,
     /// g(q(t_k)) is evaluated at the sample instant and held with the feedback
-    /// (the paper's "for computer simulations" variant, u[k] + g(q(k))).
+    /// (the paper's "for computer simulations" variant, u\[k\] + g(q(k))).
     AtSample,
 }
 

@@ -13,7 +13,7 @@ use crate::Controller;
 use ballast_linalg::{chol_solve, cholesky, mul};
 
 /// Horizon of the discrete controller, given by exactly two (or three consistent) of
-/// {t_f, Ts, N_d}. Paper counting: x[1] = x(0), x[N_d] = x(t_f), so there are N = N_d − 1 control
+/// {t_f, Ts, N_d}. Paper counting: x\[1\] = x(0), x\[N_d\] = x(t_f), so there are N = N_d − 1 control
 /// moves and Ts = t_f / (N_d − 1).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct HorizonSpec {
@@ -130,7 +130,7 @@ pub struct DiscreteSdreConfig {
     pub f: DMatrix<f64>,
     /// Two of {t_f, Ts, N_d}.
     pub horizon: HorizonSpec,
-    /// Time of the first sample x[1] = x(t0), s (default 0).
+    /// Time of the first sample x\[1\] = x(t0), s (default 0).
     pub t0: f64,
     /// Target state.
     pub x_des: DVector<f64>,
@@ -174,8 +174,8 @@ impl DiscreteSdreConfig {
 /// (A_d, B_d) = zoh(A(x), B(x), Ts), the recursion of eq. 33 is swept backward from K_N = F over
 /// the remaining N − k steps (Remarks 6–7 read as: solve backward with the model frozen at the
 /// current state, since propagating the state backward from x_des is degenerate), and the first
-/// gain of that sweep is applied (eq. 32): u[k] = −(B_dᵀK_{k+1}B_d + R)⁻¹(B_dᵀK_{k+1}A_d + Sᵀ) e[k].
-/// The simulator holds u[k]; gravity is added after the hold (see [`GravityEvaluation`]).
+/// gain of that sweep is applied (eq. 32): u\[k\] = −(B_dᵀK_{k+1}B_d + R)⁻¹(B_dᵀK_{k+1}A_d + Sᵀ) e\[k\].
+/// The simulator holds u\[k\]; gravity is added after the hold (see [`GravityEvaluation`]).
 ///
 /// With the model frozen, sweeping N − k steps from F equals the K_k, L_k of a full N-step sweep,
 /// so each sample runs one full N-step sweep and reads index k (cost N steps per sample).

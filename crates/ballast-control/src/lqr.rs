@@ -138,7 +138,7 @@ pub struct DlqrConfig {
     pub sample_time: f64,
     /// Add g(q) after the hold (Section 4, Implementation). Default true.
     pub gravity_compensation: bool,
-    /// Where g is evaluated (default: continuously, u_gc(t) = u[k] + g(q(t))).
+    /// Where g is evaluated (default: continuously, u_gc(t) = u\[k\] + g(q(t))).
     pub gravity_evaluation: GravityEvaluation,
     /// Saturation, failure policy, diagnostics.
     pub common: CommonOptions,
@@ -161,7 +161,7 @@ impl DlqrConfig {
 }
 
 /// Discrete LQR: ZOH discretization (A_d, B_d) of the SDC frozen at x_des with period Ts, DARE,
-/// u[k] = −(B_dᵀKB_d + R)⁻¹(B_dᵀKA_d + Sᵀ) e[k] (eq. 32 with K constant), held by the simulator,
+/// u\[k\] = −(B_dᵀKB_d + R)⁻¹(B_dᵀKA_d + Sᵀ) e\[k\] (eq. 32 with K constant), held by the simulator,
 /// plus g(q) (continuous or at the sample, [`GravityEvaluation`]).
 #[derive(Clone, Debug)]
 pub struct Dlqr {

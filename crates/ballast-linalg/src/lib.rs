@@ -8,7 +8,7 @@
 //! |---|---|
 //! | [`product`] | `C = βC + αAB` ([`gemm`], register blocked, AVX2/FMA at run time), [`mm`], [`mul`] (`DMatrix`, `op(A) = A, Aᵀ`), transpose, symmetrize, Frobenius norm |
 //! | [`lu`] | `PA = LU` with partial pivoting, solves with `A` and `Aᵀ` |
-//! | [`cholesky`] | `A = LLᵀ` (lower), triangular solves |
+//! | [`cholesky`](mod@cholesky) | `A = LLᵀ` (lower), triangular solves |
 //! | [`schur`] | Householder Hessenberg `H = QᵀAQ`, Francis double-shift QR to the real Schur form `T = ZᵀAZ`, [`Eigenvalues`] (balancing + both) |
 //! | [`controllability`] | staircase rank of `[B, AB, …]` ([`ControllabilityTest`]) |
 //! | [`dd`] | double-double: TwoSum, FMA products, compensated products and gain refinement |

@@ -174,7 +174,7 @@ impl HoverModel {
         Ok(())
     }
 
-    /// The SDC of eq. 39: A = [[0, W1], [0, W2]], B = [[0], [W3]] with W1 = diag(R, T),
+    /// The SDC of eq. 39: A = [[0, W1], [0, W2]], B = [\[0\], \[W3\]] with W1 = diag(R, T),
     /// W2 = diag(−D_f/m, −J⁻¹ C(ξ2, υ2)), W3 = diag(R/m, J⁻¹), J⁻¹ = T I⁻¹ Tᵀ.
     pub fn sdc(&self, x: &State, a: &mut SdcA, b: &mut SdcB) -> Result<(), MultirotorError> {
         check_state(x)?;

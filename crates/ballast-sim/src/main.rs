@@ -3,6 +3,9 @@
 //! Each subcommand lives in `cmd/<name>.rs` and owns its `Args`; numerical work stays in the
 //! library crates, I/O helpers in `ballast_sim`. Exit status: 0 done, 1 the computation failed,
 //! 2 the input was refused before computing (see `cmd`).
+// The `///` comments on clap arguments are `--help` text, written for a terminal
+// (`<scenario>`, `[sim]`), not rustdoc markup.
+#![allow(rustdoc::invalid_html_tags, rustdoc::broken_intra_doc_links)]
 
 mod cmd;
 

@@ -1,6 +1,6 @@
 //! Scenario files (TOML). Every key is documented in `docs/scenarios.md`.
 //!
-//! Parsing is two-stage: [`Scenario::from_file`] / [`Scenario::from_str`] check the syntax, the
+//! Parsing is two-stage: [`Scenario::from_file`] / `Scenario::from_str` check the syntax, the
 //! types and that no key is unknown; sizes are checked against the loaded plant by
 //! [`MatrixSpec::to_matrix`] and [`check_len`] (the joint count is only known then). Every error
 //! names the dotted key at fault (`controller.Q`, `initial.q[3]`).
