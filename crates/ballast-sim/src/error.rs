@@ -116,6 +116,15 @@ pub enum SimError {
         /// The cause.
         reason: String,
     },
+    /// A sweep shard or part (`--shard I/N`, `sweep-merge`): out of range, from another sweep,
+    /// duplicated, missing or malformed.
+    #[error("Shard: {part}: {reason}")]
+    Shard {
+        /// The part file or argument at fault.
+        part: String,
+        /// What is wrong.
+        reason: String,
+    },
     /// Drawing a figure.
     #[error("Plot: {path}: {reason}")]
     Plot {
@@ -142,6 +151,7 @@ impl SimError {
             SimError::Input { .. } => "Input",
             SimError::Limit { .. } => "Limit",
             SimError::Csv { .. } => "Csv",
+            SimError::Shard { .. } => "Shard",
             SimError::Plot { .. } => "Plot",
         }
     }

@@ -38,6 +38,7 @@ pub mod sample;
 pub mod scenario;
 pub mod setup;
 pub mod sim;
+pub mod sweep;
 pub mod truth;
 
 pub use error::SimError;

@@ -51,6 +51,8 @@ enum Command {
     Compare(cmd::compare::Args),
     /// Run a scenario over a parameter grid in parallel.
     Sweep(cmd::sweep::Args),
+    /// Merge the parts of a sharded sweep (`sweep --shard I/N`) into its CSV and summary.
+    SweepMerge(cmd::sweep_merge::Args),
 }
 
 fn main() -> ExitCode {
@@ -70,6 +72,7 @@ fn main() -> ExitCode {
         Command::Repro(a) => cmd::repro::run(a),
         Command::Compare(a) => cmd::compare::run(a),
         Command::Sweep(a) => cmd::sweep::run(a),
+        Command::SweepMerge(a) => cmd::sweep_merge::run(a),
     };
     match result {
         Ok(code) => code,

@@ -25,6 +25,19 @@ pub enum Dist {
     LogUniform(f64, f64),
 }
 
+impl std::fmt::Display for Dist {
+    /// `uniform(a,b)`, `normal(mu,sigma)` or `loguniform(a,b)`, numbers in their shortest
+    /// round-trip form (parses back to the same distribution).
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let (name, a, b) = match *self {
+            Dist::Uniform(a, b) => ("uniform", a, b),
+            Dist::Normal(a, b) => ("normal", a, b),
+            Dist::LogUniform(a, b) => ("loguniform", a, b),
+        };
+        write!(f, "{name}({},{})", toml_number(a), toml_number(b))
+    }
+}
+
 fn bad(key: &str, reason: impl Into<String>) -> SimError {
     SimError::Scenario {
         file: "--sample".into(),
@@ -200,6 +213,13 @@ mod tests {
             parse_sample("a=loguniform(0.1,10)").unwrap().1,
             Dist::LogUniform(0.1, 10.0)
         );
+        for d in [
+            Dist::Uniform(-1.5, 2.0),
+            Dist::Normal(0.1, 0.0),
+            Dist::LogUniform(1e-3, 7.0),
+        ] {
+            assert_eq!(parse_sample(&format!("k={d}")).unwrap().1, d, "{d}");
+        }
         for (arg, frag) in [
             ("a=uniform(2,1)", "a < b"),
             ("a=normal(0,-1)", "sigma"),

@@ -11,6 +11,7 @@ pub mod repro;
 pub mod riccati;
 pub mod run;
 pub mod sweep;
+pub mod sweep_merge;
 
 use ballast_sim::limits::Limits;
 use std::sync::OnceLock;

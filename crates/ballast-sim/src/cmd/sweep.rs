@@ -4,6 +4,7 @@ use ballast_sim::limits::Work;
 use ballast_sim::output::OutDir;
 use ballast_sim::scenario::Scenario;
 use ballast_sim::setup::{build, run_scenario};
+use ballast_sim::sweep;
 use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 use std::io::IsTerminal;
@@ -18,11 +19,14 @@ use std::time::{Duration, Instant};
 #[command(
     after_help = "Each --param KEY=V1,V2,... adds a grid axis (the grid is the cartesian \
 product). Values are TOML values; separate them with ';' instead of ',' when a value itself \
-contains commas, e.g. --param 'controller.R=[0.1,0.1,0.1];[1,1,1]'. Writes <DIR>/sweep.csv. \
-Every grid point is validated (keys, budgets, plant, controller) before the first run, with \
+contains commas, e.g. --param 'controller.R=[0.1,0.1,0.1];[1,1,1]'. Writes <DIR>/sweep.csv \
+and <DIR>/sweep_summary.json (per grid point: runs, failed runs, p50/p95/p99/max of the error \
+columns). With --shard I/N only the I-th of N contiguous slices of the runs (by run index; sizes \
+differ by at most one) is made and written to <DIR>/sweep.part-I-of-N.csv; `ballast sweep-merge` \
+combines the N parts into what the unsharded sweep writes. Every grid point is validated (keys, budgets, plant, controller) before the first run, with \
 progress on stderr (`validating: K/N points`, then `progress: K/N runs` every 10 % off a \
-terminal, a bar on one; --quiet silences it). The file is staged in <DIR>/.partial-<pid>/ and \
-moved in at the end. Exit status: 0 when the runs were made (diverged runs are results, in the \
+terminal, a bar on one; --quiet silences it). The files are staged in <DIR>/.partial-<pid>/ and \
+moved in at the end (a part: written to a temporary file and renamed). Exit status: 0 when the runs were made (diverged runs are results, in the \
 failure column), 1 when none could be made, 2 when the input was refused before computing."
 )]
 pub struct Args {
@@ -53,6 +57,10 @@ pub struct Args {
     /// Extra fixed override (applied to every run).
     #[arg(long = "set", value_name = "KEY=VALUE")]
     pub set: Vec<String>,
+    /// Run only the I-th of N deterministic slices of the runs (I from 0) and write
+    /// <DIR>/sweep.part-I-of-N.csv; combine the parts with `ballast sweep-merge`.
+    #[arg(long, value_name = "I/N")]
+    pub shard: Option<String>,
 }
 
 fn axis(p: &str) -> anyhow::Result<(String, Vec<String>)> {
@@ -155,8 +163,27 @@ impl Progress {
     }
 }
 
+/// Grid points whose runs meet `runs` (run r is point r / samples), each with its run count there.
+fn points_in(runs: &std::ops::Range<usize>, samples: usize) -> Vec<(usize, usize)> {
+    if runs.is_empty() {
+        return Vec::new();
+    }
+    (runs.start / samples..=(runs.end - 1) / samples)
+        .map(|p| {
+            let (a, b) = (p * samples, (p + 1) * samples);
+            (p, b.min(runs.end) - a.max(runs.start))
+        })
+        .collect()
+}
+
 pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     let lim = limits();
+    let shard = args
+        .shard
+        .as_deref()
+        .map(sweep::parse_shard)
+        .transpose()
+        .map_err(refused)?;
     let table = Scenario::read_table(&args.scenario, &lim).map_err(refused)?;
     let base = Scenario::from_table(&table, &args.scenario, &args.set, &lim).map_err(refused)?;
     let axes: Vec<(String, Vec<String>)> = args
@@ -181,17 +208,6 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         n_points,
     )
     .map_err(refused)?;
-    // When no axis changes the work of a run, the total is known now.
-    if !axes.iter().any(|(k, _)| WORK_KEYS.contains(&k.as_str())) {
-        let w = Work::of(&base);
-        lim.check(
-            "steps",
-            "--param",
-            &format!("all {n_points} runs of the sweep"),
-            w.steps.saturating_mul(n_points),
-        )
-        .map_err(refused)?;
-    }
     let sampled: Vec<(String, ballast_sim::sample::Dist)> = args
         .sample
         .iter()
@@ -215,6 +231,46 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     .map_err(refused)?;
     let n_points = n_points as usize;
     let n_runs = n_points * n_samples;
+    // The runs this invocation makes: all, or the shard's slice.
+    let runs = match shard {
+        Some((i, n)) => sweep::shard_bounds(n_runs, i, n).map_err(refused)?,
+        None => 0..n_runs,
+    };
+    // When no axis changes the work of a run, the total is known now.
+    if !axes.iter().any(|(k, _)| WORK_KEYS.contains(&k.as_str())) {
+        let w = Work::of(&base);
+        lim.check(
+            "steps",
+            "--param",
+            &format!("all {} runs of the sweep", runs.len()),
+            w.steps.saturating_mul(runs.len() as u128),
+        )
+        .map_err(refused)?;
+    }
+    let mut columns: Vec<String> = axes.iter().map(|a| a.0.clone()).collect();
+    if !sampled.is_empty() {
+        columns.extend(sampled.iter().map(|(k, _)| k.clone()));
+        columns.push("run".into());
+        columns.push("seed".into());
+    }
+    columns.extend(sweep::COLUMNS.iter().map(|c| c.to_string()));
+    let scenario_bytes = std::fs::read(&args.scenario)
+        .map_err(|e| refused(format!("Io: {}: {e}", args.scenario.display())))?;
+    let definition = sweep::Definition {
+        ballast: env!("CARGO_PKG_VERSION").into(),
+        scenario: args.scenario.display().to_string(),
+        scenario_hash: sweep::fnv64(&scenario_bytes),
+        set: args.set.clone(),
+        params: axes
+            .iter()
+            .map(|(k, v)| format!("{k}={}", v.join(";")))
+            .collect(),
+        sample: sampled.iter().map(|(k, d)| format!("{k}={d}")).collect(),
+        samples: n_samples,
+        seed: (!sampled.is_empty()).then_some(args.seed),
+        runs: n_runs,
+        columns: columns.clone(),
+    };
     // Run r = point (r / n_samples), sample k = r % n_samples.
     let draw = |r: usize| ballast_sim::sample::draw(&sampled, args.seed, (r % n_samples) as u64);
     let sample_kv = |r: usize| -> Vec<String> {
@@ -244,19 +300,20 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         ov.extend(sample_kv(r));
         ov
     };
-    // Validate every point (keys, budgets, plant, controller) before the first run.
+    // Validate every point the runs meet (keys, budgets, plant, controller) before the first run.
     let total_steps = AtomicU64::new(0);
+    let touched = points_in(&runs, n_samples);
     let progress = Progress::new(
-        n_points,
+        touched.len(),
         "validating",
         "points",
         args.quiet,
         Duration::from_secs(1),
     );
     let checked: Result<(), anyhow::Error> = pool.install(|| {
-        (0..n_points).into_par_iter().try_for_each(|i| {
-            // Each grid point is validated with its first sample.
-            let ov = run_overrides(i * n_samples);
+        touched.par_iter().try_for_each(|&(i, count)| {
+            // Each grid point is validated with its first sample in the runs.
+            let ov = run_overrides((i * n_samples).max(runs.start));
             let label = || format!("grid point {} ({})", i + 1, point(&axes, i).join(", "));
             let s = Scenario::from_table(&table, &args.scenario, &ov, &lim)
                 .map_err(|e| refused(format!("{}: {e}", label())))?;
@@ -265,7 +322,7 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
                 .map_err(|e| refused(format!("{}: {e}", label())))?;
             let add = u64::try_from(w.steps)
                 .unwrap_or(u64::MAX)
-                .saturating_mul(n_samples as u64);
+                .saturating_mul(count as u64);
             let sum = total_steps
                 .fetch_add(add, Ordering::Relaxed)
                 .saturating_add(add);
@@ -285,193 +342,123 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         .out
         .clone()
         .unwrap_or_else(|| PathBuf::from("results").join(format!("{}-sweep", base.name)));
-    let out_dir = OutDir::prepare(&dir).map_err(refused)?;
-    let progress = Progress::new(n_runs, "progress", "runs", args.quiet, Duration::ZERO);
+    // A shard writes its part through a rename of its own (parts of one array share --out);
+    // an unsharded sweep stages its files in an OutDir.
+    let out_dir = if shard.is_some() {
+        std::fs::create_dir_all(&dir)
+            .map_err(|e| refused(format!("Io: {} (--out): {e}", dir.display())))?;
+        None
+    } else {
+        Some(OutDir::prepare(&dir).map_err(refused)?)
+    };
+    let progress = Progress::new(runs.len(), "progress", "runs", args.quiet, Duration::ZERO);
     let t_runs = std::time::Instant::now();
-    let results: Vec<(Vec<String>, Result<ballast_sim::setup::RunSummary, String>)> =
-        pool.install(|| {
-            (0..n_runs)
-                .into_par_iter()
-                .map(|r| {
-                    let res = Scenario::from_table(&table, &args.scenario, &run_overrides(r), &lim)
-                        .and_then(|s| run_scenario(&s))
-                        .map(|(_, _, s)| s)
-                        .map_err(|e| e.to_string());
-                    progress.inc();
-                    (point(&axes, r / n_samples), res)
-                })
-                .collect()
-        });
+    let results: Vec<(Vec<String>, bool, bool)> = pool.install(|| {
+        runs.clone()
+            .into_par_iter()
+            .map(|r| {
+                let res = Scenario::from_table(&table, &args.scenario, &run_overrides(r), &lim)
+                    .and_then(|s| run_scenario(&s))
+                    .map(|(_, _, s)| s)
+                    .map_err(|e| e.to_string());
+                progress.inc();
+                let mut rec: Vec<String> = point(&axes, r / n_samples)
+                    .iter()
+                    .map(|kv| {
+                        kv.split_once('=')
+                            .map(|x| x.1.to_string())
+                            .unwrap_or_default()
+                    })
+                    .collect();
+                if !sampled.is_empty() {
+                    let (seed, v) = draw(r);
+                    rec.extend(v.iter().map(|x| ballast_sim::sample::toml_number(*x)));
+                    rec.push(r.to_string());
+                    rec.push(seed.to_string());
+                }
+                let diverged = res.as_ref().is_ok_and(|s| s.failure.is_some());
+                let error = res.is_err();
+                rec.extend(sweep::record(&res));
+                (rec, diverged, error)
+            })
+            .collect()
+    });
     let runs_wall = t_runs.elapsed().as_secs_f64();
     progress.finish();
-    let path = out_dir.path("sweep.csv");
-    let csv_err = |e: csv::Error| failed(format!("Io: {}: {e}", path.display()));
-    let mut w = csv::Writer::from_path(&path).map_err(csv_err)?;
-    let mut header: Vec<String> = axes.iter().map(|a| a.0.clone()).collect();
-    if !sampled.is_empty() {
-        header.extend(sampled.iter().map(|(k, _)| k.clone()));
-        header.push("run".into());
-        header.push("seed".into());
-    }
-    for h in [
-        "max_abs_joint_error_rad",
-        "final_tip_error_mm",
-        "position_error_mm",
-        "peak_input_max",
-        "saturated_steps",
-        "control_steps",
-        "fastest_closed_loop_pole",
-        "wall_s",
-        "failure",
-        "failure_time_s",
-        "pole_hold_product",
-        "warnings",
-    ] {
-        header.push(h.into());
-    }
-    w.write_record(&header).map_err(csv_err)?;
-    let (mut n_failed, mut n_error) = (0, 0);
-    for (run, (g, r)) in results.iter().enumerate() {
-        let mut rec: Vec<String> = g
-            .iter()
-            .map(|kv| {
-                kv.split_once('=')
-                    .map(|x| x.1.to_string())
-                    .unwrap_or_default()
-            })
-            .collect();
-        if !sampled.is_empty() {
-            let (seed, v) = draw(run);
-            rec.extend(v.iter().map(|x| ballast_sim::sample::toml_number(*x)));
-            rec.push(run.to_string());
-            rec.push(seed.to_string());
+    let n_failed = results.iter().filter(|r| r.1 || r.2).count();
+    let n_error = results.iter().filter(|r| r.2).count();
+    let rows: Vec<Vec<String>> = results.into_iter().map(|r| r.0).collect();
+    let final_path = match (shard, out_dir) {
+        (Some((i, n)), _) => {
+            let header = sweep::PartHeader {
+                format: sweep::PART_FORMAT,
+                definition,
+                shard: i,
+                shards: n,
+                start: runs.start,
+                end: runs.end,
+                jobs,
+                wall_s: runs_wall,
+            };
+            sweep::write_part(&dir, &header, &rows).map_err(failed)?
         }
-        let o = |v: Option<f64>| v.map_or(String::new(), |x| format!("{x}"));
-        match r {
-            Ok(s) => {
-                if s.failure.is_some() {
-                    n_failed += 1;
-                }
-                rec.extend([
-                    format!("{}", s.max_abs_joint_error_rad),
-                    o(s.final_tip_error_mm),
-                    o(s.position_error_mm),
-                    format!("{}", s.peak_input.iter().fold(0.0f64, |a, b| a.max(*b))),
-                    s.saturated_steps.to_string(),
-                    s.control_steps.to_string(),
-                    o(s.fastest_closed_loop_pole),
-                    format!("{}", s.wall_s),
-                    s.failure.clone().unwrap_or_default(),
-                    o(s.failure_time_s),
-                    o(s.pole_hold_product),
-                    s.warnings.join(" | "),
-                ]);
-            }
-            Err(e) => {
-                n_failed += 1;
-                n_error += 1;
-                rec.extend(std::iter::repeat_n(String::new(), 8));
-                rec.push(e.clone());
-                rec.extend(std::iter::repeat_n(String::new(), 3));
-            }
+        (None, Some(out_dir)) => {
+            write_outputs(&out_dir, &definition, &rows, jobs, runs_wall)?;
+            let p = out_dir.dir().join("sweep.csv");
+            out_dir.commit().map_err(failed)?;
+            p
         }
-        w.write_record(&rec).map_err(csv_err)?;
+        (None, None) => unreachable!("an unsharded sweep has its OutDir"),
+    };
+    match shard {
+        Some((i, n)) => println!(
+            "{} runs ({} failed) of shard {i}/{n} (runs {}..{} of {n_runs}), in {}",
+            rows.len(),
+            n_failed,
+            runs.start,
+            runs.end,
+            final_path.display()
+        ),
+        None => println!(
+            "{} runs ({} failed), summaries in {}",
+            rows.len(),
+            n_failed,
+            final_path.display()
+        ),
     }
-    w.flush()
-        .map_err(|e| failed(format!("Io: {}: {e}", path.display())))?;
-    drop(w);
-    if !sampled.is_empty() {
-        let summary = summary_json(&axes, n_samples, &results, jobs, runs_wall);
-        let sp = out_dir.path("sweep_summary.json");
-        std::fs::write(&sp, serde_json::to_string_pretty(&summary).map_err(failed)?)
-            .map_err(|e| failed(format!("Io: {}: {e}", sp.display())))?;
-    }
-    let final_path = out_dir.dir().join("sweep.csv");
-    out_dir.commit().map_err(failed)?;
-    println!(
-        "{} runs ({} failed), summaries in {}",
-        results.len(),
-        n_failed,
-        final_path.display()
-    );
-    if n_error == results.len() {
+    if !rows.is_empty() && n_error == rows.len() {
         return Err(failed(format!(
             "none of the {} runs could be made (see the failure column of {})",
-            results.len(),
+            rows.len(),
             final_path.display()
         )));
     }
     Ok(ExitCode::SUCCESS)
 }
 
-/// Error columns summarised per grid point (controller) in `sweep_summary.json`.
-const ERROR_COLUMNS: [&str; 3] = [
-    "max_abs_joint_error_rad",
-    "final_tip_error_mm",
-    "position_error_mm",
-];
-
-/// `sweep_summary.json`: per grid point its `--param` values, runs, failed runs and the p50,
-/// p95, p99 and max of every error column over the runs that have it (`ballast_sim::sample`).
-fn summary_json(
-    axes: &[(String, Vec<String>)],
-    n_samples: usize,
-    results: &[(Vec<String>, Result<ballast_sim::setup::RunSummary, String>)],
+/// Writes `sweep.csv` and `sweep_summary.json` of the whole sweep (its rows in run order) into
+/// the staging directory: what an unsharded run and `sweep-merge` both write.
+pub fn write_outputs(
+    out_dir: &OutDir,
+    def: &sweep::Definition,
+    rows: &[Vec<String>],
     jobs: usize,
     wall_s: f64,
-) -> serde_json::Value {
-    use ballast_sim::sample::quantile;
-    let mut groups = Vec::new();
-    for (i, chunk) in results.chunks(n_samples).enumerate() {
-        let params: serde_json::Map<String, serde_json::Value> = point(axes, i)
-            .iter()
-            .filter_map(|kv| kv.split_once('='))
-            .map(|(k, v)| (k.to_string(), serde_json::Value::String(v.to_string())))
-            .collect();
-        let failed = chunk
-            .iter()
-            .filter(|(_, r)| r.as_ref().map_or(true, |s| s.failure.is_some()))
-            .count();
-        let mut cols = serde_json::Map::new();
-        for c in ERROR_COLUMNS {
-            let mut v: Vec<f64> = chunk
-                .iter()
-                .filter_map(|(_, r)| r.as_ref().ok())
-                .filter(|s| s.failure.is_none())
-                .filter_map(|s| match c {
-                    "max_abs_joint_error_rad" => Some(s.max_abs_joint_error_rad),
-                    "final_tip_error_mm" => s.final_tip_error_mm,
-                    _ => s.position_error_mm,
-                })
-                .filter(|x| x.is_finite())
-                .collect();
-            if v.is_empty() {
-                continue;
-            }
-            v.sort_by(|a, b| a.total_cmp(b));
-            cols.insert(
-                c.into(),
-                serde_json::json!({
-                    "n": v.len(),
-                    "p50": quantile(&v, 0.5),
-                    "p95": quantile(&v, 0.95),
-                    "p99": quantile(&v, 0.99),
-                    "max": v.last(),
-                }),
-            );
-        }
-        groups.push(serde_json::json!({
-            "params": params,
-            "runs": chunk.len(),
-            "failed": failed,
-            "quantiles": cols,
-        }));
-    }
-    serde_json::json!({
-        "samples_per_point": n_samples,
-        "jobs": jobs,
-        "wall_s": wall_s,
-        "runs_per_s": results.len() as f64 / wall_s.max(1e-12),
-        "points": groups,
-    })
+) -> anyhow::Result<()> {
+    let path = out_dir.path("sweep.csv");
+    let io = |e: &dyn std::fmt::Display| failed(format!("Io: {}: {e}", path.display()));
+    let f = std::fs::File::create(&path).map_err(|e| io(&e))?;
+    sweep::write_csv(std::io::BufWriter::new(f), &def.columns, rows).map_err(|e| io(&e))?;
+    let summary = sweep::summary(
+        &def.columns,
+        def.params.len(),
+        def.samples,
+        rows,
+        jobs,
+        wall_s,
+    );
+    let sp = out_dir.path("sweep_summary.json");
+    std::fs::write(&sp, serde_json::to_string_pretty(&summary).map_err(failed)?)
+        .map_err(|e| failed(format!("Io: {}: {e}", sp.display())))?;
+    Ok(())
 }
