@@ -58,6 +58,24 @@ pub enum MultirotorError {
         /// Pitch angle, rad.
         theta: f64,
     },
+    /// A `[[rotor]]` entry of a multibody vehicle file is invalid (`index` 1-based; 0: the file).
+    #[error("InvalidRotor: rotor {index}: `{key}`: {reason}")]
+    InvalidRotor {
+        /// Rotor number, 1-based (0 for the file as a whole).
+        index: usize,
+        /// Key at fault.
+        key: &'static str,
+        /// What is wrong.
+        reason: String,
+    },
+    /// The URDF of a multibody vehicle could not be loaded.
+    #[error("Urdf: `{path}`: {message}")]
+    Urdf {
+        /// URDF path.
+        path: String,
+        /// The loader's message (naming the joint or link).
+        message: String,
+    },
     /// The rotor geometry gives an allocation matrix without any rank (all-zero) or non-finite.
     #[error("DegenerateGeometry: allocation matrix {reason}")]
     DegenerateGeometry {
@@ -77,6 +95,8 @@ impl MultirotorError {
             MultirotorError::NonFinite { .. } => "NonFinite",
             MultirotorError::SingularEulerMap { .. } => "SingularEulerMap",
             MultirotorError::DegenerateGeometry { .. } => "DegenerateGeometry",
+            MultirotorError::InvalidRotor { .. } => "InvalidRotor",
+            MultirotorError::Urdf { .. } => "Urdf",
         }
     }
 }

@@ -47,6 +47,7 @@
 //! ```
 #![warn(missing_docs)]
 
+pub mod aerial;
 mod error;
 pub mod geometry;
 pub mod kinematics;
@@ -55,6 +56,7 @@ pub mod model;
 mod params;
 mod plant;
 
+pub use aerial::{AerialManipulator, MultibodyVehicleFile, Rotor, RotorSpec};
 pub use error::MultirotorError;
 pub use mixer::{AllocationReport, AllocationStrategy, AllocationWeights, Mixer};
 pub use model::{

@@ -142,8 +142,9 @@ pub struct Mixer {
     m: DMatrix<f64>,
     pinv: DMatrix<f64>,
     cond: AllocationConditioning,
-    lo: f64,
-    hi: f64,
+    /// Per-rotor bounds on ω², rad²/s².
+    lo: DVector<f64>,
+    hi: DVector<f64>,
     strategy: AllocationStrategy,
     weights: [f64; 6],
     /// Normal matrix H = (S M)ᵀ (S M) + μ I.
@@ -176,6 +177,22 @@ impl Mixer {
         weights: AllocationWeights,
     ) -> Result<Self, MultirotorError> {
         params.validate()?;
+        let n = params.rotor_count;
+        let lo = vec![params.omega_min * params.omega_min; n];
+        let hi = vec![params.omega_max * params.omega_max; n];
+        Self::from_matrix(allocation_matrix(params), &lo, &hi, strategy, weights)
+    }
+
+    /// Build from any allocation matrix M_X (6 × n, column i the wrench of rotor i per unit ω²,
+    /// e.g. [`crate::aerial`]'s rotor list) with per-rotor bounds on ω² (`omega_sq_min[i]`,
+    /// `omega_sq_max[i]`, rad²/s², 0 ≤ min < max, finite).
+    pub fn from_matrix(
+        m: DMatrix<f64>,
+        omega_sq_min: &[f64],
+        omega_sq_max: &[f64],
+        strategy: AllocationStrategy,
+        weights: AllocationWeights,
+    ) -> Result<Self, MultirotorError> {
         let wa = weights.as_array();
         const NAMES: [&str; 6] = [
             "weights.force[0]",
@@ -194,8 +211,42 @@ impl Mixer {
                 });
             }
         }
-        let n = params.rotor_count;
-        let m = allocation_matrix(params);
+        let n = m.ncols();
+        if m.nrows() != 6 || n == 0 {
+            return Err(MultirotorError::DimensionMismatch {
+                what: "allocation matrix rows (6, with at least one column)",
+                expected: 6,
+                got: if n == 0 { 0 } else { m.nrows() },
+            });
+        }
+        for (what, v) in [
+            ("omega_sq_min", omega_sq_min),
+            ("omega_sq_max", omega_sq_max),
+        ] {
+            if v.len() != n {
+                return Err(MultirotorError::DimensionMismatch {
+                    what,
+                    expected: n,
+                    got: v.len(),
+                });
+            }
+        }
+        for i in 0..n {
+            let (l, h) = (omega_sq_min[i], omega_sq_max[i]);
+            if !(l.is_finite() && h.is_finite() && 0.0 <= l && l < h) {
+                return Err(MultirotorError::InvalidParam {
+                    key: "omega_min/omega_max",
+                    value: format!("rotor {}: [{l}, {h}] rad^2/s^2", i + 1),
+                    reason: "need finite 0 <= omega_min < omega_max",
+                });
+            }
+        }
+        if let Some(index) = m.iter().position(|v| !v.is_finite()) {
+            return Err(MultirotorError::NonFinite {
+                what: "allocation matrix",
+                index,
+            });
+        }
         let cond = conditioning(&m)?;
         let smax = cond.singular_values[0];
         let pinv = if n == 6 && cond.rank == 6 {
@@ -233,8 +284,8 @@ impl Mixer {
             m,
             pinv,
             cond,
-            lo: params.omega_min * params.omega_min,
-            hi: params.omega_max * params.omega_max,
+            lo: DVector::from_column_slice(omega_sq_min),
+            hi: DVector::from_column_slice(omega_sq_max),
             strategy,
             weights: wa,
             h,
@@ -270,9 +321,15 @@ impl Mixer {
         &self.cond
     }
 
-    /// Bounds on ω², rad²/s²: (ω_min², ω_max²).
+    /// Bounds on ω², rad²/s²: (ω_min², ω_max²); with per-rotor bands
+    /// ([`Mixer::from_matrix`]) the smallest lower and the largest upper bound.
     pub fn omega_sq_bounds(&self) -> (f64, f64) {
-        (self.lo, self.hi)
+        (self.lo.min(), self.hi.max())
+    }
+
+    /// Bounds on ω² of rotor `i` (0-based), rad²/s²; `None` past the last rotor.
+    pub fn rotor_omega_sq_bounds(&self, i: usize) -> Option<(f64, f64)> {
+        (i < self.n).then(|| (self.lo[i], self.hi[i]))
     }
 
     /// Regularization μ added to the normal matrix (0 at full column rank).
@@ -336,7 +393,6 @@ impl Mixer {
             });
         }
         let n = self.n;
-        let (lo, hi) = (self.lo, self.hi);
         let rep = &mut self.report;
         rep.strategy = strategy;
         rep.requested = *wrench;
@@ -349,6 +405,7 @@ impl Mixer {
             rep.omega_sq_unconstrained[i] = s;
         }
         for i in 0..n {
+            let (lo, hi) = (self.lo[i], self.hi[i]);
             let u = rep.omega_sq_unconstrained[i];
             rep.negative_omega_sq[i] = u < 0.0;
             let (y, st) = if u <= lo {
@@ -394,7 +451,6 @@ impl Mixer {
     /// point held in `report.omega_sq` with the clipped rotors fixed.
     fn solve_bls(&mut self) {
         let n = self.n;
-        let (lo, hi) = (self.lo, self.hi);
         // c = (S M)ᵀ S w = Mᵀ S² w.
         for i in 0..n {
             let mut s = 0.0;
@@ -405,7 +461,7 @@ impl Mixer {
         }
         let hmax = self.h.iter().fold(0.0f64, |a, v| a.max(v.abs()));
         let cmax = self.c.iter().fold(0.0f64, |a, v| a.max(v.abs()));
-        let tol = 1e-13 * (hmax * hi + cmax);
+        let tol = 1e-13 * (hmax * self.hi.max() + cmax);
         let y = &mut self.report.omega_sq;
         let mut converged = false;
         let mut it = 0;
@@ -440,6 +496,7 @@ impl Mixer {
                 let zi = self.rhs[a];
                 self.z[i] = zi;
                 let d = zi - y[i];
+                let (lo, hi) = (self.lo[i], self.hi[i]);
                 if zi < lo && d < 0.0 {
                     let t = (lo - y[i]) / d;
                     if t < alpha {
@@ -458,9 +515,13 @@ impl Mixer {
                 Some((b, bound)) => {
                     for &i in &self.free {
                         y[i] += alpha * (self.z[i] - y[i]);
-                        y[i] = y[i].clamp(lo, hi);
+                        y[i] = y[i].clamp(self.lo[i], self.hi[i]);
                     }
-                    y[b] = if bound == Bound::Lower { lo } else { hi };
+                    y[b] = if bound == Bound::Lower {
+                        self.lo[b]
+                    } else {
+                        self.hi[b]
+                    };
                     self.status[b] = bound;
                 }
                 None => {

@@ -25,6 +25,7 @@
 //! ```
 #![warn(missing_docs)]
 
+pub mod aerial;
 mod error;
 pub mod input;
 pub mod limits;

@@ -164,6 +164,11 @@ pub fn write_run(
             }
             files.extend(path_3d(&stem("trajectory"), &fig)?);
         }
+        PlantInfo::Aerial(info) => {
+            files.extend(crate::aerial::figures(
+                dir, prefix, title, setup, info, out,
+            )?);
+        }
         PlantInfo::Vehicle { params, .. } => {
             let (x, y, z) = (col(out, "x"), col(out, "y"), col(out, "z"));
             let path: Vec<[f64; 3]> = (0..x.len()).map(|i| [x[i], y[i], z[i]]).collect();

@@ -47,6 +47,8 @@ pub enum PlantInfo {
         /// Level-hover rotor speed, rpm (unconstrained allocation of [0, 0, m g, 0, 0, 0]).
         hover_rpm: f64,
     },
+    /// A multibody vehicle (airframe + arm on a floating base, `crate::aerial`).
+    Aerial(Box<crate::aerial::AerialInfo>),
 }
 
 /// Everything a run needs.
@@ -79,7 +81,7 @@ pub struct Setup {
     pub sampled_loop_spectral_radius: Option<f64>,
 }
 
-fn scen_err(file: &str, key: &str, reason: impl Into<String>) -> SimError {
+pub(crate) fn scen_err(file: &str, key: &str, reason: impl Into<String>) -> SimError {
     SimError::Scenario {
         file: file.into(),
         key: key.into(),
@@ -485,7 +487,7 @@ fn settings_of(s: &Scenario) -> SimSettings {
 /// checks every size against the plant).
 pub fn build(s: &Scenario) -> Result<Setup, SimError> {
     let mut setup = build_parts(s)?;
-    let vehicle = matches!(setup.info, PlantInfo::Vehicle { .. });
+    let vehicle = matches!(setup.info, PlantInfo::Vehicle { .. } | PlantInfo::Aerial(_));
     setup.sampled_loop_spectral_radius =
         sampled_loop_spectral_radius(&s.file, &s.controller, &mut setup, s.sim.duration, vehicle);
     Ok(setup)
@@ -800,6 +802,17 @@ fn build_parts(s: &Scenario) -> Result<Setup, SimError> {
         } => {
             crate::input::check_file(path, s.limits.input_bytes)
                 .map_err(|e| scen_err(file, "plant.vehicle", e.to_string()))?;
+            if crate::aerial::is_aerial_file(path) {
+                return crate::aerial::build(
+                    s,
+                    path,
+                    allocation,
+                    *rotor_limits_rpm,
+                    mixer_force,
+                    dynamics,
+                    settings,
+                );
+            }
             let mut params = VehicleParams::from_toml_file(path)
                 .map_err(|e| scen_err(file, "plant.vehicle", e.to_string()))?;
             if let Some((lo, hi)) = rotor_limits_rpm {
@@ -1132,6 +1145,9 @@ pub struct RunSummary {
     pub final_tip_error_to_point_mm: Option<f64>,
     /// |ξ1(t_end) − ξ1,des|, mm (vehicles).
     pub position_error_mm: Option<f64>,
+    /// Multibody vehicles: max over t of ‖p(t) − p_des‖ after the arm starts moving, mm
+    /// (`crate::aerial`); null otherwise.
+    pub body_peak_deviation_mm: Option<f64>,
     /// max over the run of |u_i| (applied, after saturation), per input.
     pub peak_input: Vec<f64>,
     /// The applied input at the end.
@@ -1252,6 +1268,7 @@ pub fn summarize(setup: &Setup, out: &SimOutcome, wall_s: f64) -> RunSummary {
     let err: Vec<f64> = (0..nq).map(|i| x[i] - setup.x_des[i]).collect();
     let max_abs = err.iter().fold(0.0f64, |a, b| a.max(b.abs()));
     let (mut tip_mm, mut tip_pt_mm, mut pos_mm, mut rotors) = (None, None, None, None);
+    let mut body_peak = None;
     match &setup.info {
         PlantInfo::Arm {
             model,
@@ -1272,6 +1289,9 @@ pub fn summarize(setup: &Setup, out: &SimOutcome, wall_s: f64) -> RunSummary {
                     }
                 }
             }
+        }
+        PlantInfo::Aerial(info) => {
+            (pos_mm, body_peak, rotors) = crate::aerial::summary(setup, info, out);
         }
         PlantInfo::Vehicle { hover_rpm, .. } => {
             if finite {
@@ -1306,6 +1326,7 @@ pub fn summarize(setup: &Setup, out: &SimOutcome, wall_s: f64) -> RunSummary {
         final_tip_error_mm: tip_mm,
         final_tip_error_to_point_mm: tip_pt_mm,
         position_error_mm: pos_mm,
+        body_peak_deviation_mm: body_peak,
         peak_input: out.peak_input.iter().copied().collect(),
         final_input: out.final_u.iter().copied().collect(),
         saturated_steps: out.saturated_steps,
