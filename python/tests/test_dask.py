@@ -22,3 +22,25 @@ def test_dask_sweep_equals_local_sweep():
     assert len(remote) == len(local) == 6
     assert remote[cols].astype(str).equals(local[cols].astype(str))
     assert len(tiny) == 1 and tiny["failure"].isnull().all()
+
+
+def test_shards_use_the_cli_slicing_and_the_merge_refuses_missing_or_repeated_shards():
+    from ballast import _ballast
+    from ballast._sim import shard_bounds
+
+    # the slicing of `ballast sweep --shard I/N`: 10 runs over 3 shards are 4, 3, 3
+    assert [shard_bounds(10, i, 3) for i in range(3)] == [(0, 4), (4, 7), (7, 10)]
+    with pytest.raises(ballast.InvalidInput, match="shard index"):
+        shard_bounds(10, 3, 3)
+    scen = str(ROOT / "scenarios" / "paper-arm.toml")
+    points = [["sim.duration=0.05", f"controller.R={r}"] for r in (0.1, 1.0, 10.0)]
+    parts = [_ballast._sweep_shard(scen, False, points, i, 2, 1) for i in range(2)]
+    rows = _ballast._sweep_merge(parts[::-1])
+    assert len(rows) == 3 and all(s is not None and e is None for s, e in rows)
+    with pytest.raises(ballast.SimError, match="missing 1 of 2 shards: 1"):
+        _ballast._sweep_merge(parts[:1])
+    with pytest.raises(ballast.SimError, match="given twice"):
+        _ballast._sweep_merge([parts[0], parts[0], parts[1]])
+    other = _ballast._sweep_shard(scen, False, points[:2] + [["sim.duration=0.05", "controller.R=2.0"]], 1, 2, 1)
+    with pytest.raises(ballast.SimError, match="different sweep"):
+        _ballast._sweep_merge([parts[0], other])

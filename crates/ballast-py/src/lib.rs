@@ -26,6 +26,9 @@ fn _ballast(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(sim::_run, m)?)?;
     m.add_function(wrap_pyfunction!(sim::_check, m)?)?;
     m.add_function(wrap_pyfunction!(sim::_sweep, m)?)?;
+    m.add_function(wrap_pyfunction!(sim::_shard_bounds, m)?)?;
+    m.add_function(wrap_pyfunction!(sim::_sweep_shard, m)?)?;
+    m.add_function(wrap_pyfunction!(sim::_sweep_merge, m)?)?;
     m.add_function(wrap_pyfunction!(riccati::care, m)?)?;
     m.add_function(wrap_pyfunction!(riccati::dare, m)?)?;
     m.add_function(wrap_pyfunction!(riccati::lqr, m)?)?;

@@ -6,6 +6,7 @@ use std::path::{Path, PathBuf};
 
 use ballast_sim::scenario::Scenario;
 use ballast_sim::setup::{run_scenario, RunSummary};
+use ballast_sim::sweep;
 use ballast_sim::SimError;
 use pyo3::prelude::*;
 use pyo3::types::PyTuple;
@@ -128,4 +129,103 @@ pub fn _sweep(
                 .collect()
         })
     }))
+}
+
+/// The definition of a Python sweep for `ballast_sim::sweep` parts: the scenario (hash of its
+/// file's bytes or of its text) and the override lists of every point (hashed), one row per
+/// point with the columns `summary` (JSON) and `error`.
+fn py_definition(src: &Source, points: &[Vec<String>]) -> PyResult<sweep::Definition> {
+    let (name, bytes) = match src {
+        Source::File(p) => (
+            p.display().to_string(),
+            std::fs::read(p).map_err(|e| {
+                invalid(
+                    "InvalidOption",
+                    format!("InvalidOption: scenario {}: {e}", p.display()),
+                )
+            })?,
+        ),
+        Source::Text(t, _) => ("<dict>".to_string(), t.as_bytes().to_vec()),
+    };
+    let grid: String = points.iter().map(|p| p.join("\u{1f}") + "\u{1e}").collect();
+    Ok(sweep::Definition {
+        ballast: env!("CARGO_PKG_VERSION").into(),
+        scenario: name,
+        scenario_hash: sweep::fnv64(&bytes),
+        set: Vec::new(),
+        params: vec![format!("python grid {}", sweep::fnv64(grid.as_bytes()))],
+        sample: Vec::new(),
+        samples: 1,
+        seed: None,
+        runs: points.len(),
+        columns: vec!["summary".into(), "error".into()],
+    })
+}
+
+/// `[start, end)` of shard `index` of `count` over `total` runs (`ballast_sim::sweep::shard_bounds`,
+/// the slicing of `ballast sweep --shard I/N`).
+#[pyfunction]
+pub fn _shard_bounds(total: usize, index: usize, count: usize) -> PyResult<(usize, usize)> {
+    let r = sweep::shard_bounds(total, index, count)
+        .map_err(|e| invalid("InvalidOption", format!("InvalidOption: {e}")))?;
+    Ok((r.start, r.end))
+}
+
+/// Shard `index` of `count` of the grid (`points`, as for `_sweep`) on `jobs` threads: the text
+/// of its part (`ballast_sim::sweep::part_text`; rows: summary JSON, error line).
+#[pyfunction]
+#[pyo3(signature = (scenario, is_text, points, index, count, jobs=0))]
+pub fn _sweep_shard(
+    py: Python<'_>,
+    scenario: &Bound<'_, PyAny>,
+    is_text: bool,
+    points: Vec<Vec<String>>,
+    index: usize,
+    count: usize,
+    jobs: usize,
+) -> PyResult<String> {
+    let (start, end) = _shard_bounds(points.len(), index, count)?;
+    let src = source(scenario, is_text)?;
+    let definition = py_definition(&src, &points)?;
+    let t0 = std::time::Instant::now();
+    let results = _sweep(py, scenario, is_text, points[start..end].to_vec(), jobs)?;
+    let rows: Vec<Vec<String>> = results
+        .into_iter()
+        .map(|(s, e)| vec![s.unwrap_or_default(), e.unwrap_or_default()])
+        .collect();
+    let header = sweep::PartHeader {
+        format: sweep::PART_FORMAT,
+        definition,
+        shard: index,
+        shards: count,
+        start,
+        end,
+        jobs,
+        wall_s: t0.elapsed().as_secs_f64(),
+    };
+    sweep::part_text(&header, &rows).py()
+}
+
+/// Merges the parts of `_sweep_shard` (any order; `ballast_sim::sweep::merge` refuses parts of
+/// other grids, duplicate and missing shards): per point `(summary JSON, None)` or
+/// `(None, error line)`, in grid order.
+#[pyfunction]
+pub fn _sweep_merge(parts: Vec<String>) -> PyResult<Vec<(Option<String>, Option<String>)>> {
+    let parts = parts
+        .iter()
+        .enumerate()
+        .map(|(i, t)| sweep::parse_part(t, &format!("part {i}")))
+        .collect::<Result<Vec<_>, _>>()
+        .py()?;
+    let merged = sweep::merge(parts).py()?;
+    let some = |s: String| (!s.is_empty()).then_some(s);
+    Ok(merged
+        .rows
+        .into_iter()
+        .map(|mut r| {
+            let e = r.pop().unwrap_or_default();
+            let s = r.pop().unwrap_or_default();
+            (some(s), some(e))
+        })
+        .collect())
 }

@@ -218,9 +218,10 @@ def _row(keys, point, result):
     return row
 
 
-def _sweep_slice(src, is_text, points, jobs):
-    """Run some grid points (override lists); a top-level function so that Dask can ship it."""
-    return _ballast._sweep(src, is_text, points, jobs)
+def _sweep_shard(src, is_text, points, index, count, jobs):
+    """Run shard ``index`` of ``count`` of the grid and return its part (the text of a
+    ``ballast sweep --shard`` part); a top-level function so that Dask can ship it."""
+    return _ballast._sweep_shard(src, is_text, points, index, count, jobs)
 
 
 def sweep(
@@ -239,7 +240,10 @@ def sweep(
 
     ``jobs``: threads per process (default all cores). ``client``: a ``dask.distributed.Client``;
     the grid is then cut into ``shards`` (default: twice the number of workers) deterministic
-    contiguous slices by run index, mapped over the cluster and merged in grid order.
+    contiguous slices by run index (``shard_bounds``, the slicing of ``ballast sweep --shard``),
+    each run on a worker into a part as ``ballast sweep --shard I/N`` writes, and the parts merged
+    by the Rust merge of ``ballast sweep-merge`` (which refuses a missing or repeated shard) in
+    grid order.
     """
     src, is_text = _source(scenario)
     base = _overrides(overrides)
@@ -262,12 +266,9 @@ def sweep(
 
 def shard_bounds(total: int, index: int, count: int):
     """[start, end) of slice ``index`` of ``count`` of ``total`` runs: contiguous, sizes
-    differing by at most one, the larger ones first."""
-    if count < 1 or not 0 <= index < count:
-        raise InvalidInput(f"InvalidOption: shard {index}/{count} out of range", "InvalidOption")
-    q, r = divmod(total, count)
-    start = index * q + min(index, r)
-    return start, start + q + (1 if index < r else 0)
+    differing by at most one, the larger ones first -- the slicing of ``ballast sweep --shard
+    I/N`` (the Rust function ``ballast_sim::sweep::shard_bounds``)."""
+    return _ballast._shard_bounds(total, index, count)
 
 
 def _dask_sweep(client, src, is_text, lists, jobs, shards):
@@ -280,7 +281,10 @@ def _dask_sweep(client, src, is_text, lists, jobs, shards):
     if not isinstance(shards, int) or shards < 1:
         raise InvalidInput(f"InvalidOption: shards: {shards!r}, expected a positive integer", "InvalidOption")
     shards = min(shards, max(len(lists), 1))
-    slices = [lists[slice(*shard_bounds(len(lists), i, shards))] for i in range(shards)]
-    futures = client.map(_sweep_slice, [src] * shards, [is_text] * shards, slices, [jobs or 1] * shards, pure=False)
-    parts = client.gather(futures)
-    return [r for part in parts for r in part]
+    n = shards
+    futures = client.map(
+        _sweep_shard, [src] * n, [is_text] * n, [lists] * n, list(range(n)), [n] * n, [jobs or 1] * n, pure=False
+    )
+    # Each part records its grid, shard and range; the Rust merge checks them (no shard missing
+    # or twice, one grid) and returns the rows in grid order.
+    return _ballast._sweep_merge(client.gather(futures))
