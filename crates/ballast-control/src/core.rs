@@ -474,21 +474,36 @@ impl Core {
             self.diag.fastest_closed_loop_pole = f64::NAN;
             return;
         }
-        let mut fastest: f64 = 0.0;
-        for (re, im) in self.eig.real().iter().zip(self.eig.imag()) {
-            let s = match ts {
-                None => re.abs(),
-                Some(ts) => {
-                    let modulus = re.hypot(*im);
-                    if modulus == 0.0 {
-                        f64::INFINITY
-                    } else {
-                        modulus.ln().abs() / ts
-                    }
-                }
-            };
-            fastest = fastest.max(s);
-        }
-        self.diag.fastest_closed_loop_pole = fastest;
+        self.diag.fastest_closed_loop_pole = fastest_pole(self.eig.real(), self.eig.imag(), ts);
     }
+
+    /// As [`Core::poles`] from the closed-loop eigenvalues `wr + i wi` computed elsewhere (the
+    /// CARE solver's, see `ballast_riccati::Care::closed_loop_eigenvalues`).
+    pub fn poles_from_eigenvalues(&mut self, wr: &[f64], wi: &[f64], ts: Option<f64>) {
+        self.diag.fastest_closed_loop_pole = if self.opts.compute_poles {
+            fastest_pole(wr, wi, ts)
+        } else {
+            f64::NAN
+        };
+    }
+}
+
+/// max |Re λ| (continuous) or max |ln|z|| / ts (discrete, ∞ for z = 0) over `wr + i wi`.
+fn fastest_pole(wr: &[f64], wi: &[f64], ts: Option<f64>) -> f64 {
+    let mut fastest: f64 = 0.0;
+    for (re, im) in wr.iter().zip(wi) {
+        let s = match ts {
+            None => re.abs(),
+            Some(ts) => {
+                let modulus = re.hypot(*im);
+                if modulus == 0.0 {
+                    f64::INFINITY
+                } else {
+                    modulus.ln().abs() / ts
+                }
+            }
+        };
+        fastest = fastest.max(s);
+    }
+    fastest
 }

@@ -58,6 +58,8 @@ pub struct Sdre {
     r: DMatrix<f64>,
     s: Option<DMatrix<f64>>,
     warm: bool,
+    /// `care` holds Q, R, S (solves with `solve_ab` / `solve_warm_ab`)
+    fixed_weights: bool,
     /// Number of steps on which `Care::solve_warm` returned an error and a second, cold solve
     /// was tried here. `solve_warm` already falls back to a cold solve internally when the warm
     /// iteration is refused, so its error means that cold solve failed too; the retry here then
@@ -83,9 +85,14 @@ impl Sdre {
     pub fn new(cfg: SdreConfig, plant: &mut dyn Plant) -> Result<Self, ControlError> {
         let core = Core::new(plant, &cfg.x_des, cfg.gravity_compensation, &cfg.common)?;
         check_weights(&cfg.q, &cfg.r, cfg.s.as_ref(), core.n, core.m)?;
-        let care = Care::new(core.n, core.m);
+        let mut care = Care::new(core.n, core.m);
+        // the weights are validated and R factored once; if the riccati crate refuses them
+        // (e.g. R positive definite here but not to its Cholesky tolerance), every step passes
+        // them again and fails there as before
+        let fixed_weights = care.set_weights(&cfg.q, &cfg.r, cfg.s.as_ref()).is_ok();
         Ok(Sdre {
             care,
+            fixed_weights,
             q: cfg.q,
             r: cfg.r,
             s: cfg.s,
@@ -145,8 +152,13 @@ impl Sdre {
         }
         let x0 = if predicted { &self.guess } else { &c.diag.gain };
         let warm_result = if self.warm && c.l_valid {
-            self.care
-                .solve_warm(&c.a, &c.b, &self.q, &self.r, self.s.as_ref(), x0)
+            let solved = if self.fixed_weights {
+                self.care.solve_warm_ab(&c.a, &c.b, x0)
+            } else {
+                self.care
+                    .solve_warm(&c.a, &c.b, &self.q, &self.r, self.s.as_ref(), x0)
+            };
+            solved
                 .map(|sol| {
                     c.diag.gain.copy_from(&sol.x);
                     c.diag.feedback.copy_from(&sol.gain);
@@ -160,10 +172,13 @@ impl Sdre {
             if self.warm && c.l_valid {
                 self.cold_fallbacks += 1;
             }
-            match self
-                .care
-                .solve(&c.a, &c.b, &self.q, &self.r, self.s.as_ref())
-            {
+            let solved = if self.fixed_weights {
+                self.care.solve_ab(&c.a, &c.b)
+            } else {
+                self.care
+                    .solve(&c.a, &c.b, &self.q, &self.r, self.s.as_ref())
+            };
+            match solved {
                 Ok(sol) => {
                     c.diag.gain.copy_from(&sol.x);
                     c.diag.feedback.copy_from(&sol.gain);
@@ -196,10 +211,23 @@ impl Controller for Sdre {
         u: &mut DVector<f64>,
     ) -> Result<&Diagnostics, ControlError> {
         self.core.begin(t, x, u)?;
-        if let Err(e) = self.solve(t, x, plant) {
-            self.core.on_failure(e)?;
+        let solved = match self.solve(t, x, plant) {
+            Ok(()) => true,
+            Err(e) => {
+                self.core.on_failure(e)?;
+                false
+            }
+        };
+        self.core.apply_law(t, x, plant, u, true, false)?;
+        if solved {
+            // the CARE solve already has the closed-loop eigenvalues (of A − B L, or on a
+            // certified warm step of the closed loop one Newton correction earlier)
+            let (wr, wi) = self.care.closed_loop_eigenvalues();
+            self.core.poles_from_eigenvalues(wr, wi, None);
+        } else {
+            self.core.poles(None);
         }
-        self.core.apply_law(t, x, plant, u, true, true)
+        Ok(&self.core.diag)
     }
     fn name(&self) -> &str {
         self.core.label("sdre", "sdre+gc")

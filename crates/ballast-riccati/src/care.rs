@@ -21,7 +21,7 @@ use crate::lyap::SchurLyap;
 use crate::rescale::{
     improve_suspicious, newton_from_reflected_zero, retry_rescaled, Rescalable, SUSPICIOUS_RESIDUAL,
 };
-use crate::validate::check_riccati_inputs;
+use crate::validate::{check_finite, check_riccati_inputs, check_shape, check_weights};
 use crate::RiccatiError;
 use ballast_linalg::{
     add_symmetric, balance_scaling, cholesky, dd_fma, dd_product, dd_refined_gain, fro, gemm,
@@ -47,6 +47,9 @@ const MAX_NEWTON: usize = 10;
 const MAX_WARM: usize = 8;
 /// Newton stops once the relative residual is at the rounding level of its evaluation.
 const NEWTON_STOP: f64 = 8.0 * f64::EPSILON;
+/// Relative residual below which a stalled contraction counts as converged (the cold Newton
+/// rule: `ratio > 0.5` there); the warm iteration does not refactor its anchor below it.
+const WARM_FLOOR: f64 = 1e-13;
 /// Accuracy a warm result must certify when its closed loop has an eigenvalue within
 /// `1e-4 ‖Acl‖_F` of the imaginary axis (where the cold path would polish in double-double):
 /// the next simplified Newton correction `Acl₀ᵀδ + δAcl₀ = −Res(X)`, a forward-error estimate,
@@ -120,6 +123,26 @@ pub struct Care {
     ws: SchurLyap,
     hnorm: f64,
     sol: CareSolution,
+    /// `pcert` holds a verified `P ≻ 0` of an earlier certificate (reused: any `P ≻ 0` that
+    /// satisfies the certificate's inequality proves it, whichever closed loop it came from)
+    pcert_valid: bool,
+    /// the weights of [`Care::set_weights`], as given and in the working buffers' form
+    weights: Option<StoredWeights>,
+}
+
+/// Weights fixed by [`Care::set_weights`]: the matrices as given (for the rescaled retries of
+/// the cold path) and their loaded form (symmetrized Q, S, R's Cholesky and LU factors), copied
+/// into the working buffers by each [`Care::solve_ab`] / [`Care::solve_warm_ab`].
+struct StoredWeights {
+    q: DMatrix<f64>,
+    r: DMatrix<f64>,
+    s: Option<DMatrix<f64>>,
+    q_sym: Vec<f64>,
+    s_buf: Vec<f64>,
+    rl: Vec<f64>,
+    rlu: Vec<f64>,
+    r_copy: Vec<f64>,
+    pivr: Vec<usize>,
 }
 
 struct ResidualInfo {
@@ -177,7 +200,80 @@ impl Care {
                 iterations: 0,
                 closed_loop_max_real_part: 0.0,
             },
+            pcert_valid: false,
+            weights: None,
         }
+    }
+
+    /// Fix the weights `Q` (n x n, symmetric), `R` (m x m, symmetric positive definite) and the
+    /// optional cross weight `S` (n x m) for [`Care::solve_ab`] and [`Care::solve_warm_ab`]:
+    /// validated and factored once (R's Cholesky and LU), instead of on every solve. Allocates
+    /// (copies of the weights); call it at setup.
+    pub fn set_weights(
+        &mut self,
+        q: &DMatrix<f64>,
+        r: &DMatrix<f64>,
+        s: Option<&DMatrix<f64>>,
+    ) -> Result<(), RiccatiError> {
+        let (n, m) = (self.n, self.m);
+        check_weights(n, m, q, r, s)?;
+        self.load_weights(q, r, s, 1.0)?;
+        self.weights = Some(StoredWeights {
+            q: q.clone(),
+            r: r.clone(),
+            s: s.cloned(),
+            q_sym: self.q.clone(),
+            s_buf: self.s.clone(),
+            rl: self.rl.clone(),
+            rlu: self.rlu.clone(),
+            r_copy: self.r_copy.clone(),
+            pivr: self.pivr.clone(),
+        });
+        Ok(())
+    }
+
+    /// As [`Care::solve`] with the weights of [`Care::set_weights`] (only `A` and `B` are
+    /// checked per call). Error [`RiccatiError::InvalidInput`] (matrix `"Q"`) if no weights
+    /// were set.
+    pub fn solve_ab(
+        &mut self,
+        a: &DMatrix<f64>,
+        b: &DMatrix<f64>,
+    ) -> Result<&CareSolution, RiccatiError> {
+        let w = self.weights.take().ok_or_else(no_weights)?;
+        self.warm_taken = false;
+        let out = self
+            .load_ab(a, b, &w)
+            .and_then(|_| self.cold_checked(a, b, &w.q, &w.r, w.s.as_ref()));
+        self.weights = Some(w);
+        out.map(|_| &self.sol)
+    }
+
+    /// As [`Care::solve_warm`] with the weights of [`Care::set_weights`] (only `A` and `B` are
+    /// checked per call). Error [`RiccatiError::InvalidInput`] (matrix `"Q"`) if no weights
+    /// were set.
+    pub fn solve_warm_ab(
+        &mut self,
+        a: &DMatrix<f64>,
+        b: &DMatrix<f64>,
+        x0: &DMatrix<f64>,
+    ) -> Result<&CareSolution, RiccatiError> {
+        let w = self.weights.take().ok_or_else(no_weights)?;
+        let out = self.warm_loaded(a, b, &w.q, &w.r, w.s.as_ref(), x0, Some(&w));
+        self.weights = Some(w);
+        out.map(|_| &self.sol)
+    }
+
+    /// Eigenvalues (real parts, imaginary parts) of the closed loop behind the last successful
+    /// solve: of the final `A − B gain`, or, on a path certified by a Lyapunov function (see
+    /// [`Care::solve_warm`]), of the last factored closed loop `Acl₀` (the same matrix as
+    /// [`CareSolution::closed_loop_max_real_part`]): on a cold solve the last Newton step's,
+    /// one rounding-level correction earlier; on a warm solve usually that of the start `x0`,
+    /// so they differ from the final closed loop's by about `‖G‖ ‖X − x0‖` times their
+    /// condition numbers (tiny for an SDRE warm-started along a trajectory). Unspecified after
+    /// a failed solve.
+    pub fn closed_loop_eigenvalues(&self) -> (&[f64], &[f64]) {
+        (&self.ws.wr, &self.ws.wi)
     }
 
     /// `G = B R⁻¹ Bᵀ` of the last loaded data (column-major n x n).
@@ -291,8 +387,28 @@ impl Care {
         s: Option<&DMatrix<f64>>,
         x0: &DMatrix<f64>,
     ) -> Result<&CareSolution, RiccatiError> {
+        self.warm_loaded(a, b, q, r, s, x0, None)?;
+        Ok(&self.sol)
+    }
+
+    /// Body of [`Care::solve_warm`]; with `stored`, the weights come from
+    /// [`Care::set_weights`] (`q`, `r`, `s` are their copies) and only A, B are loaded.
+    #[allow(clippy::too_many_arguments)]
+    fn warm_loaded(
+        &mut self,
+        a: &DMatrix<f64>,
+        b: &DMatrix<f64>,
+        q: &DMatrix<f64>,
+        r: &DMatrix<f64>,
+        s: Option<&DMatrix<f64>>,
+        x0: &DMatrix<f64>,
+        stored: Option<&StoredWeights>,
+    ) -> Result<(), RiccatiError> {
         self.warm_taken = false;
-        self.load(a, b, q, r, s, 1.0)?;
+        match stored {
+            Some(w) => self.load_ab(a, b, w)?,
+            None => self.load(a, b, q, r, s, 1.0)?,
+        }
         let n = self.n;
         if x0.nrows() == n && x0.ncols() == n && x0.iter().all(|v| v.is_finite()) {
             self.sol.x.copy_from(x0);
@@ -301,7 +417,7 @@ impl Care {
             match self.warm_iterate() {
                 Some(true) => {
                     self.warm_taken = true;
-                    return Ok(&self.sol);
+                    return Ok(());
                 }
                 Some(false) => {
                     // converged (and, near the axis, certified accurate) but the Lyapunov
@@ -312,15 +428,17 @@ impl Care {
                     {
                         self.sol.closed_loop_max_real_part = self.ws.max_real();
                         self.warm_taken = true;
-                        return Ok(&self.sol);
+                        return Ok(());
                     }
-                    self.load(a, b, q, r, s, 1.0)?;
+                    match stored {
+                        Some(w) => self.load_ab(a, b, w)?,
+                        None => self.load(a, b, q, r, s, 1.0)?,
+                    }
                 }
                 None => self.sol.iterations = 0,
             }
         }
-        self.cold_checked(a, b, q, r, s)?;
-        Ok(&self.sol)
+        self.cold_checked(a, b, q, r, s)
     }
 
     /// Factor the current closed loop `acl` into `ws` as the new anchor `acl0` and test its
@@ -428,8 +546,9 @@ impl Care {
                 // no progress: restore the previous iterate
                 self.sol.x.as_mut_slice().copy_from_slice(&self.xprev);
                 self.residual();
-                if fresh {
-                    // a full Newton step did not help: rounding level reached (cold rule)
+                if fresh || rel < WARM_FLOOR {
+                    // a full Newton step did not help, or a simplified one stalled at the
+                    // rounding level of the residual: converged (cold rule)
                     converged = true;
                     break;
                 }
@@ -441,12 +560,14 @@ impl Care {
             }
             let ratio = new / rel;
             rel = new;
-            if fresh && ratio > 0.5 && rel < 1e-13 {
+            if ratio > 0.5 && rel < WARM_FLOOR {
+                // contraction stopped at the rounding level (the cold rule, here also after a
+                // simplified step: a refactorization would not lower the residual further)
                 converged = true;
                 break;
             }
             fresh = false;
-            if ratio > 0.01 && rel > NEWTON_STOP {
+            if ratio > 0.01 && rel > WARM_FLOOR {
                 // slow contraction of the simplified step: refactor (full Newton step)
                 if !self.warm_anchor() {
                     return None;
@@ -486,7 +607,13 @@ impl Care {
     /// a norm bound on `Acl − Acl₀`: a multi-scale closed loop (slow position modes, fast wrist
     /// modes, `‖P‖` set by the slow ones, `Acl − Acl₀` by the fast ones) passes.
     fn shifted_lyapunov_certificate(&mut self, margin: f64) -> bool {
+        // a P of an earlier certificate first (the SDRE's closed loop moves little between
+        // steps): a failure only costs the test, then P is solved for from the anchor
+        if self.pcert_valid && self.lyapunov_decrease(margin) {
+            return true;
+        }
         let n = self.n;
+        self.pcert_valid = false;
         set_identity(n, &mut self.t3);
         for v in self.t3.iter_mut() {
             *v = -*v;
@@ -504,6 +631,16 @@ impl Care {
         if !np.is_finite() || !cholesky(n, &mut self.t3, 0.0) {
             return false;
         }
+        self.pcert_valid = true;
+        self.lyapunov_decrease(margin)
+    }
+
+    /// `W = −(AclᵀP + PAcl) − 2·margin·P − rounding·I ≻ 0` (Cholesky) for `P = pcert` (already
+    /// known positive definite) and the current closed loop `acl`; see
+    /// [`Care::shifted_lyapunov_certificate`].
+    fn lyapunov_decrease(&mut self, margin: f64) -> bool {
+        let n = self.n;
+        let np = fro(&self.pcert);
         // t3 = P Acl; W = −(t3 + t3ᵀ) − 2 margin P − rounding·I
         mm(n, 1.0, &self.pcert, &self.acl, 0.0, &mut self.t3);
         let round = 4.0 * n as f64 * f64::EPSILON * fro(&self.acl) * np;
@@ -546,13 +683,44 @@ impl Care {
     ) -> Result<(), RiccatiError> {
         let (n, m) = (self.n, self.m);
         check_riccati_inputs(n, m, a, b, q, r, s)?;
-        for (d, v) in self.a.iter_mut().zip(a.as_slice()) {
-            *d = sign * v;
-        }
-        transpose(n, n, &self.a, &mut self.at);
-        self.b.copy_from_slice(b.as_slice());
+        self.load_weights(q, r, s, sign)?;
+        self.load_system(a, b, sign);
+        Ok(())
+    }
+
+    /// Validate A and B only and copy them; the weights from `w` (see [`Care::set_weights`]).
+    fn load_ab(
+        &mut self,
+        a: &DMatrix<f64>,
+        b: &DMatrix<f64>,
+        w: &StoredWeights,
+    ) -> Result<(), RiccatiError> {
+        let (n, m) = (self.n, self.m);
+        check_shape("A", a, n, n)?;
+        check_shape("B", b, n, m)?;
+        check_finite("A", a)?;
+        check_finite("B", b)?;
+        self.q.copy_from_slice(&w.q_sym);
+        self.s.copy_from_slice(&w.s_buf);
+        self.rl.copy_from_slice(&w.rl);
+        self.rlu.copy_from_slice(&w.rlu);
+        self.r_copy.copy_from_slice(&w.r_copy);
+        self.pivr.copy_from_slice(&w.pivr);
+        self.load_system(a, b, 1.0);
+        Ok(())
+    }
+
+    /// Copy the (validated) weights into the working buffers and factor R.
+    fn load_weights(
+        &mut self,
+        q: &DMatrix<f64>,
+        r: &DMatrix<f64>,
+        s: Option<&DMatrix<f64>>,
+        sign: f64,
+    ) -> Result<(), RiccatiError> {
+        let m = self.m;
         self.q.copy_from_slice(q.as_slice());
-        symmetrize(n, &mut self.q);
+        symmetrize(self.n, &mut self.q);
         match s {
             Some(s) => {
                 for (d, v) in self.s.iter_mut().zip(s.as_slice()) {
@@ -574,6 +742,18 @@ impl Care {
                     .into(),
             });
         }
+        Ok(())
+    }
+
+    /// Copy the (validated) A, B (`sign = −1` flips A) and fold the cross term with the loaded
+    /// weights.
+    fn load_system(&mut self, a: &DMatrix<f64>, b: &DMatrix<f64>, sign: f64) {
+        let (n, m) = (self.n, self.m);
+        for (d, v) in self.a.iter_mut().zip(a.as_slice()) {
+            *d = sign * v;
+        }
+        transpose(n, n, &self.a, &mut self.at);
+        self.b.copy_from_slice(b.as_slice());
         fold_cross_term(
             n,
             m,
@@ -591,7 +771,6 @@ impl Care {
         let (na, ng, nq) = (fro(&self.ar), fro(&self.g), fro(&self.qr));
         self.hnorm = na + (ng * nq).sqrt();
         self.sol.iterations = 0;
-        Ok(())
     }
 
     /// SDA initial solution + Newton refinement.
@@ -1084,6 +1263,14 @@ impl Rescalable for Care {
     }
     fn closed_loop_mut(&mut self) -> &mut f64 {
         &mut self.sol.closed_loop_max_real_part
+    }
+}
+
+/// The error of [`Care::solve_ab`] / [`Care::solve_warm_ab`] before [`Care::set_weights`].
+fn no_weights() -> RiccatiError {
+    RiccatiError::InvalidInput {
+        matrix: "Q",
+        reason: "no weights: call Care::set_weights before solve_ab / solve_warm_ab".into(),
     }
 }
 

@@ -62,13 +62,37 @@ pub(crate) fn check_riccati_inputs(
 ) -> Result<(), RiccatiError> {
     check_shape("A", a, n, n)?;
     check_shape("B", b, n, m)?;
+    check_weight_shapes(n, m, q, r, s)?;
+    check_finite("A", a)?;
+    check_finite("B", b)?;
+    check_weights(n, m, q, r, s)
+}
+
+fn check_weight_shapes(
+    n: usize,
+    m: usize,
+    q: &DMatrix<f64>,
+    r: &DMatrix<f64>,
+    s: Option<&DMatrix<f64>>,
+) -> Result<(), RiccatiError> {
     check_shape("Q", q, n, n)?;
     check_shape("R", r, m, m)?;
     if let Some(s) = s {
         check_shape("S", s, n, m)?;
     }
-    check_finite("A", a)?;
-    check_finite("B", b)?;
+    Ok(())
+}
+
+/// The checks of [`check_riccati_inputs`] on the weights (Q, R, S) alone: shapes, finiteness,
+/// symmetry of Q and R.
+pub(crate) fn check_weights(
+    n: usize,
+    m: usize,
+    q: &DMatrix<f64>,
+    r: &DMatrix<f64>,
+    s: Option<&DMatrix<f64>>,
+) -> Result<(), RiccatiError> {
+    check_weight_shapes(n, m, q, r, s)?;
     check_finite("Q", q)?;
     check_finite("R", r)?;
     if let Some(s) = s {

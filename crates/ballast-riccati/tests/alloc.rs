@@ -102,6 +102,15 @@ fn fixed_shape_solves_do_not_allocate() {
             0,
             "care warm n={n}"
         );
+        c.set_weights(&q, &r, Some(&s)).unwrap();
+        assert_eq!(
+            count(|| {
+                c.solve_ab(&a, &b).unwrap();
+                c.solve_warm_ab(&a2, &b, &x0).unwrap();
+            }),
+            0,
+            "care with fixed weights n={n}"
+        );
 
         let mut d = Dare::new(n, m);
         d.solve(&ad, &b, &q, &r, Some(&s)).unwrap();

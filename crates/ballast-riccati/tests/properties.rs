@@ -218,6 +218,97 @@ fn warm_start_meets_cold_residual_and_falls_back() {
     assert!(fallback.closed_loop_max_real_part < 0.0);
 }
 
+/// Fixed weights (`set_weights` once, `solve_ab` / `solve_warm_ab` per step) give bit for bit
+/// the solutions, gains and eigenvalues of the solves that pass Q, R, S every time (same
+/// arithmetic, only the validation and R's factorization are done once); without weights the
+/// `_ab` solves are refused, naming Q.
+#[test]
+fn fixed_weights_match_per_call_weights() {
+    let (n, m) = (6usize, 2usize);
+    let a = DMatrix::from_fn(n, n, |i, j| {
+        if j == i + 1 {
+            1.0
+        } else {
+            0.2 * ((i + 2 * j) as f64).sin()
+        }
+    });
+    let b = DMatrix::from_fn(n, m, |i, j| if i == n - 1 - j { 1.0 } else { 0.1 });
+    let q = DMatrix::from_fn(n, n, |i, j| if i == j { 2.0 } else { 0.1 });
+    let r = DMatrix::from_fn(m, m, |i, j| if i == j { 0.7 } else { 0.2 });
+    let s = DMatrix::from_fn(n, m, |i, j| 0.03 * ((i + j) % 3) as f64);
+    let mut fixed = Care::new(n, m);
+    assert_eq!(
+        fixed.solve_ab(&a, &b).unwrap_err().variant_name(),
+        "InvalidInput"
+    );
+    fixed.set_weights(&q, &r, Some(&s)).unwrap();
+    let mut each = Care::new(n, m);
+    let mut x = each.solve(&a, &b, &q, &r, Some(&s)).unwrap().x.clone();
+    let x_fixed = fixed.solve_ab(&a, &b).unwrap().x.clone();
+    assert_eq!(x, x_fixed);
+    for k in 1..=5 {
+        let ak = &a * (1.0 + 1e-3 * k as f64);
+        let e = each
+            .solve_warm(&ak, &b, &q, &r, Some(&s), &x)
+            .unwrap()
+            .clone();
+        let f = fixed.solve_warm_ab(&ak, &b, &x).unwrap().clone();
+        assert_eq!(e.x, f.x, "k={k}");
+        assert_eq!(e.gain, f.gain, "k={k}");
+        assert_eq!(each.last_solve_warm(), fixed.last_solve_warm());
+        assert_eq!(
+            each.closed_loop_eigenvalues(),
+            fixed.closed_loop_eigenvalues()
+        );
+        x = e.x;
+    }
+    // a wrong A is still checked per call
+    let err = fixed
+        .solve_ab(&DMatrix::zeros(n + 1, n + 1), &b)
+        .unwrap_err();
+    assert_eq!(err.variant_name(), "DimensionMismatch");
+}
+
+/// The closed-loop eigenvalues the solver reports: after a cold solve those of `A − B gain` (up
+/// to the last Newton correction, at the rounding level: 1e-10 of the spectral radius); after a
+/// warm solve those of the closed loop of the last factored iterate, here the start `x0`, the
+/// solution for `A` when `A₂ = (1 + 1e-7) A`: `‖X − x0‖ ~ 1e-7 ‖X‖`, so with eigenvalue
+/// condition numbers < 100 (3 states, well separated) they lie within 1e-4 ρ (they are compared
+/// to the eigenvalues of `A₂ − B R⁻¹Bᵀx0` at 1e-10 ρ as well).
+#[test]
+fn reported_eigenvalues_are_the_closed_loop_ones() {
+    let a = DMatrix::from_row_slice(3, 3, &[0.2, 1.0, 0.0, 0.0, 0.1, 1.0, -0.3, 0.5, 0.4]);
+    let b = DMatrix::from_row_slice(3, 1, &[0.0, 0.0, 1.0]);
+    let q = DMatrix::identity(3, 3);
+    let r = DMatrix::identity(1, 1);
+    let mut c = Care::new(3, 1);
+    let x = c.solve(&a, &b, &q, &r, None).unwrap().x.clone();
+    let a2 = &a * (1.0 + 1e-7);
+    let close = |c: &Care, acl: DMatrix<f64>, tol: f64| {
+        let ev = acl.complex_eigenvalues();
+        let (wr, wi) = c.closed_loop_eigenvalues();
+        let rho = ev.iter().map(|z| z.norm()).fold(0.0, f64::max);
+        wr.iter().zip(wi).all(|(re, im)| {
+            ev.iter()
+                .map(|z| (z.re - re).hypot(z.im - im))
+                .fold(f64::INFINITY, f64::min)
+                < tol * rho
+        })
+    };
+    let sol = c.solve(&a2, &b, &q, &r, None).unwrap().clone();
+    assert!(close(&c, &a2 - &b * &sol.gain, 1e-10), "cold");
+    let sol = c.solve_warm(&a2, &b, &q, &r, None, &x).unwrap().clone();
+    assert!(c.last_solve_warm());
+    assert!(
+        close(&c, &a2 - &b * &sol.gain, 1e-4),
+        "warm, final closed loop"
+    );
+    assert!(
+        close(&c, &a2 - &b * (&b.transpose() * &x), 1e-10),
+        "warm, anchor"
+    );
+}
+
 /// SDRE-like use: a slowly varying sequence `A_k = A + k·δ·P` (δ = 1e-3 ‖A‖/n per step, as a
 /// state trajectory sampled at a short control period), each problem warm-started from the
 /// previous warm result. Each warm result must meet the cold residual (rounding level, ≤ 1e-14
