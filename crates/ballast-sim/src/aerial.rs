@@ -592,7 +592,9 @@ pub fn figures(
         fig.hlines.push((String::new(), -emax));
     }
     files.extend(line_chart(&stem("joint_torques"), &fig)?);
-    // Snapshot at five instants.
+    // Snapshots while the arm moves: t = 0, 0.1, 0.25, 0.5 and 1 × t_settle (the last recorded
+    // instant at which an arm joint is more than 2 % of its initial error away from its
+    // target), and the end.
     let nv = 6 + info.joints;
     let rows = out.record.rows();
     let qcols: Vec<usize> = setup.state_names[..nv]
@@ -600,19 +602,33 @@ pub fn figures(
         .filter_map(|n| out.record.index(n))
         .collect();
     let mut snap = Path3dFigure {
-        title: format!("{title}: body and arm at five instants"),
+        title: format!("{title}: body and arm while the arm moves"),
         ..Default::default()
     };
     if qcols.len() == nv && rows > 0 {
         let tcol = out.record.index("t");
-        for k in 0..5 {
-            let i = (k * (rows - 1)) / 4;
+        let time = |i: usize| tcol.map_or(0.0, |c| out.record.row(i)[c]);
+        let jerr = |i: usize| {
+            let row = out.record.row(i);
+            (6..nv).fold(0.0f64, |a, k| a.max((row[qcols[k]] - setup.x_des[k]).abs()))
+        };
+        let e0 = jerr(0);
+        let settle = (0..rows).rev().find(|&i| jerr(i) > 0.02 * e0).unwrap_or(0);
+        let ts = time(settle);
+        let mut picks: Vec<usize> = [0.0, 0.1, 0.25, 0.5, 1.0]
+            .iter()
+            .map(|f| (0..rows).find(|&i| time(i) >= f * ts).unwrap_or(rows - 1))
+            .collect();
+        picks.push(rows - 1);
+        picks.dedup();
+        for i in picks {
             let row = out.record.row(i);
             let q: Vec<f64> = qcols.iter().map(|&c| row[c]).collect();
-            let ti = tcol.map_or(0.0, |c| row[c]);
-            let (body, arm) = snapshot(info, &q);
-            snap.bodies.push((format!("body t = {ti:.2} s"), body));
-            snap.bodies.push((format!("arm t = {ti:.2} s"), arm));
+            let (mut line, arm) = snapshot(info, &q);
+            // One polyline per instant (one colour): rotor polygon, back to the base origin,
+            // then down the arm.
+            line.extend(arm);
+            snap.bodies.push((format!("t = {:.2} s", time(i)), line));
         }
         snap.points.push(("body target".into(), target));
     }
