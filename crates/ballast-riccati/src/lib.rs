@@ -39,22 +39,24 @@
 
 mod care;
 mod dare;
-mod discrete;
+mod dre_c;
+mod dre_d;
 mod error;
 mod expm;
-mod finite;
 mod fold;
 mod lyap;
+mod reflect;
 mod rescale;
 mod residual;
+mod sda;
 mod validate;
 
 pub use ballast_linalg::is_controllable;
 pub use care::{care, Care, CareSolution, CARE_RESIDUAL_THRESHOLD};
 pub use dare::{dare, Dare, DareSolution, DARE_RESIDUAL_THRESHOLD};
-pub use discrete::{dre_d, DiscreteRiccatiSweep, DiscreteSweepResult};
+pub use dre_c::{dre_c, dre_c_time_varying, DreRoute, FiniteHorizonCare};
+pub use dre_d::{dre_d, DiscreteRiccatiSweep, DiscreteSweepResult};
 pub use error::RiccatiError;
 pub use expm::{expm, zoh, Expm, Zoh};
-pub use finite::{dre_c, dre_c_time_varying, DreRoute, FiniteHorizonCare};
 pub use lyap::{dlyap, lyap, Dlyap, Lyap, LyapSolution};
 pub use residual::{care_rel_residual, dare_rel_residual};

@@ -1,331 +1,12 @@
-//! Discrete-time algebraic Riccati equation (DARE)
-//!
-//! `AᵀXA − X − (AᵀXB + S)(BᵀXB + R)⁻¹(BᵀXA + Sᵀ) + Q = 0`, `R = Rᵀ ⪰ 0` with `BᵀXB + R`
-//! nonsingular at the solution, `Q = Qᵀ` (may be indefinite).
-//!
-//! The stabilizing solution (spectral radius of `A − B(BᵀXB + R)⁻¹(BᵀXA + Sᵀ)` below one)
-//! exists iff the symplectic pencil has no eigenvalue on the unit circle and its stable deflating
-//! subspace is complementary to `[0; I]` (e.g. `(A, B)` stabilizable and the folded `Q ⪰ 0`
-//! with no unobservable mode on the circle).
-//!
-//! Method: with `R` positive definite, the cross term is folded (`Ar = A − B R⁻¹ Sᵀ`,
-//! `G = B R⁻¹ Bᵀ`, `Qr = Q − S R⁻¹ Sᵀ`) and the doubling algorithm (SDA, Chu, Fan, Lin & Wang
-//! 2004) runs on `E₀ = Ar`, `G₀ = αG`, `H₀ = Qr/α`. With `R` singular or ill conditioned
-//! (DAREX 1.1, 1.2), the equivalent DARE for `Y = X − cI` is solved instead: its data are
-//! `R̃ = R + c BᵀB ≻ 0`, `S̃ = S + c AᵀB`, `Q̃ = Q + c AᵀA − cI` (same closed loop, same gain),
-//! so `R` is never inverted. Newton (Hewer 1971) steps `Aclᵀ Δ Acl − Δ = −Res(X)` with a
-//! Bartels–Stewart Stein solver polish the result on the original data.
-use crate::care::{doubling, reflection_correction};
-use crate::fold::fold_cross_term;
-use crate::lyap::SchurLyap;
-use crate::rescale::{improve_suspicious, newton_from_reflected_zero, retry_rescaled, Rescalable};
-use crate::validate::check_riccati_inputs;
-use crate::RiccatiError;
-use ballast_linalg::{
-    add_symmetric, balance_scaling, cholesky, dd_fma, dd_product, dd_refined_gain, fro, gemm,
-    lu_factor, lu_solve, mm, symmetrize, transpose, two_sum,
-};
-use nalgebra::DMatrix;
-
-/// A DARE solution with a relative residual above this value is an error
-/// ([`RiccatiError::ResidualTooLarge`]); see [`crate::CARE_RESIDUAL_THRESHOLD`].
-pub const DARE_RESIDUAL_THRESHOLD: f64 = 1e-8;
-
-const MAX_NEWTON: usize = 10;
-/// Newton stops once the relative residual is at the rounding level of its evaluation.
-const NEWTON_STOP: f64 = 8.0 * f64::EPSILON;
-
-/// Result of a DARE solve.
-#[derive(Debug, Clone)]
-pub struct DareSolution {
-    /// The symmetric solution `X` (n x n).
-    pub x: DMatrix<f64>,
-    /// The gain `(BᵀXB + R)⁻¹ (BᵀXA + Sᵀ)` (m x n); the control is `u_k = −gain · x_k`.
-    pub gain: DMatrix<f64>,
-    /// Relative residual (README formula, Frobenius norms).
-    pub rel_residual: f64,
-    /// Iterations (doubling + Newton).
-    pub iterations: usize,
-    /// max |λ(A − B gain)|.
-    pub closed_loop_spectral_radius: f64,
-}
-
-/// DARE solver for a fixed shape that keeps its buffers (no allocation per solve when `R` is
-/// positive definite; the singular-`R` path computes the eigenvalues of `R` and allocates).
-pub struct Dare {
-    n: usize,
-    m: usize,
-    a: Vec<f64>,
-    at: Vec<f64>,
-    b: Vec<f64>,
-    q: Vec<f64>,
-    r: Vec<f64>,
-    s: Vec<f64>,
-    rl: Vec<f64>,
-    // modified data (shift path)
-    sm: Vec<f64>,
-    qm: Vec<f64>,
-    shift: f64,
-    mn: Vec<f64>,
-    mn2: Vec<f64>,
-    ar: Vec<f64>,
-    g: Vec<f64>,
-    qr: Vec<f64>,
-    e: Vec<f64>,
-    gk: Vec<f64>,
-    hk: Vec<f64>,
-    w: Vec<f64>,
-    rhs: Vec<f64>,
-    t1: Vec<f64>,
-    t2: Vec<f64>,
-    t3: Vec<f64>,
-    piv: Vec<usize>,
-    res: Vec<f64>,
-    acl: Vec<f64>,
-    xb: Vec<f64>,
-    axbs: Vec<f64>,
-    wm: Vec<f64>,
-    pivm: Vec<usize>,
-    wm_rcond: f64,
-    dx: Vec<f64>,
-    xprev: Vec<f64>,
-    // double-double residual (low parts); size of a rejected Newton correction
-    xa_lo: Vec<f64>,
-    xb_lo: Vec<f64>,
-    axbs_lo: Vec<f64>,
-    wdd: Vec<f64>,
-    wdd_lo: Vec<f64>,
-    gain_lo: Vec<f64>,
-    stalled_dx_rel: f64,
-    newton_err_est: f64,
-    res_den: f64,
-    ws: SchurLyap,
-    sol: DareSolution,
-}
+//! Newton–Hewer refinement of the DARE and its acceptance: the residual
+//! `Res(X) = AᵀXA − X − (AᵀXB + S)(BᵀXB + R)⁻¹(BᵀXA + Sᵀ) + Q` (in double-double for the
+//! polish), the correction `Aclᵀ Δ Acl − Δ = −Res(X)` by a Bartels–Stewart Stein solver; the
+//! final checks (spectral radius of the closed loop below `1 − margin`, relative residual ≤
+//! [`DARE_RESIDUAL_THRESHOLD`]) and the reflection of unstable modes.
+use super::*;
 
 impl Dare {
-    /// Solver for `n` states and `m` inputs.
-    pub fn new(n: usize, m: usize) -> Dare {
-        let z = |k: usize| vec![0.0; k];
-        Dare {
-            n,
-            m,
-            a: z(n * n),
-            at: z(n * n),
-            b: z(n * m),
-            q: z(n * n),
-            r: z(m * m),
-            s: z(n * m),
-            rl: z(m * m),
-            sm: z(n * m),
-            qm: z(n * n),
-            shift: 0.0,
-            mn: z(m * n),
-            mn2: z(m * n),
-            ar: z(n * n),
-            g: z(n * n),
-            qr: z(n * n),
-            e: z(n * n),
-            gk: z(n * n),
-            hk: z(n * n),
-            w: z(n * n),
-            rhs: z(2 * n * n),
-            t1: z(n * n),
-            t2: z(n * n),
-            t3: z(n * n),
-            piv: vec![0; n],
-            res: z(n * n),
-            acl: z(n * n),
-            xb: z(n * m),
-            axbs: z(n * m),
-            wm: z(m * m),
-            pivm: vec![0; m],
-            wm_rcond: 0.0,
-            dx: z(n * n),
-            xprev: z(n * n),
-            xa_lo: z(n * n),
-            xb_lo: z(n * m),
-            axbs_lo: z(n * m),
-            wdd: z(m * m),
-            wdd_lo: z(m * m),
-            gain_lo: z(m * n),
-            stalled_dx_rel: 0.0,
-            newton_err_est: 0.0,
-            res_den: f64::INFINITY,
-            ws: SchurLyap::new(n),
-            sol: DareSolution {
-                x: DMatrix::zeros(n, n),
-                gain: DMatrix::zeros(m, n),
-                rel_residual: 0.0,
-                iterations: 0,
-                closed_loop_spectral_radius: 0.0,
-            },
-        }
-    }
-
-    /// Stabilizing solution of `AᵀXA − X − (AᵀXB + S)(BᵀXB + R)⁻¹(BᵀXA + Sᵀ) + Q = 0`.
-    pub fn solve(
-        &mut self,
-        a: &DMatrix<f64>,
-        b: &DMatrix<f64>,
-        q: &DMatrix<f64>,
-        r: &DMatrix<f64>,
-        s: Option<&DMatrix<f64>>,
-    ) -> Result<&DareSolution, RiccatiError> {
-        self.load(a, b, q, r, s)?;
-        self.cold_checked(a, b, q, r, s)?;
-        Ok(&self.sol)
-    }
-
-    /// Cold solve with the final checks; on failure (other than an invalid R), retries on the
-    /// diagonally rescaled problem ([`crate::rescale`]).
-    fn cold_checked(
-        &mut self,
-        a: &DMatrix<f64>,
-        b: &DMatrix<f64>,
-        q: &DMatrix<f64>,
-        r: &DMatrix<f64>,
-        s: Option<&DMatrix<f64>>,
-    ) -> Result<(), RiccatiError> {
-        let err = match self.cold().and_then(|_| self.finish()) {
-            Ok(()) => {
-                improve_suspicious(self, a, b, q, r, s);
-                return Ok(());
-            }
-            Err(e) => e,
-        };
-        if matches!(err, RiccatiError::InvalidR { .. }) {
-            return Err(err);
-        }
-        if retry_rescaled(self, a, b, q, r, s) || newton_from_reflected_zero(self) {
-            Ok(())
-        } else {
-            Err(err)
-        }
-    }
-
-    /// As [`Dare::solve`], starting Newton (Hewer) from `x0`; cold fallback when `x0` does not
-    /// stabilize the closed loop or Newton fails. Same residual guarantee as a cold solve.
-    pub fn solve_warm(
-        &mut self,
-        a: &DMatrix<f64>,
-        b: &DMatrix<f64>,
-        q: &DMatrix<f64>,
-        r: &DMatrix<f64>,
-        s: Option<&DMatrix<f64>>,
-        x0: &DMatrix<f64>,
-    ) -> Result<&DareSolution, RiccatiError> {
-        self.load(a, b, q, r, s)?;
-        let n = self.n;
-        if x0.nrows() == n && x0.ncols() == n && x0.iter().all(|v| v.is_finite()) {
-            self.sol.x.copy_from(x0);
-            symmetrize(n, self.sol.x.as_mut_slice());
-            self.residual();
-            let stable = self.wm_rcond > 1e-14
-                && self.ws.eigenvalues(&self.acl).is_ok()
-                && self.ws.spectral_radius() < 1.0 - margin();
-            if stable {
-                self.sol.iterations = 0;
-                if self.newton().is_ok() && self.finish().is_ok() {
-                    return Ok(&self.sol);
-                }
-            }
-        }
-        self.cold_checked(a, b, q, r, s)?;
-        Ok(&self.sol)
-    }
-
-    fn load(
-        &mut self,
-        a: &DMatrix<f64>,
-        b: &DMatrix<f64>,
-        q: &DMatrix<f64>,
-        r: &DMatrix<f64>,
-        s: Option<&DMatrix<f64>>,
-    ) -> Result<(), RiccatiError> {
-        let (n, m) = (self.n, self.m);
-        check_riccati_inputs(n, m, a, b, q, r, s)?;
-        self.a.copy_from_slice(a.as_slice());
-        transpose(n, n, &self.a, &mut self.at);
-        self.b.copy_from_slice(b.as_slice());
-        self.q.copy_from_slice(q.as_slice());
-        symmetrize(n, &mut self.q);
-        self.r.copy_from_slice(r.as_slice());
-        symmetrize(m, &mut self.r);
-        match s {
-            Some(s) => self.s.copy_from_slice(s.as_slice()),
-            None => self.s.fill(0.0),
-        }
-        self.sol.iterations = 0;
-        self.rl.copy_from_slice(&self.r);
-        self.shift = 0.0;
-        self.sm.copy_from_slice(&self.s);
-        self.qm.copy_from_slice(&self.q);
-        if !cholesky(m, &mut self.rl, 1e-10) {
-            // R singular / ill conditioned / indefinite
-            let rm = DMatrix::from_column_slice(m, m, &self.r);
-            let eig = rm.symmetric_eigenvalues();
-            let rnorm = fro(&self.r);
-            let minev = eig.iter().copied().fold(f64::INFINITY, f64::min);
-            if minev < -1e-12 * rnorm.max(f64::MIN_POSITIVE) {
-                return Err(RiccatiError::InvalidR {
-                    reason: format!(
-                        "R is indefinite (eigenvalue {minev:e}); the DARE needs R = Rᵀ ⪰ 0"
-                    ),
-                });
-            }
-            // Y = X − cI: R̃ = R + c BᵀB, S̃ = S + c AᵀB, Q̃ = Q + c AᵀA − cI
-            let btb_norm = {
-                let bt = &mut self.mn;
-                transpose(n, m, &self.b, bt);
-                gemm(m, m, n, 1.0, bt, m, &self.b, n, 0.0, &mut self.wm, m);
-                fro(&self.wm)
-            };
-            if btb_norm == 0.0 {
-                return Err(RiccatiError::InvalidR {
-                    reason: "R is singular and B = 0".into(),
-                });
-            }
-            let c = (rnorm + fro(&self.q)).max(1.0) / btb_norm;
-            self.shift = c;
-            for i in 0..m * m {
-                self.rl[i] = self.r[i] + c * self.wm[i];
-            }
-            // S̃ = S + c Aᵀ B
-            gemm(n, m, n, c, &self.at, n, &self.b, n, 1.0, &mut self.sm, n);
-            // Q̃ = Q + c AᵀA − cI
-            gemm(n, n, n, c, &self.at, n, &self.a, n, 1.0, &mut self.qm, n);
-            for i in 0..n {
-                self.qm[i + i * n] -= c;
-            }
-            symmetrize(n, &mut self.qm);
-            symmetrize(m, &mut self.rl);
-            if !cholesky(m, &mut self.rl, 1e-12) {
-                return Err(RiccatiError::InvalidR {
-                    reason: "R is singular and BᵀB does not make R + BᵀXB nonsingular (B has \
-                             dependent columns in the null space of R)"
-                        .into(),
-                });
-            }
-        }
-        fold_cross_term(
-            n,
-            m,
-            &self.rl,
-            &self.a,
-            &self.b,
-            &self.sm,
-            &self.qm,
-            &mut self.mn,
-            &mut self.mn2,
-            &mut self.ar,
-            &mut self.g,
-            &mut self.qr,
-        );
-        Ok(())
-    }
-
-    fn cold(&mut self) -> Result<(), RiccatiError> {
+    pub(super) fn cold(&mut self) -> Result<(), RiccatiError> {
         let n = self.n;
         let ng = fro(&self.g);
         let nq = fro(&self.qr);
@@ -366,7 +47,7 @@ impl Dare {
     }
 
     /// Residual of `sol.x` on the original data into `res`; gain and Acl updated.
-    fn residual(&mut self) -> f64 {
+    pub(super) fn residual(&mut self) -> f64 {
         let (n, m) = (self.n, self.m);
         let x = self.sol.x.as_slice();
         // t1 = X A, t2 = Aᵀ X A
@@ -432,7 +113,7 @@ impl Dare {
         self.sol.rel_residual
     }
 
-    fn newton(&mut self) -> Result<(), RiccatiError> {
+    pub(super) fn newton(&mut self) -> Result<(), RiccatiError> {
         let n = self.n;
         let mut rel = self.sol.rel_residual;
         if !rel.is_finite() {
@@ -480,7 +161,7 @@ impl Dare {
         Ok(())
     }
 
-    fn finish(&mut self) -> Result<(), RiccatiError> {
+    pub(super) fn finish(&mut self) -> Result<(), RiccatiError> {
         if !self.sol.x.iter().all(|v| v.is_finite()) {
             return Err(RiccatiError::NoStabilizingSolution {
                 reason: "iteration diverged (non-finite solution)".into(),
@@ -526,7 +207,7 @@ impl Dare {
     /// gives up to `eps (‖Acl‖² + 1)‖X‖ / den` (`den` the residual's denominator). With a large,
     /// strongly non-normal closed loop this exceeds 1e-8 (a nearly uncontrollable unstable mode
     /// with `‖Acl‖_F = 1.2e5`: the correctly rounded solution has relative residual 1.5e-8).
-    fn residual_threshold(&self) -> f64 {
+    pub(super) fn residual_threshold(&self) -> f64 {
         let nacl = fro(&self.acl);
         let floor = f64::EPSILON * (nacl * nacl + 1.0) * fro(self.sol.x.as_slice()) / self.res_den;
         if floor.is_finite() {
@@ -547,7 +228,7 @@ impl Dare {
     /// 4e-7, estimate 5e-9; well-conditioned random cases estimate ~1e-15);
     /// reports the double-double residual, which is the residual of the returned X to working
     /// accuracy. Kept only if that residual does not grow.
-    fn polish(&mut self) {
+    pub(super) fn polish(&mut self) {
         let n = self.n;
         if !(self.sol.rel_residual > 64.0 * f64::EPSILON
             || self.stalled_dx_rel > 1e-12
@@ -602,7 +283,7 @@ impl Dare {
     /// Relative residual of `sol.x` with the products and sums in double-double arithmetic,
     /// into `res` (rounded to double); `gain`/`acl` are those of [`Dare::residual`] at the same
     /// X, the gain refined by one step against the double-double `BᵀXB + R` and `AᵀXB + S`.
-    fn residual_dd(&mut self) -> f64 {
+    pub(super) fn residual_dd(&mut self) -> f64 {
         let (n, m) = (self.n, self.m);
         self.residual();
         if !(self.wm_rcond > 0.0) {
@@ -703,16 +384,13 @@ impl Dare {
             f64::INFINITY
         }
     }
-}
-
-impl Dare {
     /// Margin below 1 that the closed-loop spectral radius must keep: `√eps` (a defective
     /// symplectic pair on the unit circle is perturbed by `O(√eps)` in floating point), weighted
     /// by how much the feedback can move eigenvalues at all, `φ = ‖B‖_F‖K‖_F/‖Acl‖_F` (at most
     /// 1), plus the rounding floor `64 eps (1 + ‖Acl‖_F)`. A mode that the data put close to the
     /// circle and a tiny feedback leaves there is accepted (DAREX 2.5 with τ = 1e9: `B = 1e-9`,
     /// `φ ≈ 6e-10`, spectral radius `1 − 2.2e-9`); with an O(1) feedback the margin is `√eps`.
-    fn stability_margin(&self) -> f64 {
+    pub(super) fn stability_margin(&self) -> f64 {
         let nacl = fro(&self.acl);
         let phi = if nacl > 0.0 {
             (fro(&self.b) * fro(self.sol.gain.as_slice()) / nacl).min(1.0)
@@ -728,9 +406,9 @@ impl Dare {
     /// `Q = 0`, `R̂ = R + BᵀX₁B`; on the left invariant subspace `W` of the outside eigenvalues
     /// (`Wᵀ Acl₁ = L Wᵀ`) it is `D = W P⁻¹ Wᵀ` with `L P Lᵀ − P = Wᵀ B R̂⁻¹ Bᵀ W` (from
     /// `M = Lᵀ(M⁻¹ + Gw)⁻¹L`, `P = M⁻¹`), which reflects those eigenvalues to `1/λ̄`. `W` from the
-    /// Cayley transform `(Acl₁ − I)⁻¹(Acl₁ + I)` (see [`crate::care::reflection_correction`]).
+    /// Cayley transform `(Acl₁ − I)⁻¹(Acl₁ + I)` (see [`crate::reflect::reflection_correction`]).
     /// Then Newton is re-run. Allocates (a fallback path only); false if not applicable.
-    fn reflect_unstable(&mut self) -> bool {
+    pub(super) fn reflect_unstable(&mut self) -> bool {
         let (n, m) = (self.n, self.m);
         let acl = DMatrix::from_column_slice(n, n, &self.acl);
         let b = DMatrix::from_column_slice(n, m, &self.b);
@@ -756,67 +434,4 @@ impl Dare {
         self.residual();
         self.newton().is_ok()
     }
-}
-
-impl Rescalable for Dare {
-    fn rel_residual_mut(&mut self) -> &mut f64 {
-        &mut self.sol.rel_residual
-    }
-    fn x_mut(&mut self) -> &mut DMatrix<f64> {
-        &mut self.sol.x
-    }
-    fn data_balance(&self) -> Option<Vec<f64>> {
-        balance_scaling(self.n, &self.a, &self.g, &self.qr)
-    }
-    fn load_data(
-        &mut self,
-        a: &DMatrix<f64>,
-        b: &DMatrix<f64>,
-        q: &DMatrix<f64>,
-        r: &DMatrix<f64>,
-        s: Option<&DMatrix<f64>>,
-    ) -> Result<(), RiccatiError> {
-        self.load(a, b, q, r, s)
-    }
-    fn cold_and_checks(&mut self) -> Result<(), RiccatiError> {
-        self.cold()?;
-        self.finish()
-    }
-    fn residual_only(&mut self) {
-        self.residual();
-    }
-    fn newton_ok(&mut self) -> bool {
-        self.newton().is_ok()
-    }
-    fn checks_ok(&mut self) -> bool {
-        self.finish().is_ok()
-    }
-    fn reflect_unstable_modes(&mut self) -> bool {
-        self.reflect_unstable()
-    }
-    fn residual_acceptable(&mut self) -> bool {
-        self.residual() <= self.residual_threshold() && self.wm_rcond > 1e-14
-    }
-    fn iterations_mut(&mut self) -> &mut usize {
-        &mut self.sol.iterations
-    }
-    fn closed_loop_mut(&mut self) -> &mut f64 {
-        &mut self.sol.closed_loop_spectral_radius
-    }
-}
-
-fn margin() -> f64 {
-    f64::EPSILON.sqrt()
-}
-
-/// Allocating convenience wrapper around [`Dare`].
-pub fn dare(
-    a: &DMatrix<f64>,
-    b: &DMatrix<f64>,
-    q: &DMatrix<f64>,
-    r: &DMatrix<f64>,
-    s: Option<&DMatrix<f64>>,
-) -> Result<DareSolution, RiccatiError> {
-    let mut d = Dare::new(a.nrows(), b.ncols());
-    d.solve(a, b, q, r, s).cloned()
 }
