@@ -107,7 +107,7 @@ fn sddre_with_gravity_compensation_converges_and_reports_vdot() {
     let p_end =
         frame_placement(&model, plant.data_mut(), &run.x_final.as_slice()[..3], tip).unwrap();
     let p_des = frame_placement(&model, plant.data_mut(), &x_des.as_slice()[..3], tip).unwrap();
-    let ee = (p_end.translation.vector - p_des.translation.vector).norm();
+    let ee = (p_end.translation - p_des.translation).norm();
     eprintln!(
         "SDDRE+GC paper arm: V0 = {v0:.4e}, V(t_f) = {v_end:.3e}, max dV/dt = {:.3e}, share of time dV/dt > 0 = {:.4}, final |e| = {:.3e} rad, end-effector error = {:.3e} mm",
         st.max_vdot,

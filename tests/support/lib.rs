@@ -1,18 +1,8 @@
 //! Shared helpers for the workspace integration tests in `tests/`.
 //!
+//! The paths come from `ballast-testkit` (the one home of the tests' data paths):
 //! `data_dir()` points at `tests/data`, the repo's own copy of the reference data
-//! (see `tests/data/README.md`).
+//! (see `tests/data/README.md`); `repo_root()` at the repository (for `models/`,
+//! `scenarios/`).
 
-use std::path::PathBuf;
-
-/// Absolute path of `tests/data` in this repository.
-pub fn data_dir() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("tests")
-        .join("data")
-}
-
-/// Absolute path of the repository root (for `models/`, `scenarios/`).
-pub fn repo_root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
+pub use ballast_testkit::{data_dir, models_dir, repo_root, scenarios_dir};

@@ -39,9 +39,7 @@
 //! assert!((u[0] - 2.0 * 9.81).abs() < 1e-4);
 //! ```
 
-#![warn(missing_docs)]
 // `!(x > 0.0)` is deliberate throughout: it also rejects NaN, which `x <= 0.0` would let through.
-#![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 pub mod arm;
 mod baseline;

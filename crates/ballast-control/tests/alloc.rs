@@ -1,8 +1,7 @@
 //! No heap allocation per control step after construction, for every controller (counting
 //! global allocator). One #[test] so that no other test thread allocates concurrently.
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
+use ballast_testkit::{allocations as allocs, CountingAllocator};
 use std::sync::Arc;
 
 use ballast_control::arm::ArmPlant;
@@ -14,40 +13,8 @@ use ballast_control::{
 use ballast_dynamics::{LoadOptions, Model};
 use nalgebra::{DMatrix, DVector};
 
-struct Counting;
-
-// Counted on the thread that runs the control steps only: whatever the test harness's own
-// threads allocate meanwhile is not the controller's (CI once saw 4 stray allocations with a
-// process-wide counter that a re-run on the same commit did not reproduce).
-thread_local! {
-    static ALLOCS: Cell<usize> = const { Cell::new(0) };
-}
-
-fn bump() {
-    // `try_with`: the thread-local may already be gone while a thread shuts down.
-    let _ = ALLOCS.try_with(|c| c.set(c.get() + 1));
-}
-
-fn allocs() -> usize {
-    ALLOCS.with(|c| c.get())
-}
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        bump();
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { System.dealloc(ptr, layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        bump();
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-}
-
 #[global_allocator]
-static GLOBAL: Counting = Counting;
+static GLOBAL: CountingAllocator = CountingAllocator;
 
 /// Run `steps` control steps along a moving state (so warm starts and sweeps really work) and
 /// return the number of allocations, after one warm-up step.

@@ -6,7 +6,7 @@ use ballast_dynamics::*;
 use criterion::{criterion_group, criterion_main, Criterion};
 
 fn load(path: &str, lock: &[&str]) -> Model {
-    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let root = ballast_testkit::repo_root();
     let opts = LoadOptions {
         lock: lock.iter().map(|j| (j.to_string(), 0.0)).collect(),
         ..Default::default()

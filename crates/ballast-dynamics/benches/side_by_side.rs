@@ -9,7 +9,7 @@ use std::time::Instant;
 use ballast_dynamics::*;
 
 fn load(path: &str, lock: &[&str], floating_base: bool) -> Model {
-    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let root = ballast_testkit::repo_root();
     let opts = LoadOptions {
         lock: lock.iter().map(|j| (j.to_string(), 0.0)).collect(),
         floating_base,

@@ -8,49 +8,82 @@ use crate::spatial::{ArtInertia, Force, Inertia, Motion, Pose, M3, V3};
 /// Make one per thread with [`Data::new`]; no algorithm allocates afterwards.
 #[derive(Clone, Debug)]
 pub struct Data {
+    /// Velocity dimension of the model this workspace was made for (checked by every call).
     pub(crate) nv: usize,
     /// Body placement in its parent body.
     pub(crate) li: Vec<Pose>,
     /// Body placement in the world.
     pub(crate) o: Vec<Pose>,
+    /// Spatial velocity of each body, `(ω, v)`: body frame in RNEA/ABA, world frame in the Coriolis matrix.
     pub(crate) v: Vec<Motion>,
+    /// Spatial acceleration of each body (body frame; RNEA with the gravity offset `−g`, ABA).
     pub(crate) a: Vec<Motion>,
+    /// Spatial force on each body, `(n, f)`, body frame (RNEA backward pass, gravity).
     pub(crate) f: Vec<Force>,
+    /// Gravity "acceleration" `−g` of each body in its frame (linear part only; `gravity`).
     pub(crate) ag: Vec<V3>,
+    /// Composite (subtree) spatial inertia of each body, world frame (CRBA, Coriolis).
     pub(crate) ic: Vec<Inertia>,
+    /// Joint motion subspace `S` of each body in the world frame (CRBA, Coriolis, Jacobian).
     pub(crate) sw: Vec<Motion>,
+    /// `v × S`: time derivative of the world-frame subspace of each body (Coriolis).
     pub(crate) sdw: Vec<Motion>,
+    /// `F_i = I^c_i Ṡ_i + B^c_i S_i` of each body (Coriolis backward pass, world frame).
     pub(crate) fk: Vec<Force>,
+    /// Linear momentum `(I v)_f` of each body, summed over its subtree: the force part of `B` (Coriolis).
     pub(crate) bf: Vec<V3>,
+    /// Per-body 3 × 3 block `B22` of the Coriolis matrix recursion, summed over the subtree.
     pub(crate) b22: Vec<M3>,
+    /// Articulated-body inertia `I^A` of each body, body frame (ABA).
     pub(crate) ia: Vec<ArtInertia>,
+    /// Articulated bias force `p^A` of each body, body frame (ABA).
     pub(crate) pa: Vec<Force>,
+    /// `U = I^A S` of each body (ABA).
     pub(crate) u: Vec<Force>,
+    /// `D⁻¹ = (Sᵀ I^A S)⁻¹` of each body (ABA).
     pub(crate) dinv: Vec<f64>,
+    /// Per body: `u = τ − Sᵀ p^A` in ABA; the joint torque `Sᵀ f` in RNEA and `gravity`.
     pub(crate) uu: Vec<f64>,
+    /// Velocity-product acceleration `c = v × S q̇` of each body (ABA).
     pub(crate) c: Vec<Motion>,
+    /// Output of `rnea`: τ (nv).
     pub(crate) tau: DVector<f64>,
+    /// Output of `gravity`: g(q) (nv).
     pub(crate) g: DVector<f64>,
+    /// Output of `nonlinear_effects`: C(q, q̇) q̇ + g(q) (nv).
     pub(crate) nle: DVector<f64>,
+    /// Output of `aba`: q̈ (nv); also the right-hand side during the coupled-mimic ABA.
     pub(crate) qdd: DVector<f64>,
+    /// Output of `crba`: M(q), full symmetric (nv × nv).
     pub(crate) m: DMatrix<f64>,
+    /// Output of `coriolis_matrix`: C(q, q̇) (nv × nv).
     pub(crate) cor: DMatrix<f64>,
+    /// Output of `mass_matrix_inverse`: M⁻¹ (nv × nv).
     pub(crate) minv: DMatrix<f64>,
+    /// Cholesky factor `L` of M (lower triangle; `mass_matrix_*`, coupled ABA).
     pub(crate) chol: DMatrix<f64>,
     /// nv × nv scratch of `mass_matrix_inverse`.
     pub(crate) scratch: DMatrix<f64>,
+    /// Output of `frame_jacobian`: 6 × nv, rows `[linear; angular]`, LOCAL_WORLD_ALIGNED.
     pub(crate) jac: DMatrix<f64>,
+    /// Output of `mass_matrix_solve`: x with M x = b (nv).
     pub(crate) tmp: DVector<f64>,
     /// Body-sized scratch of a model with coupled mimic joints.
     pub(crate) full: Option<Box<Full>>,
     /// Floating base (unused for a fixed base): world placement, and in the base frame its
     /// velocity, force, composite and articulated inertia, bias force, Coriolis terms.
     pub(crate) base_o: Pose,
+    /// Spatial force on the floating base (RNEA, gravity), base frame.
     pub(crate) base_f: Force,
+    /// Composite inertia of the whole robot about the base (CRBA), base frame.
     pub(crate) base_ic: Inertia,
+    /// Articulated inertia of the floating base (ABA), base frame.
     pub(crate) base_ia: ArtInertia,
+    /// Articulated bias force of the floating base (ABA), base frame.
     pub(crate) base_pa: Force,
+    /// Linear momentum of the floating base (the force part of its `B`, Coriolis).
     pub(crate) base_bf: V3,
+    /// Coriolis recursion block `B22` of the base.
     pub(crate) base_b22: M3,
     /// `v_base × e_c` for the six base columns `e_c` (linear x, y, z, angular x, y, z).
     pub(crate) base_sdw: [Motion; 6],
@@ -59,8 +92,11 @@ pub struct Data {
 /// Body-indexed arguments and results of a model with coupled mimic joints (`nb` bodies).
 #[derive(Clone, Debug)]
 pub(crate) struct Full {
+    /// Body coordinates `G q + offset`.
     pub q: Vec<f64>,
+    /// Body velocities `G q̇`.
     pub qd: Vec<f64>,
+    /// Body accelerations `G q̈`.
     pub qdd: Vec<f64>,
     /// (6 + nb) x (6 + nb) on a floating base, else nb x nb (M or C of the uncoupled tree).
     pub mat: DMatrix<f64>,

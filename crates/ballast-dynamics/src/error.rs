@@ -8,45 +8,86 @@ use thiserror::Error;
 pub enum DynamicsError {
     /// The file could not be read.
     #[error("Io: cannot read '{path}': {message}")]
-    Io { path: String, message: String },
+    Io {
+        /// The file, as given.
+        path: String,
+        /// What went wrong, in words.
+        message: String,
+    },
     /// The text is not well-formed XML (or nests deeper than the loader accepts).
     #[error("MalformedXml: {message}")]
-    MalformedXml { message: String },
+    MalformedXml {
+        /// What went wrong, in words.
+        message: String,
+    },
     /// Well-formed XML that is not a valid URDF (missing attribute, bad number, wrong element).
     #[error("MalformedUrdf: {what}: {message}")]
-    MalformedUrdf { what: String, message: String },
+    MalformedUrdf {
+        /// The element at fault (document, joint or link).
+        what: String,
+        /// What went wrong, in words.
+        message: String,
+    },
     /// A joint names a parent or child link that does not exist.
     #[error("MissingLink: joint '{joint}' refers to {role} link '{link}', which is not defined")]
     MissingLink {
+        /// Name of the joint at fault.
         joint: String,
+        /// `"parent"` or `"child"`.
         role: &'static str,
+        /// Name of the link at fault.
         link: String,
     },
     /// Two links share a name.
     #[error("DuplicateLink: link '{link}' is defined more than once")]
-    DuplicateLink { link: String },
+    DuplicateLink {
+        /// Name of the link at fault.
+        link: String,
+    },
     /// Two joints share a name.
     #[error("DuplicateJoint: joint '{joint}' is defined more than once")]
-    DuplicateJoint { joint: String },
+    DuplicateJoint {
+        /// Name of the joint at fault.
+        joint: String,
+    },
     /// A link is the child of more than one joint.
     #[error("MultipleParents: link '{link}' is the child of joints '{first}' and '{second}'")]
     MultipleParents {
+        /// Name of the link at fault.
         link: String,
+        /// The first joint naming the link as its child.
         first: String,
+        /// The second joint naming the link as its child.
         second: String,
     },
     /// The joints form a closed loop.
     #[error("Cycle: the kinematic graph has a cycle through link '{link}' (joint '{joint}')")]
-    Cycle { link: String, joint: String },
+    Cycle {
+        /// Name of the link at fault.
+        link: String,
+        /// Name of the joint at fault.
+        joint: String,
+    },
     /// More than one link has no parent joint.
     #[error("MultipleRoots: links {roots:?} have no parent joint (a URDF has exactly one root)")]
-    MultipleRoots { roots: Vec<String> },
+    MultipleRoots {
+        /// Names of the parentless links.
+        roots: Vec<String>,
+    },
     /// No link at all, or every link has a parent.
     #[error("NoRoot: {message}")]
-    NoRoot { message: String },
+    NoRoot {
+        /// What went wrong, in words.
+        message: String,
+    },
     /// A joint type that URDF does not define.
     #[error("UnknownJointType: joint '{joint}' has unknown type '{joint_type}'")]
-    UnknownJointType { joint: String, joint_type: String },
+    UnknownJointType {
+        /// Name of the joint at fault.
+        joint: String,
+        /// The `type` attribute as written.
+        joint_type: String,
+    },
     /// A URDF joint type this crate does not support (fixed base only).
     #[error(
         "UnsupportedJointType: joint '{joint}' is of type '{joint_type}'; only revolute, \
@@ -54,64 +95,134 @@ pub enum DynamicsError {
          the floating-base option; a floating or planar joint can be cut off with a chain \
          from a link below it)"
     )]
-    UnsupportedJointType { joint: String, joint_type: String },
+    UnsupportedJointType {
+        /// Name of the joint at fault.
+        joint: String,
+        /// The `type` attribute as written.
+        joint_type: String,
+    },
     /// A moving joint whose axis has zero length.
     #[error("ZeroAxis: joint '{joint}' has a zero-length axis {axis:?}")]
-    ZeroAxis { joint: String, axis: [f64; 3] },
+    ZeroAxis {
+        /// Name of the joint at fault.
+        joint: String,
+        /// The axis as written.
+        axis: [f64; 3],
+    },
     /// A negative link mass.
     #[error("NegativeMass: link '{link}' has mass {mass}")]
-    NegativeMass { link: String, mass: f64 },
+    NegativeMass {
+        /// Name of the link at fault.
+        link: String,
+        /// The mass, kg.
+        mass: f64,
+    },
     /// An inertia tensor that is not positive semi-definite.
     #[error(
         "InvalidInertia: link '{link}' has an inertia tensor with negative eigenvalue \
          {min_eigenvalue:e}"
     )]
-    InvalidInertia { link: String, min_eigenvalue: f64 },
+    InvalidInertia {
+        /// Name of the link at fault.
+        link: String,
+        /// Smallest eigenvalue of the inertia tensor, kg m².
+        min_eigenvalue: f64,
+    },
     /// Principal moments violating `I1 + I2 >= I3` (an error only in strict mode).
     #[error(
         "TriangleInequality: link '{link}' has principal moments {moments:?} violating \
          I_a + I_b >= I_c"
     )]
-    TriangleInequality { link: String, moments: [f64; 3] },
+    TriangleInequality {
+        /// Name of the link at fault.
+        link: String,
+        /// Principal moments of inertia, kg m², ascending.
+        moments: [f64; 3],
+    },
     /// A NaN or infinite number in the model description.
     #[error("NonFinite: {element} has a non-finite {field}")]
-    NonFinite { element: String, field: String },
+    NonFinite {
+        /// The element at fault (e.g. `link 'arm'`).
+        element: String,
+        /// The field holding the non-finite value.
+        field: String,
+    },
     /// A `<mimic>` of a joint that does not exist.
     #[error("MimicMissingJoint: joint '{joint}' mimics joint '{mimicked}', which does not exist")]
-    MimicMissingJoint { joint: String, mimicked: String },
+    MimicMissingJoint {
+        /// Name of the joint at fault.
+        joint: String,
+        /// Name of the mimicked joint.
+        mimicked: String,
+    },
     /// A mimic relation that cannot be enforced (chain of mimics, mimicked joint locked, ...).
     #[error("InvalidMimic: joint '{joint}': {reason}")]
-    InvalidMimic { joint: String, reason: String },
+    InvalidMimic {
+        /// Name of the joint at fault.
+        joint: String,
+        /// Why, in words.
+        reason: String,
+    },
     /// A joint to lock that does not exist or does not move.
     #[error("UnknownJoint: joint '{joint}' ({reason})")]
-    UnknownJoint { joint: String, reason: String },
+    UnknownJoint {
+        /// Name of the joint at fault.
+        joint: String,
+        /// Why, in words.
+        reason: String,
+    },
     /// A link named in an option (chain) that does not exist.
     #[error("UnknownLink: link '{link}' is not in the model")]
-    UnknownLink { link: String },
+    UnknownLink {
+        /// Name of the link at fault.
+        link: String,
+    },
     /// The tip link of a chain is not below its base link.
     #[error("NoChain: link '{tip}' is not a descendant of link '{base}'")]
-    NoChain { base: String, tip: String },
+    NoChain {
+        /// Base link of the chain.
+        base: String,
+        /// Tip link of the chain.
+        tip: String,
+    },
     /// A frame name that is not in the model.
     #[error("UnknownFrame: no link or joint frame named '{frame}'")]
-    UnknownFrame { frame: String },
+    UnknownFrame {
+        /// Name of the frame.
+        frame: String,
+    },
     /// A frame id from another model.
     #[error("InvalidFrameId: frame id {id} is out of range (model has {count} frames)")]
-    InvalidFrameId { id: usize, count: usize },
+    InvalidFrameId {
+        /// The frame index given.
+        id: usize,
+        /// Number of frames of the model.
+        count: usize,
+    },
     /// The model is a tree: the tip frame must be chosen.
     #[error("AmbiguousTip: the model is a tree; choose the tip frame among the leaves {leaves:?}")]
-    AmbiguousTip { leaves: Vec<String> },
+    AmbiguousTip {
+        /// Names of the leaf links.
+        leaves: Vec<String>,
+    },
     /// An argument vector of the wrong length.
     #[error("DimensionMismatch: {argument} has length {got}, expected {expected}")]
     DimensionMismatch {
+        /// Name of the argument (`q`, `qd`, `qdd`, `tau`, ...).
         argument: &'static str,
+        /// Expected length.
         expected: usize,
+        /// Length given.
         got: usize,
     },
     /// A NaN or infinite entry of an argument vector.
     #[error("NonFiniteInput: {argument}[{index}] (joint '{joint}') is not finite")]
     NonFiniteInput {
+        /// Name of the argument (`q`, `qd`, `qdd`, `tau`, ...).
         argument: &'static str,
+        /// Index of the entry.
         index: usize,
+        /// Name of the joint at fault.
         joint: String,
     },
     /// The quaternion `q[3..7]` of a floating base is not of unit norm (within 1e-6).
@@ -119,27 +230,42 @@ pub enum DynamicsError {
         "InvalidQuaternion: {argument}[3..7] (the floating base's quaternion qx, qy, qz, qw) \
          has norm {norm}, not 1 within 1e-6"
     )]
-    InvalidQuaternion { argument: &'static str, norm: f64 },
+    InvalidQuaternion {
+        /// Name of the argument (`q`, `qd`, `qdd`, `tau`, ...).
+        argument: &'static str,
+        /// Euclidean norm of the quaternion.
+        norm: f64,
+    },
     /// The mass matrix is not positive definite (e.g. a moving body without mass).
     #[error(
         "SingularMassMatrix: the mass matrix is not positive definite at joint '{joint}' \
          (pivot {pivot:e})"
     )]
-    SingularMassMatrix { joint: String, pivot: f64 },
+    SingularMassMatrix {
+        /// Name of the joint at fault.
+        joint: String,
+        /// The Cholesky pivot (or ABA divisor) found.
+        pivot: f64,
+    },
     /// Inverse kinematics did not reach the target.
     #[error(
         "Unreachable: frame '{frame}' cannot reach the target within tolerance: \
          remaining distance {distance:e} m after {iterations} iterations"
     )]
     Unreachable {
+        /// Name of the frame.
         frame: String,
+        /// Remaining distance to the target, m.
         distance: f64,
+        /// Iterations made.
         iterations: usize,
     },
     /// An invalid option value.
     #[error("InvalidOption: {option}: {reason}")]
     InvalidOption {
+        /// Name of the option.
         option: &'static str,
+        /// Why, in words.
         reason: String,
     },
 }
@@ -188,16 +314,34 @@ impl DynamicsError {
 #[derive(Debug, Clone, PartialEq)]
 pub enum Warning {
     /// A mimic joint kept as an independent coordinate.
-    MimicIndependent { joint: String, mimicked: String },
+    MimicIndependent {
+        /// Name of the joint at fault.
+        joint: String,
+        /// Name of the mimicked joint.
+        mimicked: String,
+    },
     /// Principal moments violating the triangle inequality (physically impossible rigid body).
-    TriangleInequality { link: String, moments: [f64; 3] },
+    TriangleInequality {
+        /// Name of the link at fault.
+        link: String,
+        /// Principal moments of inertia, kg m², ascending.
+        moments: [f64; 3],
+    },
     /// A link welded to the world (the root link, or a link attached to it through fixed or
     /// locked joints only) with an indefinite inertia tensor. Its inertia never enters the
     /// dynamics, so it is ignored (an `InvalidInertia` error in strict mode; on a moving
     /// body it is always an error). TIAGo's `base_antenna_left_link` is one.
-    IgnoredInvalidInertia { link: String, min_eigenvalue: f64 },
+    IgnoredInvalidInertia {
+        /// Name of the link at fault.
+        link: String,
+        /// Smallest eigenvalue of the inertia tensor, kg m².
+        min_eigenvalue: f64,
+    },
     /// A moving joint that carries no mass at all (M would be singular).
-    MasslessSubtree { joint: String },
+    MasslessSubtree {
+        /// Name of the joint at fault.
+        joint: String,
+    },
     /// Anything else worth knowing.
     Other(String),
 }

@@ -1,7 +1,7 @@
 //! Damped-least-squares inverse kinematics of a frame to a target position.
 use nalgebra::{DVector, Matrix3, Vector3};
 
-use crate::algorithms::{frame_jacobian, frame_pose};
+use crate::algorithms::{frame_jacobian, frame_placement};
 use crate::data::Data;
 use crate::error::DynamicsError;
 use crate::model::{FrameId, Model};
@@ -79,7 +79,7 @@ pub fn inverse_kinematics(
     let mut best_q = q.clone();
     let mut dq = DVector::zeros(n);
     for it in 0..opts.max_iterations {
-        let (_, p) = frame_pose(m, d, q.as_slice(), f)?;
+        let p = frame_placement(m, d, q.as_slice(), f)?.translation;
         let e = target - p;
         let dist = e.norm();
         if dist < best {
@@ -126,7 +126,7 @@ pub fn inverse_kinematics(
             break;
         }
     }
-    let (_, p) = frame_pose(m, d, best_q.as_slice(), f)?;
+    let p = frame_placement(m, d, best_q.as_slice(), f)?.translation;
     let dist = (target - p).norm();
     if dist <= opts.tolerance {
         return Ok(best_q);

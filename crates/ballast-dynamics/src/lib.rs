@@ -51,33 +51,31 @@
 //! # Ok::<(), ballast_dynamics::DynamicsError>(())
 //! ```
 #![forbid(unsafe_code)]
-// `!(x > tol)` is deliberate throughout: a NaN must fail the check.
-#![allow(clippy::neg_cmp_op_on_partial_ord)]
-// index loops run over several per-body arrays at once
-#![allow(clippy::needless_range_loop)]
 
 mod algorithms;
 mod build;
 mod data;
 mod error;
 mod ik;
+mod joint;
 mod liegroup;
 mod model;
 mod spatial;
+mod spec;
 mod urdf;
 
 pub use algorithms::{
-    aba, coriolis_matrix, crba, forward_kinematics, frame_jacobian, frame_placement,
-    frame_placement_after_fk, frame_pose, gravity, mass_matrix_inverse, mass_matrix_solve,
-    nonlinear_effects, rnea,
+    aba, coriolis_matrix, crba, forward_kinematics, frame_jacobian, frame_placement, gravity,
+    mass_matrix_inverse, mass_matrix_solve, nonlinear_effects, rnea, Placement,
 };
 pub use data::Data;
 pub use error::{DynamicsError, Warning};
 pub use ik::{inverse_kinematics, IkOptions};
 pub use liegroup::{difference, integrate, QUATERNION_NORM_TOLERANCE};
-pub use model::{
-    Damping, FrameId, FrameKind, InertialSpec, JointSpec, JointType, LinkSpec, LoadOptions, Loaded,
-    Model, ModelBuilder,
+pub use model::{FrameId, FrameKind, Loaded, Model};
+pub use spec::{
+    CoupledMimic, Damping, InertialSpec, JointSpec, JointType, LinkSpec, LoadOptions, Mimic,
+    ModelBuilder,
 };
 
 #[cfg(test)]

@@ -12,7 +12,8 @@
 //! iCub and Romeo) and every top-level element other than `<link>` and `<joint>`
 //! (`<material>`, `<gazebo>`, `<transmission>`, ...).
 use crate::error::DynamicsError;
-use crate::model::{InertialSpec, JointSpec, JointType, LinkSpec, ModelBuilder};
+use crate::model::{Loaded, Model};
+use crate::spec::{InertialSpec, JointSpec, JointType, LinkSpec, LoadOptions, Mimic, ModelBuilder};
 
 /// Deepest element nesting accepted (URDF needs 5; urdf-rs re-serialises recursively).
 const MAX_DEPTH: usize = 64;
@@ -125,7 +126,7 @@ fn strip(xml: &str) -> Result<String, DynamicsError> {
 }
 
 /// Parse URDF text into the robot name and a builder.
-pub(crate) fn parse(xml: &str) -> Result<(String, ModelBuilder), DynamicsError> {
+fn parse(xml: &str) -> Result<(String, ModelBuilder), DynamicsError> {
     pre_scan(xml)?;
     let stripped = strip(xml)?;
     let robot = urdf_rs::read_from_string(&stripped).map_err(|e| DynamicsError::MalformedUrdf {
@@ -183,14 +184,33 @@ pub(crate) fn parse(xml: &str) -> Result<(String, ModelBuilder), DynamicsError> 
             velocity: j.limit.velocity,
             damping,
             friction,
-            mimic: j.mimic.as_ref().map(|m| {
-                (
-                    m.joint.clone(),
-                    m.multiplier.unwrap_or(1.0),
-                    m.offset.unwrap_or(0.0),
-                )
+            mimic: j.mimic.as_ref().map(|m| Mimic {
+                joint: m.joint.clone(),
+                multiplier: m.multiplier.unwrap_or(1.0),
+                offset: m.offset.unwrap_or(0.0),
             }),
         });
     }
     Ok((robot.name, b))
+}
+
+impl Model {
+    /// Load from a URDF file.
+    pub fn from_urdf_file(
+        path: impl AsRef<std::path::Path>,
+        opts: &LoadOptions,
+    ) -> Result<Loaded, DynamicsError> {
+        let p = path.as_ref();
+        let text = std::fs::read_to_string(p).map_err(|e| DynamicsError::Io {
+            path: p.display().to_string(),
+            message: e.to_string(),
+        })?;
+        Self::from_urdf_str(&text, opts)
+    }
+
+    /// Load from URDF text.
+    pub fn from_urdf_str(xml: &str, opts: &LoadOptions) -> Result<Loaded, DynamicsError> {
+        let (name, builder) = parse(xml)?;
+        crate::build::build(&builder, &name, opts)
+    }
 }

@@ -24,7 +24,7 @@ impl Rng {
 }
 
 fn root() -> std::path::PathBuf {
-    std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+    ballast_testkit::repo_root()
 }
 
 fn models() -> Vec<(String, Model)> {
@@ -203,15 +203,21 @@ fn identities_on_random_states() {
             for fname in m.frame_names().into_iter().step_by(3) {
                 let f = m.frame_id(fname).unwrap();
                 let jac = frame_jacobian(&m, &mut d, &q, f).unwrap().clone();
-                let (rp, tp) = frame_pose(&m, &mut d, &qp, f).unwrap();
-                let (rm, tm) = frame_pose(&m, &mut d, &qm, f).unwrap();
+                let Placement {
+                    rotation: rp,
+                    translation: tp,
+                } = frame_placement(&m, &mut d, &qp, f).unwrap();
+                let Placement {
+                    rotation: rm,
+                    translation: tm,
+                } = frame_placement(&m, &mut d, &qm, f).unwrap();
                 let v = (tp - tm) / (2.0 * h);
                 let jv = &jac * DVector::from_column_slice(&qd);
                 assert!(
                     (jv.rows(0, 3) - v).norm() < 1e-7 * v.norm().max(1.0),
                     "{name} {fname}: J lin"
                 );
-                let (r0, _) = frame_pose(&m, &mut d, &q, f).unwrap();
+                let r0 = frame_placement(&m, &mut d, &q, f).unwrap().rotation;
                 let wx = (rp - rm) / (2.0 * h) * r0.transpose();
                 let w = nalgebra::Vector3::new(wx[(2, 1)], wx[(0, 2)], wx[(1, 0)]);
                 assert!(
@@ -369,14 +375,17 @@ fn chain_option_and_locking() {
         .model;
     let f2 = m2.frame("panda_leftfinger").unwrap();
     let f9 = m9.frame("panda_leftfinger").unwrap();
-    let (_, t2) = frame_pose(&m2, &mut d2, &[0.0; 8], f2).unwrap();
-    let (_, t9) = frame_pose(
+    let t2 = frame_placement(&m2, &mut d2, &[0.0; 8], f2)
+        .unwrap()
+        .translation;
+    let t9 = frame_placement(
         &m9,
         &mut d9,
         &[0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.02, 0.0],
         f9,
     )
-    .unwrap();
+    .unwrap()
+    .translation;
     assert!((t2 - t9).norm() < 1e-15);
 }
 
@@ -404,7 +413,7 @@ fn input_errors_name_the_argument() {
     let other = Model::from_urdf_file(root().join("models/ur5.urdf"), &LoadOptions::default())
         .unwrap()
         .model;
-    assert!(frame_pose(&m, &mut d, &[0.0; 3], FrameIdOf::far(&other)).is_err());
+    assert!(frame_placement(&m, &mut d, &[0.0; 3], FrameIdOf::far(&other)).is_err());
 }
 
 /// Helper to get a frame id that is out of range for a smaller model.

@@ -246,7 +246,14 @@ fn mimic_is_independent_with_a_warning() {
     assert_eq!(c.model.joint_names(), &["joint2", "joint3"]);
     assert_eq!(
         c.model.coupled_mimic_joints(),
-        &[("joint1".to_string(), "joint2".to_string(), 2.0, 0.0)]
+        &[ballast_dynamics::CoupledMimic {
+            joint: "joint1".to_string(),
+            mimic: ballast_dynamics::Mimic {
+                joint: "joint2".to_string(),
+                multiplier: 2.0,
+                offset: 0.0
+            }
+        }]
     );
     assert!(!c
         .warnings
@@ -303,8 +310,14 @@ fn enforced_mimic_is_the_reduction_of_the_independent_model() {
         .clone();
     let jc = frame_jacobian(&c, &mut dc, &qc, tip).unwrap().clone();
     assert!((jc - jf * &g).amax() < 1e-14);
-    let (rf, tf) = frame_pose(&free, &mut df, &qf, free.frame("joint1").unwrap()).unwrap();
-    let (rc, tc) = frame_pose(&c, &mut dc, &qc, c.frame("joint1").unwrap()).unwrap();
+    let Placement {
+        rotation: rf,
+        translation: tf,
+    } = frame_placement(&free, &mut df, &qf, free.frame("joint1").unwrap()).unwrap();
+    let Placement {
+        rotation: rc,
+        translation: tc,
+    } = frame_placement(&c, &mut dc, &qc, c.frame("joint1").unwrap()).unwrap();
     assert!((rf - rc).amax() < 1e-15 && (tf - tc).amax() < 1e-15);
 }
 
@@ -341,8 +354,7 @@ fn invalid_mimic_couplings_and_locked_sources() {
     let e = Model::from_urdf_str(&s, &enforce).unwrap_err();
     assert_eq!(e.variant_name(), "InvalidMimic", "{e}");
     // the Panda's finger 2 mimics finger 1: locking finger 1 at 0.02 locks finger 2 there
-    let panda = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../../tests/data/dynamics/panda.urdf");
+    let panda = ballast_testkit::data_dir().join("dynamics/panda.urdf");
     let one = LoadOptions {
         enforce_mimic: true,
         lock: vec![("panda_finger_joint1".into(), 0.02)],
@@ -686,8 +698,8 @@ fn round_off_inertia_is_accepted() {
 }
 
 fn extra(name: &str) -> std::path::PathBuf {
-    std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../../tests/data/dynamics-extra")
+    ballast_testkit::data_dir()
+        .join("dynamics-extra")
         .join(name)
 }
 
@@ -755,13 +767,10 @@ fn floating_and_planar_joints_above_a_chain_base_are_cut_off() {
 #[test]
 fn damping_option_urdf_none_values() {
     use ballast_dynamics::{Damping, DynamicsError, LoadOptions, Model};
-    let path = concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../tests/data/dynamics-extra/xarm7.urdf"
-    );
+    let path = ballast_testkit::data_dir().join("dynamics-extra/xarm7.urdf");
     let load = |d: Damping| {
         Model::from_urdf_file(
-            path,
+            &path,
             &LoadOptions {
                 damping: d,
                 ..Default::default()

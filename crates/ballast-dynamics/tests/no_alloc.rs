@@ -1,43 +1,14 @@
 //! After `Data::new`, no algorithm allocates: a counting global allocator proves it.
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
+use ballast_testkit::{allocations as allocs, CountingAllocator};
 
 use ballast_dynamics::*;
 
-struct Counting;
-// Counted per thread, so that allocations of the test harness's other threads never count.
-thread_local! {
-    static ALLOCS: Cell<usize> = const { Cell::new(0) };
-}
-
-fn bump() {
-    let _ = ALLOCS.try_with(|c| c.set(c.get() + 1));
-}
-
-fn allocs() -> usize {
-    ALLOCS.with(|c| c.get())
-}
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, l: Layout) -> *mut u8 {
-        bump();
-        unsafe { System.alloc(l) }
-    }
-    unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
-        unsafe { System.dealloc(p, l) }
-    }
-    unsafe fn realloc(&self, p: *mut u8, l: Layout, n: usize) -> *mut u8 {
-        bump();
-        unsafe { System.realloc(p, l, n) }
-    }
-}
-
 #[global_allocator]
-static GLOBAL: Counting = Counting;
+static GLOBAL: CountingAllocator = CountingAllocator;
 
 #[test]
 fn algorithms_do_not_allocate() {
-    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let root = ballast_testkit::repo_root();
     // the Panda also with its finger mimic coupled (body scratch, reduced outputs)
     // and floating (free-flyer base, also with coupled mimic joints, and a quadruped tree)
     for (f, enforce_mimic, floating_base) in [
@@ -77,7 +48,6 @@ fn algorithms_do_not_allocate() {
             mass_matrix_inverse(&m, &mut d, &q).unwrap();
             mass_matrix_solve(&m, &mut d, &q, &qd).unwrap();
             frame_placement(&m, &mut d, &q, tip).unwrap();
-            frame_pose(&m, &mut d, &q, tip).unwrap();
             frame_jacobian(&m, &mut d, &q, tip).unwrap();
             integrate(&m, &q, &qd, 0.01, &mut q_out).unwrap();
             difference(&m, &q, &q_out, &mut v_out).unwrap();

@@ -5,14 +5,14 @@ use ballast_dynamics::*;
 use nalgebra::Vector3;
 
 fn model_path(f: &str) -> std::path::PathBuf {
-    std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../../models")
-        .join(f)
+    ballast_testkit::models_dir().join(f)
 }
 
 fn tip(m: &Model, q: &[f64]) -> Vector3<f64> {
     let mut d = Data::new(m);
-    frame_pose(m, &mut d, q, m.frame("tip").unwrap()).unwrap().1
+    frame_placement(m, &mut d, q, m.frame("tip").unwrap())
+        .unwrap()
+        .translation
 }
 
 /// Closed form of the lead's check: r = a2 cos q2 + a3 cos(q2 + q3),
@@ -43,9 +43,9 @@ fn printed_points_within_one_millimetre() {
             assert!((t - p).norm() < 1e-3, "{file}: tip {t:?} vs {p:?}");
             // the frame named `payload` is the same point
             let mut d = Data::new(&m);
-            let tp = frame_pose(&m, &mut d, &q, m.frame("payload").unwrap())
+            let tp = frame_placement(&m, &mut d, &q, m.frame("payload").unwrap())
                 .unwrap()
-                .1;
+                .translation;
             assert!((tp - t).norm() < 1e-15);
         }
         // and the closed form everywhere (round-off level)

@@ -26,9 +26,7 @@ use serde_json::Value;
 const TOL: f64 = 1e-9;
 
 fn data_dir(sub: &str) -> std::path::PathBuf {
-    std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../../tests/data")
-        .join(sub)
+    ballast_testkit::data_dir().join(sub)
 }
 
 fn vecf(v: &Value) -> Vec<f64> {
@@ -242,7 +240,10 @@ fn run_file(dir: &str, file: &str) -> Worst {
                 w.fail(format!("{file}: no link frame {name}"));
                 continue;
             };
-            let (r, t) = frame_pose(&model, &mut d, &q, f).unwrap();
+            let Placement {
+                rotation: r,
+                translation: t,
+            } = frame_placement(&model, &mut d, &q, f).unwrap();
             check_pose(&mut w, &tag(name), &r, &t, p);
         }
         for (name, p) in s["joint_frame_poses"].as_object().unwrap() {
@@ -250,7 +251,10 @@ fn run_file(dir: &str, file: &str) -> Worst {
                 w.fail(format!("{file}: no joint frame {name}"));
                 continue;
             };
-            let (r, t) = frame_pose(&model, &mut d, &q, f).unwrap();
+            let Placement {
+                rotation: r,
+                translation: t,
+            } = frame_placement(&model, &mut d, &q, f).unwrap();
             check_pose(&mut w, &tag(name), &r, &t, p);
         }
         if let Some(x) = s.get("integrate") {

@@ -29,11 +29,7 @@
 //! gemm(2, 1, 2, 1.0, &a, 2, &x, 2, 0.0, &mut back, 2);
 //! assert!((back[0] - 2.0).abs() < 1e-15 && (back[1] - 1.0).abs() < 1e-15);
 //! ```
-#![warn(missing_docs)]
 // `!(x < y)` is deliberate throughout: a NaN must fail every acceptance test.
-#![allow(clippy::neg_cmp_op_on_partial_ord)]
-// index loops mirror the matrix formulas of the kernels
-#![allow(clippy::needless_range_loop)]
 
 pub mod cholesky;
 pub mod controllability;

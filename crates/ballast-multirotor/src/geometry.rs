@@ -148,7 +148,7 @@ mod tests {
     /// the moment is written out component by component (no `cross`).
     fn reference_column(p: &VehicleParams, i: usize) -> [f64; 6] {
         let lam = i as f64 * 2.0 * PI / p.rotor_count as f64;
-        let al = if i % 2 == 0 { p.alpha } else { -p.alpha };
+        let al = if i.is_multiple_of(2) { p.alpha } else { -p.alpha };
         let rz = Rotation3::from_axis_angle(&Vector3::z_axis(), lam);
         let rx = Rotation3::from_axis_angle(&Vector3::x_axis(), al);
         let ry = Rotation3::from_axis_angle(&Vector3::y_axis(), p.beta);
@@ -160,7 +160,7 @@ mod tests {
         let printed = Vector3::new(cl * sb + sa * cb * sl, sb * sl - sa * cb * cl, ca * cb);
         assert!((z - printed).norm() < 1e-15);
         let (k, kd, l) = (p.lift_k, p.drag_k, p.arm_length);
-        let s = if i % 2 == 0 { 1.0 } else { -1.0 };
+        let s = if i.is_multiple_of(2) { 1.0 } else { -1.0 };
         let (px, py) = (l * cl, l * sl);
         [
             k * z.x,

@@ -45,7 +45,6 @@
 //! assert!(xdot.norm() < 1e-12); // gravity-compensated hover is an equilibrium
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
-#![warn(missing_docs)]
 
 pub mod aerial;
 mod error;

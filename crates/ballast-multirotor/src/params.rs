@@ -268,7 +268,7 @@ impl VehicleParams {
             Spin::Cw => 1.0,
             Spin::Ccw => -1.0,
         };
-        if i % 2 == 0 {
+        if i.is_multiple_of(2) {
             first
         } else {
             -first
@@ -282,7 +282,7 @@ impl VehicleParams {
 
     /// Tilt α_i = (−1)^i α of rotor `i` (0-based), rad.
     pub fn alpha_i(&self, i: usize) -> f64 {
-        if i % 2 == 0 {
+        if i.is_multiple_of(2) {
             self.alpha
         } else {
             -self.alpha

@@ -470,7 +470,8 @@ impl Model {
         let f = self.frame_id(frame)?;
         let q = rows(q, "q", nq)?;
         let (batch, all) = self.eval_raw(py, &[("q", &q, nq)], 12, &|m, d, x, o| {
-            let (r, p) = dynamics::frame_pose(m, d, x[0], f)?;
+            let pl = dynamics::frame_placement(m, d, x[0], f)?;
+            let (r, p) = (pl.rotation, pl.translation);
             for i in 0..3 {
                 for j in 0..3 {
                     o[3 * i + j] = r[(i, j)];

@@ -31,11 +31,6 @@
 //! assert_eq!(err.category(), "no_stabilizing_solution");
 //! # Ok::<(), RiccatiError>(())
 //! ```
-#![warn(missing_docs)]
-// `!(x < y)` is deliberate throughout: a NaN must fail every acceptance test.
-#![allow(clippy::neg_cmp_op_on_partial_ord)]
-// index loops mirror the matrix formulas of the kernels
-#![allow(clippy::needless_range_loop)]
 
 mod care;
 mod dare;

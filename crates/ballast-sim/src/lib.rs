@@ -23,7 +23,6 @@
 //! }
 //! assert!((x[0] - (-1.0f64).exp()).abs() < 1e-9);
 //! ```
-#![warn(missing_docs)]
 
 pub mod aerial;
 mod error;

@@ -23,13 +23,13 @@ pub fn skeleton(model: &Model, tip: ballast_dynamics::FrameId, q: &[f64]) -> Vec
     for j in model.joint_names() {
         if let Some(f) = model.frame_id(j) {
             if let Ok(p) = frame_placement(model, &mut d, q, f) {
-                let v = p.translation.vector;
+                let v = p.translation;
                 pts.push([v.x, v.y, v.z]);
             }
         }
     }
     if let Ok(p) = frame_placement(model, &mut d, q, tip) {
-        let v = p.translation.vector;
+        let v = p.translation;
         pts.push([v.x, v.y, v.z]);
     }
     pts
@@ -144,7 +144,7 @@ pub fn write_run(
                     q[k] = row[j];
                 }
                 if let Ok(p) = frame_placement(model, &mut d, &q, *tip) {
-                    let v = p.translation.vector;
+                    let v = p.translation;
                     path.push([v.x, v.y, v.z]);
                 }
             }

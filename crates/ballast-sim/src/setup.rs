@@ -1257,7 +1257,7 @@ pub fn pole_hold_warning(s: &SimSettings, out: &SimOutcome, radius: Option<f64>)
 /// Tip position (world, m) at joint coordinates `q`.
 pub fn tip_position(model: &Model, tip: FrameId, q: &[f64]) -> Result<Vector3<f64>, SimError> {
     let mut d = Data::new(model);
-    Ok(frame_placement(model, &mut d, q, tip)?.translation.vector)
+    Ok(frame_placement(model, &mut d, q, tip)?.translation)
 }
 
 /// Summarizes a run.

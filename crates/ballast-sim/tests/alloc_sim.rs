@@ -4,43 +4,11 @@
 use ballast_sim::scenario::Scenario;
 use ballast_sim::setup::build;
 use ballast_sim::sim::simulate;
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
+use ballast_testkit::{allocations as allocs, CountingAllocator};
 use std::path::PathBuf;
 
-struct Counting;
-
-// Counted per thread: the test harness runs the tests of this file on parallel threads, and a
-// process-wide counter would see the other test's allocations.
-thread_local! {
-    static ALLOCS: Cell<usize> = const { Cell::new(0) };
-}
-
-fn count() {
-    // `try_with`: the thread-local may already be gone while a thread shuts down.
-    let _ = ALLOCS.try_with(|c| c.set(c.get() + 1));
-}
-
-fn allocs() -> usize {
-    ALLOCS.with(|c| c.get())
-}
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, l: Layout) -> *mut u8 {
-        count();
-        unsafe { System.alloc(l) }
-    }
-    unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
-        unsafe { System.dealloc(p, l) }
-    }
-    unsafe fn realloc(&self, p: *mut u8, l: Layout, n: usize) -> *mut u8 {
-        count();
-        unsafe { System.realloc(p, l, n) }
-    }
-}
-
 #[global_allocator]
-static GLOBAL: Counting = Counting;
+static GLOBAL: CountingAllocator = CountingAllocator;
 
 fn allocs_of(file: &str, overrides: &[&str]) -> usize {
     let p = PathBuf::from(env!("CARGO_MANIFEST_DIR"))

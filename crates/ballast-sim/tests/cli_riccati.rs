@@ -1,8 +1,6 @@
 //! `ballast riccati` on reference cases (repo copies of the shared set and of the extra set
 //! `tests/data/riccati-extra`): solutions match the reference within each case's tolerance,
 //! error cases print one `error: <category>: ...` line with empty stdout and a non-zero exit.
-// `!(x <= tol)` is deliberate: a NaN must fail the check.
-#![allow(clippy::neg_cmp_op_on_partial_ord)]
 use serde_json::Value;
 use std::io::Write;
 use std::path::PathBuf;

@@ -30,8 +30,8 @@ use super::{failed, limits};
 
 use anyhow::anyhow;
 use ballast_dynamics::{
-    aba, coriolis_matrix, crba, frame_pose, gravity, nonlinear_effects, rnea, Data, DynamicsError,
-    LoadOptions, Model,
+    aba, coriolis_matrix, crba, frame_placement, gravity, nonlinear_effects, rnea, Data,
+    DynamicsError, LoadOptions, Model,
 };
 use nalgebra::{DMatrix, DVector, Vector3};
 use serde_json::{json, Value};
@@ -339,7 +339,8 @@ fn compute(args: &Args, sink: &mut Output) -> anyhow::Result<Vec<String>> {
         let a = vecj(a);
         let tip_json = match tip {
             Some(f) => {
-                let (rot, t) = frame_pose(&model, &mut d, q, f).map_err(e)?;
+                let p = frame_placement(&model, &mut d, q, f).map_err(e)?;
+                let (rot, t) = (p.rotation, p.translation);
                 finite("tip.rotation", k, rot.iter())?;
                 finite("tip.translation", k, t.iter())?;
                 let rot_rows: Vec<Vec<f64>> = (0..3)

@@ -1,15 +1,31 @@
-//! Validation of a [`ModelBuilder`] and construction of the [`Model`]. Everything here is
-//! iterative (no recursion), so that deep chains load in linear time.
+//! Spec → [`Model`]: validation of a [`ModelBuilder`] and construction of the model.
+//!
+//! Contract: every field of the spec is checked before use (finite numbers, unique names,
+//! existing links, one root, no cycle, mass ≥ 0, inertia positive semi-definite about the
+//! CoM, non-zero axes, valid options), each failure a [`DynamicsError`] naming the link,
+//! joint or option; bodies are numbered depth-first (`parent[i] < i`), links welded by fixed
+//! or locked joints are merged into their body (`I_body = Σ X*ᵀ I_link X`), and each body's
+//! inertia is stored in its joint frame. Everything here is iterative (no recursion), so deep
+//! chains load in linear time. `assemble.rs` turns the walked tree into the [`Model`]
+//! (subtree ends, mimic coupling, damping option, singular-pivot tolerance).
 use std::collections::HashMap;
 
-use nalgebra::DVector;
-
 use crate::error::{DynamicsError, Warning};
-use crate::model::{
-    check_finite, joint_pose, sym_eigenvalues, Body, Coupling, Frame, FrameKind, JointType, Kind,
-    LoadOptions, Loaded, Model, ModelBuilder,
-};
-use crate::spatial::{rpy_matrix, Inertia, Pose, V3};
+use crate::joint::{joint_pose, Kind};
+use crate::model::{Body, Frame, FrameKind, Loaded};
+use crate::spatial::{rpy_matrix, Inertia, Pose, M3, V3};
+use crate::spec::{JointSpec, JointType, LoadOptions, Mimic, ModelBuilder};
+
+mod assemble;
+
+use assemble::finish;
+
+impl ModelBuilder {
+    /// Validate and build (the model is named `"model"`).
+    pub fn build(&self, opts: &LoadOptions) -> Result<Loaded, DynamicsError> {
+        build(self, "model", opts)
+    }
+}
 
 /// Relative tolerance of the inertia checks (eigenvalues, triangle inequality).
 const INERTIA_RTOL: f64 = 1e-9;
@@ -85,12 +101,12 @@ pub(crate) fn build(
                 });
             }
         }
-        if let Some((m, mult, off)) = &j.mimic {
-            check_finite(&[*mult, *off], el, "mimic multiplier/offset")?;
-            if !joint_index.contains_key(m.as_str()) {
+        if let Some(m) = &j.mimic {
+            check_finite(&[m.multiplier, m.offset], el, "mimic multiplier/offset")?;
+            if !joint_index.contains_key(m.joint.as_str()) {
                 return Err(DynamicsError::MimicMissingJoint {
                     joint: j.name.clone(),
-                    mimicked: m.clone(),
+                    mimicked: m.joint.clone(),
                 });
             }
         }
@@ -277,9 +293,9 @@ pub(crate) fn build(
             if j.joint_type == JointType::Fixed || locked[ji].is_some() {
                 continue;
             }
-            if let Some((src, mult, off)) = &j.mimic {
-                if let Some(v) = joint_index.get(src.as_str()).and_then(|&si| locked[si]) {
-                    locked[ji] = Some(mult * v + off);
+            if let Some(m) = &j.mimic {
+                if let Some(v) = joint_index.get(m.joint.as_str()).and_then(|&si| locked[si]) {
+                    locked[ji] = Some(m.multiplier * v + m.offset);
                 }
             }
         }
@@ -429,7 +445,7 @@ fn unit_axis(a: [f64; 3]) -> V3 {
 
 #[allow(clippy::too_many_arguments)]
 fn push_joint_data(
-    j: &crate::model::JointSpec,
+    j: &JointSpec,
     jnames: &mut Vec<String>,
     jtypes: &mut Vec<JointType>,
     damping: &mut Vec<f64>,
@@ -438,7 +454,7 @@ fn push_joint_data(
     velocity: &mut Vec<f64>,
     lower: &mut Vec<f64>,
     upper: &mut Vec<f64>,
-    mimic: &mut Vec<Option<(String, f64, f64)>>,
+    mimic: &mut Vec<Option<Mimic>>,
 ) {
     jnames.push(j.name.clone());
     jtypes.push(j.joint_type);
@@ -462,80 +478,6 @@ fn push_joint_data(
         upper.push(j.upper);
     }
     mimic.push(j.mimic.clone());
-}
-
-/// The mimic couplings of `LoadOptions::enforce_mimic`: every moving body with a `<mimic>`
-/// follows the body of its mimicked joint, `q_i = multiplier q_source + offset`.
-fn couple(
-    b: &ModelBuilder,
-    jnames: &[String],
-    mimic: &[Option<(String, f64, f64)>],
-) -> Result<Option<Coupling>, DynamicsError> {
-    if mimic.iter().all(|m| m.is_none()) {
-        return Ok(None);
-    }
-    let n = jnames.len();
-    let body_of: HashMap<&str, usize> = jnames
-        .iter()
-        .enumerate()
-        .map(|(i, n)| (n.as_str(), i))
-        .collect();
-    let mut source = vec![None; n];
-    for i in 0..n {
-        let Some((src, mult, off)) = &mimic[i] else {
-            continue;
-        };
-        let reason = |r: String| DynamicsError::InvalidMimic {
-            joint: jnames[i].clone(),
-            reason: r,
-        };
-        let Some(&k) = body_of.get(src.as_str()) else {
-            let fixed = b
-                .joints
-                .iter()
-                .any(|j| j.name == *src && j.joint_type == JointType::Fixed);
-            return Err(reason(if fixed {
-                format!("it mimics '{src}', a fixed joint")
-            } else {
-                format!("it mimics '{src}', which is not a moving joint of the model")
-            }));
-        };
-        if k == i {
-            return Err(reason("it mimics itself".into()));
-        }
-        if mimic[k].is_some() {
-            return Err(reason(format!(
-                "it mimics '{src}', itself a mimic joint (chains of mimic joints are not \
-                 supported)"
-            )));
-        }
-        source[i] = Some((k, *mult, *off));
-    }
-    let mut coord = vec![0; n];
-    let mut c = 0;
-    for i in 0..n {
-        if source[i].is_none() {
-            coord[i] = c;
-            c += 1;
-        }
-    }
-    let (mut mult, mut offset) = (vec![1.0; n], vec![0.0; n]);
-    let mut joints = Vec::new();
-    for i in 0..n {
-        if let Some((k, mu, off)) = source[i] {
-            coord[i] = coord[k];
-            mult[i] = mu;
-            offset[i] = off;
-            joints.push((jnames[i].clone(), jnames[k].clone(), mu, off));
-        }
-    }
-    Ok(Some(Coupling {
-        coord,
-        mult,
-        offset,
-        source: source.iter().map(|s| s.map(|x| x.0)).collect(),
-        joints,
-    }))
 }
 
 fn find_cycle(
@@ -587,166 +529,35 @@ fn find_cycle(
     None
 }
 
-#[allow(clippy::too_many_arguments)]
-fn finish(
-    b: &ModelBuilder,
-    name: &str,
-    opts: &LoadOptions,
-    mut warnings: Vec<Warning>,
-    mut bodies: Vec<Body>,
-    jnames: Vec<String>,
-    jtypes: Vec<JointType>,
-    damping: Vec<f64>,
-    friction: Vec<f64>,
-    effort: Vec<f64>,
-    velocity: Vec<f64>,
-    lower: Vec<f64>,
-    upper: Vec<f64>,
-    mimic: Vec<Option<(String, f64, f64)>>,
-    link_frames: Vec<Frame>,
-    joint_frames: Vec<Frame>,
-    leaves: Vec<String>,
-    base: Option<Inertia>,
-) -> Result<Loaded, DynamicsError> {
-    let n = bodies.len();
-    for b in bodies.iter_mut() {
-        (b.com, b.icom) = b.inertia.com_form();
-    }
-    // subtree ends (DFS order: a body's subtree is contiguous)
-    let mut subtree_end: Vec<usize> = (1..=n).collect();
-    for i in (0..n).rev() {
-        if let Some(p) = bodies[i].parent {
-            subtree_end[p] = subtree_end[p].max(subtree_end[i]);
-        }
-    }
-    // massless subtrees (M singular at every q)
-    let mut sub_mass: Vec<f64> = bodies
-        .iter()
-        .map(|b| b.inertia.m + b.inertia.i.trace())
-        .collect();
-    for i in (0..n).rev() {
-        if let Some(p) = bodies[i].parent {
-            sub_mass[p] += sub_mass[i];
-        }
-    }
-    let coupling = if opts.enforce_mimic {
-        couple(b, &jnames, &mimic)?
+/// `NonFinite { element, field }` unless every value is finite.
+pub(crate) fn check_finite(
+    vals: &[f64],
+    element: impl Fn() -> String,
+    field: &str,
+) -> Result<(), DynamicsError> {
+    if vals.iter().all(|v| v.is_finite()) {
+        Ok(())
     } else {
-        for (i, m) in mimic.iter().enumerate() {
-            if let Some((mm, _, _)) = m {
-                warnings.push(Warning::MimicIndependent {
-                    joint: jnames[i].clone(),
-                    mimicked: mm.clone(),
-                });
-            }
-        }
-        None
+        Err(DynamicsError::NonFinite {
+            element: element(),
+            field: field.into(),
+        })
+    }
+}
+
+/// Eigenvalues of a symmetric 3×3 matrix, ascending.
+/// The matrix is scaled to unit max-norm first (no overflow for huge finite entries) and
+/// the iteration is bounded; `[NaN; 3]` if it does not converge.
+pub(crate) fn sym_eigenvalues(m: &M3) -> [f64; 3] {
+    let s = m.amax();
+    if s == 0.0 {
+        return [0.0; 3];
+    }
+    let Some(eig) = nalgebra::SymmetricEigen::try_new(*m / s, f64::EPSILON, 10_000) else {
+        return [f64::NAN; 3];
     };
-    // per-coordinate vectors: drop the coupled bodies
-    let keep = |i: usize| coupling.as_ref().is_none_or(|c| c.source[i].is_none());
-    // a massless coupled body moves with its source: only coordinates make M singular
-    for i in 0..n {
-        if sub_mass[i] == 0.0 && keep(i) {
-            warnings.push(Warning::MasslessSubtree {
-                joint: jnames[i].clone(),
-            });
-        }
-    }
-    fn filter<T: Clone>(v: Vec<T>, keep: &dyn Fn(usize) -> bool) -> Vec<T> {
-        v.into_iter()
-            .enumerate()
-            .filter(|(i, _)| keep(*i))
-            .map(|(_, x)| x)
-            .collect()
-    }
-    let jnames = filter(jnames, &keep);
-    let jtypes = filter(jtypes, &keep);
-    let damping = filter(damping, &keep);
-    let damping = match &opts.damping {
-        crate::model::Damping::Urdf => damping,
-        crate::model::Damping::None => vec![0.0; damping.len()],
-        crate::model::Damping::Values(v) => {
-            if v.len() != damping.len() {
-                return Err(DynamicsError::InvalidOption {
-                    option: "damping",
-                    reason: format!(
-                        "expected {} values (one per moving joint: {}), got {}",
-                        damping.len(),
-                        jnames.join(", "),
-                        v.len()
-                    ),
-                });
-            }
-            if let Some(i) = v.iter().position(|d| !(d.is_finite() && *d >= 0.0)) {
-                return Err(DynamicsError::InvalidOption {
-                    option: "damping",
-                    reason: format!(
-                        "joint '{}': damping {} must be finite and >= 0",
-                        jnames[i], v[i]
-                    ),
-                });
-            }
-            v.clone()
-        }
-    };
-    let friction = filter(friction, &keep);
-    let effort = filter(effort, &keep);
-    let velocity = filter(velocity, &keep);
-    let lower = filter(lower, &keep);
-    let upper = filter(upper, &keep);
-    let mimic = filter(mimic, &keep);
-    let nj = jnames.len();
-    let base_scale = base.map_or(0.0, |b| b.m + b.i.trace());
-    if base.is_some()
-        && base_scale
-            + sub_mass
-                .iter()
-                .zip(&bodies)
-                .filter(|(_, b)| b.parent.is_none())
-                .map(|(s, _)| s)
-                .sum::<f64>()
-            == 0.0
-    {
-        warnings.push(Warning::MasslessSubtree {
-            joint: crate::model::ROOT_JOINT.into(),
-        });
-    }
-    let scale: f64 = bodies
-        .iter()
-        .map(|b| b.inertia.m + b.inertia.i.trace())
-        .sum::<f64>()
-        + base_scale;
-    let pivot_tol = 1e-13 * scale.max(f64::MIN_POSITIVE);
-    let mut frames = link_frames;
-    frames.extend(joint_frames);
-    let mut frame_index = HashMap::with_capacity(frames.len());
-    for (i, f) in frames.iter().enumerate() {
-        frame_index.entry(f.name.clone()).or_insert(i);
-    }
-    Ok(Loaded {
-        model: Model {
-            bodies,
-            nj,
-            base,
-            coupling,
-            subtree_end,
-            joint_names: jnames,
-            joint_types: jtypes,
-            frames,
-            frame_index,
-            damping: DVector::from_vec(damping),
-            friction: DVector::from_vec(friction),
-            effort: DVector::from_vec(effort),
-            velocity: DVector::from_vec(velocity),
-            lower: DVector::from_vec(lower),
-            upper: DVector::from_vec(upper),
-            gravity: opts.gravity,
-            leaves,
-            chain_tip: opts.chain.as_ref().map(|c| c.1.clone()),
-            mimic,
-            name: name.into(),
-            pivot_tol,
-        },
-        warnings,
-    })
+    let e = eig.eigenvalues * s;
+    let mut v = [e[0], e[1], e[2]];
+    v.sort_by(|a, b| a.total_cmp(b));
+    v
 }

@@ -1,0 +1,167 @@
+//! Joint-space mass matrix by the composite-rigid-body algorithm (Featherstone 2008, §6.2), in
+//! world coordinates: `I^c_i = I_i + Σ_children I^c_j`, `M_ij = S_iᵀ I^c_j S_j` for `i` an
+//! ancestor of (or equal to) `j`, both triangles written (M is full and exactly symmetric).
+//! `M⁻¹` and `M⁻¹ b` come from the Cholesky factor `M = L Lᵀ` (`ballast-linalg`).
+use nalgebra::{DMatrix, DVector};
+
+use super::{check, check_q, contract_matrix, take_full, world_quantities};
+use crate::data::Data;
+use crate::error::DynamicsError;
+use crate::model::Model;
+use crate::spatial::Force;
+
+/// Joint-space mass matrix by the composite-rigid-body algorithm (full symmetric `M(q)`,
+/// nv × nv; on a floating base the first 6 rows/columns are the base's, linear then angular).
+pub fn crba<'d>(m: &Model, d: &'d mut Data, q: &[f64]) -> Result<&'d DMatrix<f64>, DynamicsError> {
+    let (_, qj) = check_q(m, d, q)?;
+    crba_any(m, d, qj)?;
+    Ok(&d.m)
+}
+
+/// CRBA into `d.m` with model (joint) coordinates (`Gᵀ M G` for coupled mimic joints).
+pub(super) fn crba_any(m: &Model, d: &mut Data, qj: &[f64]) -> Result<(), DynamicsError> {
+    match &m.coupling {
+        None => crba_inner(m, d, qj),
+        Some(c) => {
+            let mut f = take_full(c, d, qj, None, None)?;
+            std::mem::swap(&mut d.m, &mut f.mat);
+            crba_inner(m, d, &f.q);
+            std::mem::swap(&mut d.m, &mut f.mat);
+            contract_matrix(c, m.v_offset(), &f.mat, &mut d.m);
+            d.full = Some(f);
+        }
+    }
+    Ok(())
+}
+
+/// Writes the base rows and columns `k` of a symmetric matrix from a base-frame force
+/// `f` (`M[base, k] = [f.f; f.n]`).
+#[inline(always)]
+fn set_base_column(mat: &mut DMatrix<f64>, k: usize, f: &Force) {
+    for r in 0..3 {
+        mat[(r, k)] = f.f[r];
+        mat[(k, r)] = f.f[r];
+        mat[(r + 3, k)] = f.n[r];
+        mat[(k, r + 3)] = f.n[r];
+    }
+}
+
+fn crba_inner(m: &Model, d: &mut Data, q: &[f64]) {
+    world_quantities(m, d, q);
+    let n = m.bodies.len();
+    let o = m.v_offset();
+    d.m.as_mut_slice().fill(0.0);
+    if let Some(ib) = &m.base {
+        d.base_ic = *ib;
+    }
+    for i in (0..n).rev() {
+        let f = d.ic[i].mul_motion(&d.sw[i]);
+        d.m[(o + i, o + i)] = d.sw[i].dot(&f);
+        let mut j = m.bodies[i].parent;
+        while let Some(k) = j {
+            let v = d.sw[k].dot(&f);
+            d.m[(o + i, o + k)] = v;
+            d.m[(o + k, o + i)] = v;
+            j = m.bodies[k].parent;
+        }
+        if o > 0 {
+            set_base_column(&mut d.m, o + i, &f);
+        }
+        let ci = d.ic[i];
+        match m.bodies[i].parent {
+            Some(p) => d.ic[p].add_assign(&ci),
+            None if o > 0 => d.base_ic.add_assign(&ci),
+            None => {}
+        }
+    }
+    if o > 0 {
+        // M_bb = [[m E, −[h]], [[h], I]] of the whole robot about the base origin
+        let ic = d.base_ic;
+        let hx = crate::spatial::skew(&ic.h);
+        for r in 0..3 {
+            d.m[(r, r)] = ic.m;
+            for c in 0..3 {
+                d.m[(r, c + 3)] = -hx[(r, c)];
+                d.m[(r + 3, c)] = hx[(r, c)];
+                d.m[(r + 3, c + 3)] = ic.i[(r, c)];
+            }
+        }
+    }
+}
+
+/// `M(q)⁻¹` by CRBA and a Cholesky factorisation `M = L Lᵀ` (`ballast-linalg`; no
+/// allocation). `SingularMassMatrix` names the joint whose pivot vanished.
+pub fn mass_matrix_inverse<'d>(
+    m: &Model,
+    d: &'d mut Data,
+    q: &[f64],
+) -> Result<&'d DMatrix<f64>, DynamicsError> {
+    let (_, qj) = check_q(m, d, q)?;
+    crba_any(m, d, qj)?;
+    factor_mass_matrix(m, d)?;
+    let n = m.nv();
+    // M⁻¹ = Yᵀ Y with Y = L⁻¹: forward substitution (column-oriented, vectorisable), then
+    // one blocked product; the back substitution by dot products is latency-bound and was
+    // 3× slower at nv = 38
+    d.minv.fill_with_identity();
+    ballast_linalg::chol_lsolve(n, d.chol.as_slice(), d.minv.as_mut_slice(), n);
+    ballast_linalg::transpose(n, n, d.minv.as_slice(), d.scratch.as_mut_slice());
+    ballast_linalg::gemm(
+        n,
+        n,
+        n,
+        1.0,
+        d.scratch.as_slice(),
+        n.max(1),
+        d.minv.as_slice(),
+        n.max(1),
+        0.0,
+        d.chol.as_mut_slice(),
+        n.max(1),
+    );
+    // exactly symmetric: the lower triangle mirrored
+    for j in 0..n {
+        for i in j..n {
+            let v = d.chol[(i, j)];
+            d.minv[(i, j)] = v;
+            d.minv[(j, i)] = v;
+        }
+    }
+    Ok(&d.minv)
+}
+
+/// `d.chol` = the Cholesky factor of `d.m` (lower triangle); a pivot at or below
+/// `1e-13 max_i M_ii` is `SingularMassMatrix` naming its coordinate.
+pub(super) fn factor_mass_matrix(m: &Model, d: &mut Data) -> Result<(), DynamicsError> {
+    d.chol.copy_from(&d.m);
+    let n = m.nv();
+    ballast_linalg::cholesky_checked(n, d.chol.as_mut_slice(), 1e-13).map_err(|e| {
+        DynamicsError::SingularMassMatrix {
+            joint: m.coordinate_name(e.index).to_string(),
+            pivot: e.pivot,
+        }
+    })
+}
+
+/// Solve `M(q) x = b` (CRBA + Cholesky), result in `d.qdd`-sized scratch returned by
+/// reference. No allocation.
+pub fn mass_matrix_solve<'d>(
+    m: &Model,
+    d: &'d mut Data,
+    q: &[f64],
+    b: &[f64],
+) -> Result<&'d DVector<f64>, DynamicsError> {
+    let (_, qj) = check_q(m, d, q)?;
+    check(m, d, b, "b")?;
+    crba_any(m, d, qj)?;
+    factor_mass_matrix(m, d)?;
+    d.tmp.as_mut_slice().copy_from_slice(b);
+    solve_factored(&d.chol, &mut d.tmp);
+    Ok(&d.tmp)
+}
+
+/// `x ← (L Lᵀ)⁻¹ x` with the lower triangle `L` of `l`.
+pub(super) fn solve_factored(l: &DMatrix<f64>, x: &mut DVector<f64>) {
+    let n = x.len();
+    ballast_linalg::chol_solve(n, l.as_slice(), x.as_mut_slice(), 1);
+}
