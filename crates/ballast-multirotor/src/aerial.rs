@@ -229,10 +229,12 @@ pub fn resolve_rotors(model: &Model, specs: &[RotorSpec]) -> Result<Vec<Rotor>, 
             let id = model
                 .frame_id(f)
                 .ok_or_else(|| rotor_err(i, "frame", format!("no frame `{f}` in the URDF")))?;
-            let (r0, t0) = dynamics::frame_pose(model, &mut d, q0.as_slice(), id)
+            let p0 = dynamics::frame_placement(model, &mut d, q0.as_slice(), id)
                 .map_err(|e| rotor_err(i, "frame", e.to_string()))?;
-            let (r1, t1) = dynamics::frame_pose(model, &mut d, q1.as_slice(), id)
+            let (r0, t0) = (p0.rotation, p0.translation);
+            let p1 = dynamics::frame_placement(model, &mut d, q1.as_slice(), id)
                 .map_err(|e| rotor_err(i, "frame", e.to_string()))?;
+            let (r1, t1) = (p1.rotation, p1.translation);
             if (t1 - t0).norm() > 1e-12 || (r1 - r0).norm() > 1e-12 {
                 return Err(rotor_err(
                     i,

@@ -148,7 +148,11 @@ mod tests {
     /// the moment is written out component by component (no `cross`).
     fn reference_column(p: &VehicleParams, i: usize) -> [f64; 6] {
         let lam = i as f64 * 2.0 * PI / p.rotor_count as f64;
-        let al = if i.is_multiple_of(2) { p.alpha } else { -p.alpha };
+        let al = if i.is_multiple_of(2) {
+            p.alpha
+        } else {
+            -p.alpha
+        };
         let rz = Rotation3::from_axis_angle(&Vector3::z_axis(), lam);
         let rx = Rotation3::from_axis_angle(&Vector3::x_axis(), al);
         let ry = Rotation3::from_axis_angle(&Vector3::y_axis(), p.beta);

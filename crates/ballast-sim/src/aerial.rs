@@ -452,7 +452,7 @@ pub fn snapshot(info: &AerialInfo, q: &[f64]) -> (Vec<[f64; 3]>, Vec<[f64; 3]>) 
     let mut arm = vec![[p.x, p.y, p.z]];
     let mut push = |f: FrameId, arm: &mut Vec<[f64; 3]>| {
         if let Ok(pl) = frame_placement(model, &mut d, &qp, f) {
-            let v = pl.translation.vector;
+            let v = pl.translation;
             arm.push([v.x, v.y, v.z]);
         }
     };
