@@ -45,7 +45,11 @@ fn no_source_file_over_600_lines() {
     assert!(files.len() > 50, "found only {} source files", files.len());
     let mut problems = Vec::new();
     for f in &files {
-        let rel = f.strip_prefix(&root).unwrap().to_string_lossy().replace('\\', "/");
+        let rel = f
+            .strip_prefix(&root)
+            .unwrap()
+            .to_string_lossy()
+            .replace('\\', "/");
         let lines = std::fs::read_to_string(f).unwrap().lines().count();
         let limit = OVER_LIMIT
             .iter()
