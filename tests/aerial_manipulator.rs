@@ -82,3 +82,35 @@ fn without_gravity_compensation_the_vehicle_sinks_and_saturates() {
         );
     }
 }
+
+#[test]
+fn the_same_controller_regulates_hextilt_flying_arm_5() {
+    // example-robot-data's hextilt_flying_arm_5 with the rotor list of its published platform
+    // (tests/data/aerial/hextilt_flying_arm_5.toml): body to a new pose (0.3 m away, yaw 0.3 rad)
+    // and the 5-DoF arm to a target together, under sdre and dsdre. Measured: body 0.0004 /
+    // 0.0024 mm, arm 2.9e-7 / 1.5e-6 rad, no saturated step.
+    let p = repo_root().join("tests/data/aerial/hextilt-scenario.toml");
+    for kind in ["sdre", "dsdre"] {
+        let set: Vec<String> = [
+            format!("controller.kind={kind}"),
+            "controller.horizon=2.0".into(),
+            "controller.sample_time=0.01".into(),
+            "controller.after_horizon=receding".into(),
+        ]
+        .into();
+        let s = Scenario::from_file(&p, &set).unwrap();
+        let (setup, out, sum) = run_scenario(&s).unwrap();
+        assert!(out.failure.is_none(), "{kind}: {:?}", out.failure);
+        assert_eq!(setup.x0.len(), 22, "6 base + 5 arm coordinates and rates");
+        let pos = sum.position_error_mm.unwrap();
+        let e = &sum.final_joint_error_rad;
+        let jmax = e[6..].iter().fold(0.0f64, |a, v| a.max(v.abs()));
+        let amax = e[3..6].iter().fold(0.0f64, |a, v| a.max(v.abs()));
+        assert!(pos <= 5.0, "{kind}: body {pos} mm");
+        assert!(amax <= 1e-3, "{kind}: attitude {amax} rad");
+        assert!(jmax <= 1e-3, "{kind}: arm {jmax} rad");
+        assert!(sum.saturated_steps as f64 <= 0.05 * sum.control_steps as f64);
+        // It did move: the start was 300 mm from the target pose.
+        assert!(sum.body_peak_deviation_mm.unwrap() > 250.0);
+    }
+}
