@@ -164,3 +164,72 @@ def test_closed_loop_in_python_reaches_target(arm):
         qdd = arm.aba(x[:3], x[3:], u - arm.damping * x[3:])
         x = x + h * np.r_[x[3:], qdd]
     assert np.abs(x[:3] - q_des).max() < 1e-3
+
+
+VEHICLE = MODELS / "hexacopter.toml"
+
+
+def hover_sdc(m, inertia, drag, g, x):
+    """Eq. 39 of the paper at zero angular rates (where C(xi2, upsilon2) = 0), written from the
+    formula: A = [[0, diag(R, T)], [0, diag(-D_f/m, 0)]], B = [[0], [diag(R/m, T I^-1 T^T)]],
+    R = Rz(psi) Ry(theta) Rx(phi), T the ZYX Euler-rate map; gravity g(x) = [m g R^T e3; 0]."""
+    phi, th, psi = x[3:6]
+    c, s = np.cos, np.sin
+    Rx = np.array([[1, 0, 0], [0, c(phi), -s(phi)], [0, s(phi), c(phi)]])
+    Ry = np.array([[c(th), 0, s(th)], [0, 1, 0], [-s(th), 0, c(th)]])
+    Rz = np.array([[c(psi), -s(psi), 0], [s(psi), c(psi), 0], [0, 0, 1]])
+    R = Rz @ Ry @ Rx
+    T = np.array([[1, s(phi) * np.tan(th), c(phi) * np.tan(th)], [0, c(phi), -s(phi)], [0, s(phi) / c(th), c(phi) / c(th)]])
+    Jinv = T @ np.diag(1 / np.asarray(inertia)) @ T.T
+    A = np.zeros((12, 12))
+    A[0:3, 6:9], A[3:6, 9:12], A[6:9, 6:9] = R, T, -np.diag(drag) / m
+    B = np.zeros((12, 6))
+    B[6:9, 0:3], B[9:12, 3:6] = R / m, Jinv
+    gin = np.r_[R.T @ np.array([0, 0, m * g]), 0, 0, 0]
+    return A, B, gin
+
+
+def test_vehicle_sdre_and_lqr_match_scipy_on_the_hover_sdc(rng):
+    v = ballast.Vehicle.from_toml(VEHICLE)
+    assert v.rotor_count == 6 and v.mass == 1.2 and v.state_names[:6] == ["x", "y", "z", "phi", "theta", "psi"]
+    drag = [0.25, 0.25, 0.25]  # models/hexacopter.toml's drag_f
+    Q = np.diag([10, 10, 10, 5, 5, 5, 1, 1, 1, 1, 1, 1.0])
+    R = 0.1
+    pose = np.array([1.0, -0.5, 2.0, 0.0, 0.0, 0.3])
+    sdre = ballast.Sdre(v, Q=Q, R=R, x_des=pose)  # the pose alone: target at rest
+    assert sdre.n == 12 and sdre.m == 6 and sdre.kind == "sdre"
+    for _ in range(4):
+        # attitudes away from gimbal lock, body velocities; zero angular rates (see hover_sdc)
+        x = np.r_[rng.uniform(-1, 1, 3), rng.uniform(-0.4, 0.4, 3), rng.uniform(-1, 1, 3), 0, 0, 0]
+        A, B, gin = hover_sdc(v.mass, v.inertia, drag, v.gravity, x)
+        X = sl.solve_continuous_are(A, B, Q, R * np.eye(6))
+        u_ref = -(B.T @ X / R) @ (x - np.r_[pose, np.zeros(6)]) + gin
+        # a 12-state CARE, well conditioned: both sides backward stable, 1e-8 relative
+        assert rel(sdre.step(0.0, x), u_ref) < 1e-8
+        assert rel(sdre.diagnostics()["K"], X) < 1e-8
+    # LQR on the SDC at the target, gravity at the current state
+    lqr = ballast.Lqr(v, Q=Q, R=R, x_des=np.r_[pose, np.zeros(6)])
+    A, B, _ = hover_sdc(v.mass, v.inertia, drag, v.gravity, np.r_[pose, np.zeros(6)])
+    K = B.T @ sl.solve_continuous_are(A, B, Q, R * np.eye(6)) / R
+    x = np.r_[0.8, -0.2, 2.1, 0.05, -0.1, 0.2, 0.1, 0, -0.2, 0, 0, 0]
+    gin = hover_sdc(v.mass, v.inertia, drag, v.gravity, x)[2]
+    assert rel(lqr.step(0.0, x), -K @ (x - np.r_[pose, np.zeros(6)]) + gin) < 1e-8
+    # the discrete finite-horizon SDRE of the paper's hexacopter runs and reports
+    dsdre = ballast.Dsdre(v, Q=Q, R=R, x_des=pose, horizon=1.0, sample_time=0.01)
+    assert dsdre.step(0.0, x).shape == (6,) and np.isfinite(dsdre.diagnostics()["V"])
+
+
+def test_vehicle_errors():
+    with pytest.raises(ballast.MultirotorError):
+        ballast.Vehicle.from_toml(MODELS / "missing.toml")
+    with pytest.raises(ballast.MultirotorError):
+        ballast.Vehicle.from_toml(MODELS / "panda.urdf")  # not a vehicle file
+    v = ballast.Vehicle.from_toml(VEHICLE)
+    with pytest.raises(ballast.InvalidInput) as e:
+        ballast.Sdre(v, Q=1.0, R=1.0, x_des=np.zeros(7))
+    assert e.value.variant == "DimensionMismatch" and "12" in str(e.value)
+    with pytest.raises(ballast.InvalidInput):
+        ballast.Sdre("not a model", Q=1.0, R=1.0, x_des=np.zeros(6))
+    ctl = ballast.Sdre(v, Q=1.0, R=1.0, x_des=np.zeros(6))
+    with pytest.raises(ballast.BallastError):
+        ctl.step(0.0, np.r_[np.zeros(4), np.pi / 2, np.zeros(7)])  # gimbal lock

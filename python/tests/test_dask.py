@@ -18,6 +18,12 @@ def test_dask_sweep_equals_local_sweep():
             remote = ballast.sweep(scen, params, ov, client=client, shards=4)
             # more shards than points is fine too
             tiny = ballast.sweep(scen, {"controller.R": [0.5]}, ov, client=client, shards=3)
+            # Monte Carlo runs are sliced like grid runs
+            mc = {"sample": {"controller.R": "loguniform(0.05, 2)"}, "samples": 3, "seed": 5}
+            sampled = ballast.sweep(scen, {"controller.kind": ["sdre", "lqr"]}, ov, client=client, shards=4, **mc)
+    local_sampled = ballast.sweep(scen, {"controller.kind": ["sdre", "lqr"]}, ov, jobs=1, **mc)
+    scols = [c for c in local_sampled.columns if c != "wall_s"]
+    assert len(sampled) == 6 and sampled[scols].astype(str).equals(local_sampled[scols].astype(str))
     cols = [c for c in local.columns if c != "wall_s"]
     assert len(remote) == len(local) == 6
     assert remote[cols].astype(str).equals(local[cols].astype(str))

@@ -101,3 +101,35 @@ def test_model_damping_choice():
     urdf_model = ballast.Model.from_urdf(urdf)
     q, v, tau = np.array([0.3, -0.2]), np.array([1.0, 0.5]), np.array([0.1, 0.2])
     assert np.array_equal(vals.aba(q, v, tau), urdf_model.aba(q, v, tau))
+
+
+def test_any_layout_reads_the_same_numbers(pend):
+    """Strided, reversed, Fortran-ordered, unaligned and big-endian float64 arrays give the
+    results of the C-contiguous array (the fast path reads those in place)."""
+    rng = np.random.default_rng(3)
+    q, v, a = (rng.uniform(-1, 1, (300, 2)) for _ in range(3))  # >= 256: the parallel path
+    ref = pend.rnea(q, v, a)
+    wide = np.zeros((300, 5))
+    wide[:, 1:3] = q
+    raw = np.zeros(q.size * 8 + 1, np.uint8)
+    unaligned = np.frombuffer(raw.data, dtype=np.float64, count=q.size, offset=1).reshape(q.shape)
+    unaligned[...] = q
+    assert not unaligned.flags.aligned
+    for layout in (wide[:, 1:3], np.asfortranarray(q), q[::-1][::-1], unaligned, q.astype(">f8")):
+        assert np.array_equal(pend.rnea(layout, v, a), ref)
+    assert np.array_equal(pend.rnea(q[::-1], v[::-1], a[::-1]), ref[::-1])
+    A = np.array([[0.0, 1.0], [-2.0, -0.5]])
+    X = ballast.care(A, B, Q, R)[0]
+    assert np.array_equal(ballast.care(np.asfortranarray(A), B, Q, R)[0], X)
+    assert np.array_equal(ballast.care(A.T.copy().T, B, Q, R)[0], X)
+
+
+def test_non_finite_entry_of_a_batch_is_named(pend):
+    q = np.zeros((300, 2))
+    q[123, 1] = np.inf
+    with pytest.raises(ballast.InvalidInput) as e:
+        pend.gravity(q)
+    assert e.value.variant == "NonFinite" and "q[123, 1]" in str(e.value)
+    with pytest.raises(ballast.InvalidInput) as e:
+        pend.gravity(np.asfortranarray(q))
+    assert "q[123, 1]" in str(e.value)

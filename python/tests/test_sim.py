@@ -92,3 +92,28 @@ def test_shard_bounds_partition():
         ballast._sim.shard_bounds(10, 3, 3)
     with pytest.raises(ballast.InvalidInput):
         ballast._sim.shard_bounds(10, 0, 0)
+
+
+def test_sweep_monte_carlo_samples_like_the_cli():
+    params = {"controller.kind": ["sdre", "lqr"]}
+    sample = {"controller.R": "uniform(0.05, 1)"}
+    t = ballast.sweep(SCEN / "paper-arm.toml", params, SHORT, jobs=2, sample=sample, samples=3, seed=7)
+    assert list(t.columns[:4]) == ["controller.kind", "controller.R", "run", "seed"]
+    assert list(t.columns[4:]) == ballast._sim.SWEEP_COLUMNS
+    # run r = grid point r // samples, sample k = r % samples, as `ballast sweep --sample`
+    assert list(t["controller.kind"]) == ["sdre"] * 3 + ["lqr"] * 3 and list(t["run"]) == list(range(6))
+    assert list(t["controller.R"][:3]) == list(t["controller.R"][3:]) and len(set(t["controller.R"][:3])) == 3
+    assert all(0.05 <= r <= 1 for r in t["controller.R"])
+    # sample k depends only on the seed and k
+    fewer = ballast.sweep(SCEN / "paper-arm.toml", None, SHORT, sample=sample, samples=2, seed=7)
+    assert list(fewer["controller.R"]) == list(t["controller.R"][:2]) and list(fewer["seed"]) == list(t["seed"][:2])
+    other = ballast.sweep(SCEN / "paper-arm.toml", None, SHORT, sample=sample, samples=2, seed=8)
+    assert list(other["controller.R"]) != list(fewer["controller.R"])
+    # each row is the single run with the sampled value
+    row = t.iloc[4]
+    single = ballast.run(SCEN / "paper-arm.toml", {**SHORT, "controller.kind": "lqr", "controller.R": row["controller.R"]})
+    assert row["max_abs_joint_error_rad"] == single.summary["max_abs_joint_error_rad"]
+    with pytest.raises(ballast.ScenarioError):
+        ballast.sweep(SCEN / "paper-arm.toml", None, SHORT, sample={"controller.R": "uniform(1, 0)"})
+    with pytest.raises(ballast.InvalidInput):
+        ballast.sweep(SCEN / "paper-arm.toml", None, SHORT, sample=sample, samples=0)

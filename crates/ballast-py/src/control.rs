@@ -1,12 +1,16 @@
 //! Controllers from Python: `ballast.Lqr`, `Dlqr`, `Sdre`, `Sddre`, `Dsdre`, `PdGravity`,
-//! `ComputedTorque` around a `ballast.Model` (an `ArmPlant` of `ballast-control`), built by
-//! `ballast_sim::setup::build_controller` from keyword arguments named like the scenario's
-//! `[controller]` keys, so that a Python controller is the one `ballast run` would fly.
-//! `step(t, x)` returns the law's u (not clipped: limits are the simulator's business).
+//! `ComputedTorque` around a `ballast.Model` (an `ArmPlant` of `ballast-control`: x = [q; q̇],
+//! u = τ) or a `ballast.Vehicle` (the hover model `ballast_multirotor::HoverModel` of eq. 38–39:
+//! x = [x, y, z, φ, θ, ψ, u, v, w, p, q, r], u = [F_B; τ_η], gravity term
+//! g(x) = [m g Rᵀ e3; 0]), built by `ballast_sim::setup::build_controller` from keyword
+//! arguments named like the scenario's `[controller]` keys, so that a Python controller is the
+//! one `ballast run` would fly. `step(t, x)` returns the law's u (not clipped, not allocated to
+//! rotors: limits and the mixer are the simulator's business).
 use std::sync::{Arc, Mutex};
 
 use ballast_control::arm::ArmPlant;
 use ballast_control::{Diagnostics, Plant};
+use ballast_multirotor::{HoverModel, VehicleParams};
 use ballast_sim::scenario::{ControllerKind, ControllerSpec, InputLimits, MatrixSpec};
 use ballast_sim::SimError;
 use nalgebra::DVector;
@@ -18,10 +22,74 @@ use crate::dynamics::Model;
 use crate::errors::{invalid, make, Class, PyResultExt};
 
 struct Inner {
-    plant: ArmPlant,
+    plant: Box<dyn Plant + Send>,
     ctrl: Box<dyn ballast_control::Controller + Send>,
     x: DVector<f64>,
     u: DVector<f64>,
+}
+
+/// A multirotor read from a vehicle TOML file (`ballast_multirotor::VehicleParams`), the plant
+/// of the vehicle controllers (its hover model).
+#[pyclass(module = "ballast", frozen)]
+pub struct Vehicle {
+    params: VehicleParams,
+    path: Option<String>,
+}
+
+#[pymethods]
+impl Vehicle {
+    /// Load and validate a vehicle TOML file (the ``plant.vehicle`` of a scenario; unknown keys
+    /// are errors naming the key).
+    #[staticmethod]
+    fn from_toml(py: Python<'_>, path: std::path::PathBuf) -> PyResult<Vehicle> {
+        let params = py.detach(|| VehicleParams::from_toml_file(&path)).py()?;
+        Ok(Vehicle {
+            params,
+            path: Some(path.display().to_string()),
+        })
+    }
+    /// Vehicle name from the file.
+    #[getter]
+    fn name(&self) -> String {
+        self.params.name.clone()
+    }
+    /// Mass, kg.
+    #[getter]
+    fn mass(&self) -> f64 {
+        self.params.mass
+    }
+    /// Principal inertia (Ixx, Iyy, Izz), kg m².
+    #[getter]
+    fn inertia(&self) -> (f64, f64, f64) {
+        let i = self.params.inertia;
+        (i[0], i[1], i[2])
+    }
+    /// Number of rotors.
+    #[getter]
+    fn rotor_count(&self) -> usize {
+        self.params.rotor_count
+    }
+    /// Gravity, m/s² (along −Z world).
+    #[getter]
+    fn gravity(&self) -> f64 {
+        self.params.gravity
+    }
+    /// Names of the 12 states of the hover model, in order.
+    #[getter]
+    fn state_names(&self) -> Vec<&'static str> {
+        ballast_multirotor::model::STATE_NAMES.to_vec()
+    }
+    /// The file it was loaded from.
+    #[getter]
+    fn path(&self) -> Option<String> {
+        self.path.clone()
+    }
+    fn __repr__(&self) -> String {
+        format!(
+            "Vehicle(name={:?}, mass={}, rotors={})",
+            self.params.name, self.params.mass, self.params.rotor_count
+        )
+    }
 }
 
 /// A feedback law u = law(t, x) around a model (see the subclasses).
@@ -104,13 +172,16 @@ use crate::errors::ToPyErr;
 #[pymethods]
 impl Controller {
     /// ``kind``: a scenario ``controller.kind`` (``"lqr"``, ``"dlqr"``, ``"sdre"``, ``"sddre"``,
-    /// ``"dsdre"``, ``"pd-gravity"``, ``"computed-torque"``); the keywords are the scenario keys.
+    /// ``"dsdre"``, ``"pd-gravity"``, ``"computed-torque"``); ``model`` a ``ballast.Model`` (an
+    /// arm) or a ``ballast.Vehicle``; the keywords are the scenario keys. ``gravity_at_sample``
+    /// (sampled laws): g taken at the sample instant; default False for arms, True for vehicles,
+    /// as ``ballast run`` builds them.
     #[new]
-    #[pyo3(signature = (kind, model, *, x_des, Q=None, R=None, F=None, horizon=None, sample_time=None, steps=None, kp=None, kd=None, gravity_compensation=true, on_failure="stop", route="closed-form", after_horizon="receding", gravity_at_sample=false))]
+    #[pyo3(signature = (kind, model, *, x_des, Q=None, R=None, F=None, horizon=None, sample_time=None, steps=None, kp=None, kd=None, gravity_compensation=true, on_failure="stop", route="closed-form", after_horizon="receding", gravity_at_sample=None))]
     #[allow(non_snake_case, clippy::too_many_arguments)]
     fn new(
         kind: &str,
-        model: &Model,
+        model: &Bound<'_, PyAny>,
         x_des: &Bound<'_, PyAny>,
         Q: Option<&Bound<'_, PyAny>>,
         R: Option<&Bound<'_, PyAny>>,
@@ -124,7 +195,7 @@ impl Controller {
         on_failure: &str,
         route: &str,
         after_horizon: &str,
-        gravity_at_sample: bool,
+        gravity_at_sample: Option<bool>,
     ) -> PyResult<Self> {
         let k = ControllerKind::parse(kind).ok_or_else(|| {
             let all: Vec<&str> = ControllerKind::ALL.iter().map(|(n, _)| *n).collect();
@@ -152,8 +223,34 @@ impl Controller {
                 format!("InvalidOption: horizon: {kind} needs a horizon (s)"),
             ));
         }
-        let nv = model.model.nv();
-        let n = 2 * nv;
+        // The plant, its position-part size, the words for x_des, and where gravity is
+        // taken by sampled laws by default (arms: every step; vehicles: at the sample, as
+        // `ballast run` flies them).
+        let (mut plant, nv, parts, gas): (Box<dyn Plant + Send>, usize, &str, bool) =
+            if let Ok(m) = model.cast::<Model>() {
+                let m = m.get();
+                let p = ArmPlant::new(Arc::clone(&m.model)).py()?;
+                (
+                    Box::new(p),
+                    m.model.nv(),
+                    "([q; qd]) or {nv} (q, at rest)",
+                    false,
+                )
+            } else if let Ok(v) = model.cast::<Vehicle>() {
+                let p = HoverModel::new(&v.get().params).py()?;
+                (
+                    Box::new(p),
+                    6,
+                    "([x, y, z, phi, theta, psi, u, v, w, p, q, r]) or {nv} (the pose, at rest)",
+                    true,
+                )
+            } else {
+                return Err(invalid(
+                    "InvalidOption",
+                    "InvalidOption: model: expected a ballast.Model or a ballast.Vehicle",
+                ));
+            };
+        let n = plant.state_dim();
         let xd = vector(x_des, "x_des", None)?;
         let xd = match xd.len() {
             l if l == n => xd,
@@ -165,7 +262,10 @@ impl Controller {
             l => {
                 return Err(invalid(
                     "DimensionMismatch",
-                    format!("DimensionMismatch: x_des has length {l}, expected {n} ([q; qd]) or {nv} (q, at rest)"),
+                    format!(
+                        "DimensionMismatch: x_des has length {l}, expected {n} {}",
+                        parts.replace("{nv}", &nv.to_string())
+                    ),
                 ))
             }
         };
@@ -185,14 +285,13 @@ impl Controller {
             route: route.to_string(),
             after_horizon: after_horizon.to_string(),
         };
-        let mut plant = ArmPlant::new(Arc::clone(&model.model)).py()?;
         let ctrl = ballast_sim::setup::build_controller(
             "<python>",
             &spec,
-            &mut plant,
+            plant.as_mut(),
             &xd,
             horizon.unwrap_or(f64::NAN),
-            gravity_at_sample,
+            gravity_at_sample.unwrap_or(gas),
         )
         .map_err(as_input_error)?;
         let m = plant.input_dim();
@@ -229,9 +328,9 @@ impl Controller {
         inner.x.copy_from(&xv);
         let Inner { plant, ctrl, x, u } = inner;
         let r = if self.n >= 12 {
-            py.detach(|| ctrl.control(t, x, plant, u).map(|_| ()))
+            py.detach(|| ctrl.control(t, x, plant.as_mut(), u).map(|_| ()))
         } else {
-            ctrl.control(t, x, plant, u).map(|_| ())
+            ctrl.control(t, x, plant.as_mut(), u).map(|_| ())
         };
         r.py()?;
         Ok(vec_out(py, inner.u.as_slice()))
@@ -282,12 +381,12 @@ impl Controller {
             .map_err(|_| invalid("Poisoned", "Poisoned: controller state"))?;
         Ok(g.ctrl.sample_time())
     }
-    /// State dimension n = 2 nv.
+    /// State dimension (arms n = 2 nv, vehicles 12).
     #[getter]
     fn n(&self) -> usize {
         self.n
     }
-    /// Input dimension m = nv.
+    /// Input dimension (arms m = nv, vehicles 6).
     #[getter]
     fn m(&self) -> usize {
         self.m

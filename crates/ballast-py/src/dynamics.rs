@@ -8,7 +8,7 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
 use rayon::prelude::*;
 
-use crate::convert::{batch_out, rows, same_batch, vec_out, vector, Rows};
+use crate::convert::{array_out, batch_out, rows, same_batch, vec_out, vector, Rows};
 use crate::errors::{invalid, PyResultExt};
 
 /// A rigid-body model loaded from a URDF (immutable) with its workspace.
@@ -43,73 +43,81 @@ impl Model {
 
 /// Batches at least this long are split over the rayon threads.
 const PARALLEL_BATCH: usize = 256;
+/// Samples per rayon task of a parallel batch (each task reuses one workspace per thread).
+const TASK_SAMPLES: usize = 64;
 
 /// Per-sample kernel: inputs (rows), output slice.
 type Kernel<'a> = dyn Fn(&dynamics::Model, &mut Data, &[&[f64]], &mut [f64]) -> Result<(), DynamicsError>
     + Sync
     + 'a;
 
+/// At most this many array arguments per kernel.
+const MAX_ARGS: usize = 3;
+
 impl Model {
-    /// Evaluate `k` on one sample or on each of a batch (in Rust, without the GIL for batches);
-    /// the batch size and the row-major outputs.
-    fn eval_raw(
+    /// Evaluate `k` on one sample or on each of a batch, writing the row-major results into
+    /// `out` (`width` values per sample). The rows are read in place; one sample runs with the
+    /// GIL held (it takes less than a release), batches without it, split over the rayon
+    /// threads when long, each thread reusing one workspace.
+    fn eval_into(
         &self,
         py: Python<'_>,
-        args: &[(&str, &Rows, usize)],
+        batch: Option<usize>,
+        args: &[(&str, &Rows<'_>, usize)],
         width: usize,
+        out: &mut [f64],
         k: &Kernel<'_>,
-    ) -> PyResult<(Option<usize>, Vec<f64>)> {
-        let named: Vec<(&str, &Rows)> = args.iter().map(|(n, r, _)| (*n, *r)).collect();
-        let batch = same_batch(&named)?;
-        let count = batch.unwrap_or(1);
-        let mut out = vec![0.0; count * width];
-        // samples [start, start + len) into `out` (their rows) with workspace `d`
+    ) -> PyResult<()> {
+        let mut ins: [(&[f64], usize); MAX_ARGS] = [(&[], 0); MAX_ARGS];
+        for (slot, (_, r, w)) in ins.iter_mut().zip(args) {
+            *slot = (r.data(), *w);
+        }
+        let ins = &ins[..args.len()];
+        // samples [start, start + out.len() / width) into `out` with workspace `d`
         let run = |m: &dynamics::Model,
                    d: &mut Data,
                    start: usize,
                    out: &mut [f64]|
          -> Result<(), DynamicsError> {
-            let mut ins: Vec<&[f64]> = Vec::with_capacity(args.len());
+            let mut x: [&[f64]; MAX_ARGS] = [&[]; MAX_ARGS];
             for (j, o) in out.chunks_mut(width.max(1)).enumerate() {
-                ins.clear();
-                ins.extend(args.iter().map(|(_, r, w)| r.row(start + j, *w)));
-                k(m, d, &ins, o)?;
+                let i = start + j;
+                for (xs, (data, w)) in x.iter_mut().zip(ins) {
+                    *xs = &data[i * w..(i + 1) * w];
+                }
+                k(m, d, &x[..ins.len()], o)?;
             }
             Ok(())
         };
         match batch {
-            None => self.with_data(|m, d| run(m, d, 0, &mut out)).py()?,
-            // large batches: one slice per thread, each with its own workspace
-            Some(n) if n >= PARALLEL_BATCH && width > 0 => {
-                let threads = rayon::current_num_threads().max(1);
-                let per = n.div_ceil(threads);
-                py.detach(|| {
-                    out.par_chunks_mut(per * width)
+            None => self.with_data(|m, d| run(m, d, 0, out)).py(),
+            Some(n) if n >= PARALLEL_BATCH && width > 0 => py
+                .detach(|| {
+                    out.par_chunks_mut(TASK_SAMPLES * width)
                         .enumerate()
-                        .try_for_each(|(c, o)| {
-                            let mut d = Data::new(&self.model);
-                            run(&self.model, &mut d, c * per, o)
-                        })
+                        .try_for_each_init(
+                            || Data::new(&self.model),
+                            |d, (c, o)| run(&self.model, d, c * TASK_SAMPLES, o),
+                        )
                 })
-                .py()?
-            }
-            Some(_) => py
-                .detach(|| self.with_data(|m, d| run(m, d, 0, &mut out)))
-                .py()?,
+                .py(),
+            Some(_) => py.detach(|| self.with_data(|m, d| run(m, d, 0, out))).py(),
         }
-        Ok((batch, out))
     }
 
-    /// [`Model::eval_raw`] shaped `inner` (with a leading N for batches).
+    /// [`Model::eval_into`] into a fresh array shaped `inner` (with a leading N for batches).
     fn eval<'py>(
         &self,
         py: Python<'py>,
-        args: &[(&str, &Rows, usize)],
+        args: &[(&str, &Rows<'py>, usize)],
         inner: &[usize],
         k: &Kernel<'_>,
     ) -> PyResult<Bound<'py, PyAny>> {
-        let (batch, out) = self.eval_raw(py, args, inner.iter().product(), k)?;
-        batch_out(py, batch, inner, out)
+        let batch = same_batch(args)?;
+        let width = inner.iter().product();
+        array_out(py, batch, inner, |out| {
+            self.eval_into(py, batch, args, width, out, k)
+        })
     }
 }
 
@@ -469,7 +477,10 @@ impl Model {
         let nq = self.model.nq();
         let f = self.frame_id(frame)?;
         let q = rows(q, "q", nq)?;
-        let (batch, all) = self.eval_raw(py, &[("q", &q, nq)], 12, &|m, d, x, o| {
+        let args = [("q", &q, nq)];
+        let batch = same_batch(&args)?;
+        let mut all = vec![0.0; 12 * batch.unwrap_or(1)];
+        self.eval_into(py, batch, &args, 12, &mut all, &|m, d, x, o| {
             let pl = dynamics::frame_placement(m, d, x[0], f)?;
             let (r, p) = (pl.rotation, pl.translation);
             for i in 0..3 {
@@ -488,8 +499,8 @@ impl Model {
             .chunks(12)
             .flat_map(|c| c[9..].iter().copied())
             .collect();
-        let r = batch_out(py, batch, &[3, 3], rs)?;
-        let p = batch_out(py, batch, &[3], ps)?;
+        let r = batch_out(py, batch, &[3, 3], &rs)?;
+        let p = batch_out(py, batch, &[3], &ps)?;
         PyTuple::new(py, [r, p])
     }
 

@@ -23,12 +23,14 @@ fn _ballast(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     m.add_class::<dynamics::Model>()?;
     m.add_class::<control::Controller>()?;
+    m.add_class::<control::Vehicle>()?;
     m.add_function(wrap_pyfunction!(sim::_run, m)?)?;
     m.add_function(wrap_pyfunction!(sim::_check, m)?)?;
     m.add_function(wrap_pyfunction!(sim::_sweep, m)?)?;
     m.add_function(wrap_pyfunction!(sim::_shard_bounds, m)?)?;
     m.add_function(wrap_pyfunction!(sim::_sweep_shard, m)?)?;
     m.add_function(wrap_pyfunction!(sim::_sweep_merge, m)?)?;
+    m.add_function(wrap_pyfunction!(sim::_samples, m)?)?;
     m.add_function(wrap_pyfunction!(riccati::care, m)?)?;
     m.add_function(wrap_pyfunction!(riccati::dare, m)?)?;
     m.add_function(wrap_pyfunction!(riccati::lqr, m)?)?;

@@ -84,7 +84,7 @@ pub fn _run<'py>(
         })
         .py()?;
     let width = names.len();
-    let arr = crate::convert::batch_out(py, Some(data.len() / width.max(1)), &[width], data)?;
+    let arr = crate::convert::batch_out(py, Some(data.len() / width.max(1)), &[width], &data)?;
     (names, arr, n, m, summary).into_pyobject(py)
 }
 
@@ -229,3 +229,30 @@ pub fn _sweep_merge(parts: Vec<String>) -> PyResult<Vec<(Option<String>, Option<
         })
         .collect())
 }
+
+/// The Monte Carlo draws of `ballast sweep --sample KEY=DIST --samples N --seed S`
+/// (`ballast_sim::sample`): the sampled keys, and per sample k < `count` its seed, its values
+/// and its overrides `KEY=value` (the exact TOML text the CLI applies).
+#[pyfunction]
+pub fn _samples(specs: Vec<String>, seed: u64, count: usize) -> PyResult<SampleDraws> {
+    let keys: Vec<(String, ballast_sim::sample::Dist)> = specs
+        .iter()
+        .map(|s| ballast_sim::sample::parse_sample(s))
+        .collect::<Result<_, _>>()
+        .py()?;
+    let draws = (0..count as u64)
+        .map(|k| {
+            let (s, v) = ballast_sim::sample::draw(&keys, seed, k);
+            let kv = keys
+                .iter()
+                .zip(&v)
+                .map(|((key, _), x)| format!("{key}={}", ballast_sim::sample::toml_number(*x)))
+                .collect();
+            (s, v, kv)
+        })
+        .collect();
+    Ok((keys.into_iter().map(|(k, _)| k).collect(), draws))
+}
+
+/// What [`_samples`] returns: the keys, and per sample (seed, values, overrides).
+type SampleDraws = (Vec<String>, Vec<(u64, Vec<f64>, Vec<String>)>);

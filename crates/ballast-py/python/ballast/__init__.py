@@ -15,6 +15,7 @@ subclasses (see :mod:`ballast.errors`). See ``docs/python.md``.
 from . import errors
 from ._ballast import (
     Model,
+    Vehicle,
     __version__,
     c2d,
     care,
@@ -43,6 +44,7 @@ from .errors import (
 
 __all__ = [
     "Model",
+    "Vehicle",
     "Controller",
     "Lqr",
     "Dlqr",

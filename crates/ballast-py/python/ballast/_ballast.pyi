@@ -122,11 +122,32 @@ def dre_c(A: ArrayLike, B: ArrayLike, Q: ArrayLike, R: ArrayLike, F: ArrayLike, 
 def dre_d(A: ArrayLike, B: ArrayLike, Q: ArrayLike, R: ArrayLike, F: ArrayLike, N: int, S: Optional[ArrayLike] = None) -> Tuple[F64, F64]:
     """(K (N + 1, n, n), L (N, m, n))."""
 
+class Vehicle:
+    """A multirotor from a vehicle TOML file (its hover model is the controllers' plant:
+    x = [x, y, z, phi, theta, psi, u, v, w, p, q, r] (12,), u = [F_B; tau_eta] (6,))."""
+
+    @staticmethod
+    def from_toml(path: PathLike) -> "Vehicle": ...
+    @property
+    def name(self) -> str: ...
+    @property
+    def mass(self) -> float: ...
+    @property
+    def inertia(self) -> Tuple[float, float, float]: ...
+    @property
+    def rotor_count(self) -> int: ...
+    @property
+    def gravity(self) -> float: ...
+    @property
+    def state_names(self) -> List[str]: ...
+    @property
+    def path(self) -> Optional[str]: ...
+
 class Controller:
     def __new__(
         cls,
         kind: str,
-        model: Model,
+        model: Union[Model, Vehicle],
         *,
         x_des: ArrayLike,
         Q: Optional[ArrayLike] = None,
@@ -141,10 +162,11 @@ class Controller:
         on_failure: Literal["stop", "hold"] = "stop",
         route: Literal["closed-form", "integration"] = "closed-form",
         after_horizon: Literal["receding", "hold"] = "receding",
-        gravity_at_sample: bool = False,
+        gravity_at_sample: Optional[bool] = None,
     ) -> "Controller": ...
     def step(self, t: float, x: ArrayLike) -> F64:
-        """u (m,) for the state x = [q; qd] (n,) at time t (s)."""
+        """u (m,) for the state x (n,) at time t (s): arms x = [q; qd], u = tau; vehicles the
+        12 hover-model states, u = [F_B; tau_eta]."""
     def diagnostics(self) -> Dict[str, Any]: ...
     def reset(self) -> None: ...
     @property
@@ -164,3 +186,4 @@ def _sweep(scenario: str, is_text: bool, points: List[List[str]], jobs: int = 0)
 def _shard_bounds(total: int, index: int, count: int) -> Tuple[int, int]: ...
 def _sweep_shard(scenario: str, is_text: bool, points: List[List[str]], index: int, count: int, jobs: int = 0) -> str: ...
 def _sweep_merge(parts: List[str]) -> List[Tuple[Optional[str], Optional[str]]]: ...
+def _samples(specs: List[str], seed: int, count: int) -> Tuple[List[str], List[Tuple[int, List[float], List[str]]]]: ...

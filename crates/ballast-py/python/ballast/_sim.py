@@ -226,17 +226,28 @@ def _sweep_shard(src, is_text, points, index, count, jobs):
 
 def sweep(
     scenario,
-    params: Mapping[str, Sequence[Any]],
+    params: Optional[Mapping[str, Sequence[Any]]] = None,
     overrides: Optional[Mapping[str, Any]] = None,
     jobs: Optional[int] = None,
     client=None,
     shards: Optional[int] = None,
+    *,
+    sample: Optional[Mapping[str, str]] = None,
+    samples: int = 100,
+    seed: int = 0,
 ):
     """A scenario over the cartesian grid of ``params`` (dotted key -> list of values), in
     parallel: the table of ``ballast sweep`` (the parameter columns, then ``SWEEP_COLUMNS``; a
     point whose run could not be set up has its error in ``failure``), one row per point in grid
     order (first key slowest). Returns a ``pandas.DataFrame`` when pandas is installed, else a
     list of dicts. Every point is checked before anything runs (``ScenarioError``).
+
+    ``sample``: Monte Carlo as ``ballast sweep --sample KEY=DIST --samples N --seed S``: a dict
+    dotted key -> ``"uniform(a,b)"``, ``"normal(mu,sigma)"`` or ``"loguniform(a,b)"``; every grid
+    point (``params`` may then be omitted: one point) gets ``samples`` draws, sample k drawn from
+    ``seed`` and k only (the CLI's draws, by the same Rust code), and the table has the CLI's
+    extra columns: the sampled keys, ``run`` and ``seed`` (of the sample) after the parameters.
+    Each grid point is validated with its first sample, as the CLI does.
 
     ``jobs``: threads per process (default all cores). ``client``: a ``dask.distributed.Client``;
     the grid is then cut into ``shards`` (default: twice the number of workers) deterministic
@@ -247,21 +258,39 @@ def sweep(
     """
     src, is_text = _source(scenario)
     base = _overrides(overrides)
-    keys, points = _grid(params)
-    lists = [base + [f"{k}={_toml_value(v)}" for k, v in zip(keys, p)] for p in points]
-    _ballast._check(src, is_text, lists)
+    if sample is None:
+        keys, points = _grid(params)
+        draws, skeys = [(None, [], [])], []
+    else:
+        if not isinstance(sample, Mapping) or not sample:
+            raise InvalidInput("InvalidOption: sample: expected a dict of key -> distribution", "InvalidOption")
+        for name, value in (("samples", samples), ("seed", seed)):
+            if isinstance(value, bool) or not isinstance(value, int) or value < (1 if name == "samples" else 0):
+                raise InvalidInput(f"InvalidOption: {name}: {value!r}, expected a {'positive' if name == 'samples' else 'non-negative'} integer", "InvalidOption")
+        keys, points = _grid(params) if params else ([], [()])
+        skeys, draws = _ballast._samples([f"{k}={d}" for k, d in sample.items()], seed, samples)
+    grid = [base + [f"{k}={_toml_value(v)}" for k, v in zip(keys, p)] for p in points]
+    _ballast._check(src, is_text, [g + draws[0][2] for g in grid])
+    lists = [g + d[2] for g in grid for d in draws]
     if jobs is not None and (not isinstance(jobs, int) or jobs < 1):
         raise InvalidInput(f"InvalidOption: jobs: {jobs!r}, expected a positive integer", "InvalidOption")
     if client is None:
         results = _ballast._sweep(src, is_text, lists, jobs or 0)
     else:
         results = _dask_sweep(client, src, is_text, lists, jobs, shards)
-    rows = [_row(keys, p, r) for p, r in zip(points, results)]
+    rows = []
+    for r, res in enumerate(results):
+        p, (s_seed, values, _) = points[r // len(draws)], draws[r % len(draws)]
+        if sample is None:
+            rows.append(_row(keys, p, res))
+        else:
+            rows.append(_row(keys + skeys + ["run", "seed"], tuple(p) + tuple(values) + (r, s_seed), res))
+    columns = keys + (skeys + ["run", "seed"] if sample is not None else []) + SWEEP_COLUMNS
     try:
         import pandas as pd
     except ImportError:
         return rows
-    return pd.DataFrame(rows, columns=keys + SWEEP_COLUMNS)
+    return pd.DataFrame(rows, columns=columns)
 
 
 def shard_bounds(total: int, index: int, count: int):

@@ -1,9 +1,11 @@
-"""Controllers around a :class:`ballast.Model`, with ``step(t, x) -> u`` and ``diagnostics()``.
+"""Controllers around a :class:`ballast.Model` (an arm) or a :class:`ballast.Vehicle` (a
+multirotor's hover model), with ``step(t, x) -> u`` and ``diagnostics()``.
 
 The keyword arguments are the scenario's ``[controller]`` keys: ``Q``, ``R`` (scalar × I, 1-D
 diagonal or 2-D), ``F``, ``horizon``, ``sample_time``, ``steps``, ``kp``, ``kd``,
 ``gravity_compensation`` (default True), ``on_failure`` (``"stop"``/``"hold"``), ``route``,
-``after_horizon``; ``x_des`` is the target state ``[q; qd]`` (n = 2 nv) or ``q`` (nv, at rest).
+``after_horizon``; ``x_des`` is the target state ``[q; qd]`` (n = 2 nv) or ``q`` (nv, at rest)
+for arms, the 12 states or the pose ``[x, y, z, phi, theta, psi]`` (at rest) for vehicles.
 The law is the one ``ballast run`` flies (built by the same code); ``step`` returns it
 unclipped (limits are the simulator's).
 """
