@@ -208,17 +208,26 @@ fn feedback_gain(
     p: &DMatrix<f64>,
     s: Option<&DMatrix<f64>>,
 ) -> anyhow::Result<DMatrix<f64>> {
-    let rhs = match s {
+    let mut rhs = match s {
         Some(s) => p + s.transpose(),
         None => p.clone(),
     };
-    w.clone().lu().solve(&rhs).ok_or_else(|| {
-        fail(
+    let m = w.nrows();
+    let mut lu = w.as_slice().to_vec();
+    let mut piv = vec![0; ballast_linalg::lu_scratch(m)];
+    // the smallest |u_kk| over the largest is 0 exactly when a pivot is 0 (as nalgebra's LU
+    // refused it before)
+    let rcond = ballast_linalg::lu_factor(m, &mut lu, &mut piv);
+    if rcond.is_nan() || rcond <= 0.0 {
+        return Err(fail(
             "singular_operator",
             "SingularOperator",
             "the gain's weight (R or R + B'XB) is singular",
-        )
-    })
+        ));
+    }
+    let ncols = rhs.ncols();
+    ballast_linalg::lu_solve(m, &lu, &piv, rhs.as_mut_slice(), ncols);
+    Ok(rhs)
 }
 
 fn solve(case: &Value) -> anyhow::Result<Value> {
