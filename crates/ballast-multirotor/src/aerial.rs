@@ -587,8 +587,8 @@ impl AerialManipulator {
             .map_err(|e| dyn_err(x, e))?;
         self.m.copy_from(mm);
         // me = Sᵀ (M S)
-        self.tmp.gemm(1.0, &self.m, &self.s, 0.0);
-        self.me.gemm_tr(1.0, &self.s, &self.tmp, 0.0);
+        ballast_linalg::mul(&mut self.tmp, 1.0, &self.m, false, &self.s, 0.0);
+        ballast_linalg::mul(&mut self.me, 1.0, &self.s, true, &self.tmp, 0.0);
         let c = dynamics::coriolis_matrix(
             &self.model,
             &mut self.data,
@@ -597,9 +597,9 @@ impl AerialManipulator {
         )
         .map_err(|e| dyn_err(x, e))?;
         // tmp = M Ṡ + C S; ce = Sᵀ tmp
-        self.tmp.gemm(1.0, c, &self.s, 0.0);
-        self.tmp.gemm(1.0, &self.m, &self.sd, 1.0);
-        self.ce.gemm_tr(1.0, &self.s, &self.tmp, 0.0);
+        ballast_linalg::mul(&mut self.tmp, 1.0, c, false, &self.s, 0.0);
+        ballast_linalg::mul(&mut self.tmp, 1.0, &self.m, false, &self.sd, 1.0);
+        ballast_linalg::mul(&mut self.ce, 1.0, &self.s, true, &self.tmp, 0.0);
         for j in 0..self.nj {
             self.ce[(6 + j, 6 + j)] += self.damping[j];
         }
@@ -790,7 +790,7 @@ impl Plant for AerialManipulator {
             a[(i, nv + i)] = 1.0;
         }
         // −M_e⁻¹ C_e
-        self.tmp.gemm(-1.0, &self.minv, &self.ce, 0.0);
+        ballast_linalg::mul(&mut self.tmp, -1.0, &self.minv, false, &self.ce, 0.0);
         a.view_mut((nv, nv), (nv, nv)).copy_from(&self.tmp);
         // M_e⁻¹ G, G = blockdiag(R, I, I)
         b.fill(0.0);

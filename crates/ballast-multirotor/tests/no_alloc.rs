@@ -83,6 +83,50 @@ fn hot_paths_do_not_allocate() {
         count(|| Plant::dynamics(&mut vehicle, &xv, &uv, &mut xdd).unwrap()),
         0
     );
+    // The aerial manipulator (models/aerial-manipulator.toml): SDC, gravity, allocation, the
+    // true dynamics with held rotor speeds, and the Plant's mixer-and-clip dynamics.
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../models/aerial-manipulator.toml");
+    let (mut am, _, _) = ballast_multirotor::AerialManipulator::from_file(
+        path,
+        AllocationStrategy::BoundedLeastSquares,
+    )
+    .unwrap();
+    let nv = 9;
+    let mut xa = DVector::zeros(2 * nv);
+    for (i, v) in xa.iter_mut().enumerate() {
+        *v = 0.1 * (i as f64 + 1.0).sin();
+    }
+    let (mut aa, mut ba) = (DMatrix::zeros(2 * nv, 2 * nv), DMatrix::zeros(2 * nv, nv));
+    let (mut ga, mut xda) = (DVector::zeros(nv), DVector::zeros(2 * nv));
+    Plant::sdc(&mut am, &xa, &mut aa, &mut ba).unwrap();
+    assert_eq!(
+        count(|| Plant::sdc(&mut am, &xa, &mut aa, &mut ba).unwrap()),
+        0
+    );
+    assert_eq!(count(|| Plant::gravity(&mut am, &xa, &mut ga).unwrap()), 0);
+    let ua = ga.clone();
+    let mut sat = 0;
+    assert_eq!(
+        count(|| sat = am.allocate(&xa, &ua).unwrap().saturated_count),
+        0
+    );
+    assert!(sat <= 6);
+    let wsq: Vec<f64> = am.mixer().report().omega_sq.iter().copied().collect();
+    let tj = [0.1, -0.05, 0.02];
+    assert_eq!(
+        count(|| am
+            .dynamics_with_rotor_speeds(&xa, &wsq, &tj, &mut xda)
+            .unwrap()),
+        0
+    );
+    assert_eq!(
+        count(|| Plant::dynamics(&mut am, &xa, &ua, &mut xda).unwrap()),
+        0
+    );
+    assert_eq!(count(|| am.ideal_dynamics(&xa, &ua, &mut xda).unwrap()), 0);
+    assert!(xda.iter().all(|v| v.is_finite()));
+
     // The counter works: an allocation is seen.
     assert!(count(|| drop(std::hint::black_box(vec![1u8; 16]))) > 0);
 }
