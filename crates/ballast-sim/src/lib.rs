@@ -39,6 +39,7 @@ pub mod scenario;
 pub mod setup;
 pub mod sim;
 pub mod sweep;
+pub mod sweep_plot;
 pub mod truth;
 
 pub use error::SimError;

@@ -274,27 +274,31 @@ pub fn part_text(header: &PartHeader, rows: &[Vec<String>]) -> Result<String, Si
     String::from_utf8(out).map_err(|e| shard_err("part", e.to_string()))
 }
 
-/// Writes the part file into `dir` (created if missing) through a temporary file and a rename
-/// within `dir`, so that shards writing into one shared directory (even on hosts or pods whose
-/// process ids coincide) never see each other's half-written files. Returns its path.
-pub fn write_part(
-    dir: &Path,
-    header: &PartHeader,
-    rows: &[Vec<String>],
-) -> Result<PathBuf, SimError> {
-    let text = part_text(header, rows)?;
+/// Writes the part file into `dir` from `body` (a file holding the CSV of its rows, header row
+/// first): the header line, then `body` copied, into a temporary file renamed into place
+/// (within `dir`, so that shards writing into one shared directory, even from hosts or pods whose
+/// process ids coincide, never see each other's half-written files). Returns its path; `body` is left for the caller to remove.
+pub fn finish_part(dir: &Path, header: &PartHeader, body: &Path) -> Result<PathBuf, SimError> {
+    let json =
+        serde_json::to_string(header).map_err(|e| shard_err("part header", e.to_string()))?;
     let io = |p: &Path, e: std::io::Error| SimError::Io {
         path: p.to_path_buf(),
         source: e,
     };
-    std::fs::create_dir_all(dir).map_err(|e| io(dir, e))?;
     let name = part_name(header.shard, header.shards);
     let nonce = std::time::SystemTime::now()
         .duration_since(std::time::UNIX_EPOCH)
         .map_or(0, |d| d.as_nanos());
     let tmp = dir.join(format!(".{name}.partial-{}-{nonce}", std::process::id()));
     let fin = dir.join(&name);
-    if let Err(e) = std::fs::write(&tmp, text) {
+    let copy = || -> Result<(), std::io::Error> {
+        use std::io::Write;
+        let mut out = std::io::BufWriter::new(std::fs::File::create(&tmp)?);
+        writeln!(out, "{PART_MAGIC}{json}")?;
+        std::io::copy(&mut std::fs::File::open(body)?, &mut out)?;
+        out.flush()
+    };
+    if let Err(e) = copy() {
         let _ = std::fs::remove_file(&tmp);
         return Err(io(&tmp, e));
     }
@@ -483,68 +487,122 @@ pub fn merge(parts: Vec<Part>) -> Result<Merged, SimError> {
     })
 }
 
-/// `sweep_summary.json` from the rows: per grid point (`samples` consecutive rows; its values
-/// of the first `n_axes` columns) the runs, the failed runs (a non-empty `failure`) and the p50,
-/// p95, p99 and max of every [`ERROR_COLUMNS`] column over the runs that did not fail
-/// ([`crate::sample::quantile`]); then the timing fields.
-pub fn summary(
-    columns: &[String],
+/// Per grid point: its parameter values, runs, failed runs, error values per column.
+type PointAcc = (Vec<String>, usize, usize, Vec<Vec<f64>>);
+
+/// `sweep_summary.json`, accumulated row by row (so a sweep need not keep its rows): per grid
+/// point (`samples` consecutive rows; its values of the first `n_axes` columns) the runs, the
+/// failed runs (a non-empty `failure`) and the p50, p95, p99 and max of every [`ERROR_COLUMNS`]
+/// column over the runs that did not fail ([`crate::sample::quantile`]); then the timing fields.
+/// Keeps 3 numbers per run and the `--param` values per grid point.
+#[derive(Debug, Clone)]
+pub struct Summary {
     n_axes: usize,
     samples: usize,
-    rows: &[Vec<String>],
-    jobs: usize,
-    wall_s: f64,
-) -> serde_json::Value {
-    use crate::sample::quantile;
-    let col = |c: &str| columns.iter().position(|x| x == c);
-    let fail = col("failure");
-    let mut groups = Vec::new();
-    for chunk in rows.chunks(samples.max(1)) {
-        let params: serde_json::Map<String, serde_json::Value> = columns[..n_axes]
-            .iter()
-            .zip(&chunk[0])
-            .map(|(k, v)| (k.clone(), serde_json::Value::String(v.clone())))
-            .collect();
-        let failed = |r: &Vec<String>| fail.is_some_and(|c| !r[c].is_empty());
-        let n_failed = chunk.iter().filter(|r| failed(r)).count();
-        let mut cols = serde_json::Map::new();
-        for c in ERROR_COLUMNS {
-            let Some(ci) = col(c) else { continue };
-            let mut v: Vec<f64> = chunk
-                .iter()
-                .filter(|r| !failed(r))
-                .filter_map(|r| r[ci].parse::<f64>().ok())
-                .filter(|x| x.is_finite())
-                .collect();
-            if v.is_empty() {
-                continue;
-            }
-            v.sort_by(|a, b| a.total_cmp(b));
-            cols.insert(
-                c.into(),
-                serde_json::json!({
-                    "n": v.len(),
-                    "p50": quantile(&v, 0.5),
-                    "p95": quantile(&v, 0.95),
-                    "p99": quantile(&v, 0.99),
-                    "max": v.last(),
-                }),
-            );
+    fail: Option<usize>,
+    cols: Vec<Option<usize>>,
+    points: Vec<PointAcc>,
+    runs: usize,
+}
+
+impl Summary {
+    /// An empty summary of a sweep with these columns, `n_axes` grid axes first and `samples`
+    /// runs per grid point.
+    pub fn new(columns: &[String], n_axes: usize, samples: usize) -> Summary {
+        let col = |c: &str| columns.iter().position(|x| x == c);
+        Summary {
+            n_axes,
+            samples: samples.max(1),
+            fail: col("failure"),
+            cols: ERROR_COLUMNS.iter().map(|c| col(c)).collect(),
+            points: Vec::new(),
+            runs: 0,
         }
-        groups.push(serde_json::json!({
-            "params": params,
-            "runs": chunk.len(),
-            "failed": n_failed,
-            "quantiles": cols,
-        }));
     }
-    serde_json::json!({
-        "samples_per_point": samples,
-        "jobs": jobs,
-        "wall_s": wall_s,
-        "runs_per_s": rows.len() as f64 / wall_s.max(1e-12),
-        "points": groups,
-    })
+
+    /// Adds the next row (rows come in run order).
+    pub fn push(&mut self, row: &[String]) {
+        if self.runs % self.samples == 0 {
+            self.points.push((
+                row[..self.n_axes.min(row.len())].to_vec(),
+                0,
+                0,
+                vec![Vec::new(); ERROR_COLUMNS.len()],
+            ));
+        }
+        self.runs += 1;
+        let Some(p) = self.points.last_mut() else {
+            return;
+        };
+        p.1 += 1;
+        if self.fail.is_some_and(|c| !row[c].is_empty()) {
+            p.2 += 1;
+            return;
+        }
+        for (v, c) in p.3.iter_mut().zip(&self.cols) {
+            if let Some(x) = c.and_then(|c| row[c].parse::<f64>().ok()) {
+                if x.is_finite() {
+                    v.push(x);
+                }
+            }
+        }
+    }
+
+    /// The JSON, with the timing fields.
+    pub fn finish(self, columns: &[String], jobs: usize, wall_s: f64) -> serde_json::Value {
+        use crate::sample::quantile;
+        let mut groups = Vec::with_capacity(self.points.len());
+        for (vals, runs, failed, mut errs) in self.points {
+            let params: serde_json::Map<String, serde_json::Value> = columns[..self.n_axes]
+                .iter()
+                .zip(vals)
+                .map(|(k, v)| (k.clone(), serde_json::Value::String(v)))
+                .collect();
+            let mut cols = serde_json::Map::new();
+            for (c, v) in ERROR_COLUMNS.iter().zip(errs.iter_mut()) {
+                if v.is_empty() {
+                    continue;
+                }
+                v.sort_by(|a, b| a.total_cmp(b));
+                cols.insert(
+                    c.to_string(),
+                    serde_json::json!({
+                        "n": v.len(),
+                        "p50": quantile(v, 0.5),
+                        "p95": quantile(v, 0.95),
+                        "p99": quantile(v, 0.99),
+                        "max": v.last(),
+                    }),
+                );
+            }
+            groups.push(serde_json::json!({
+                "params": params,
+                "runs": runs,
+                "failed": failed,
+                "quantiles": cols,
+            }));
+        }
+        serde_json::json!({
+            "samples_per_point": self.samples,
+            "jobs": jobs,
+            "wall_s": wall_s,
+            "runs_per_s": self.runs as f64 / wall_s.max(1e-12),
+            "points": groups,
+        })
+    }
+
+    /// Per grid point, the sorted values of error column `c` (an [`ERROR_COLUMNS`] index)
+    /// over the runs that did not fail, with the point's parameter values (for figures).
+    pub fn values(&self, c: usize) -> Vec<(Vec<String>, Vec<f64>)> {
+        self.points
+            .iter()
+            .map(|(p, _, _, e)| {
+                let mut v = e[c].clone();
+                v.sort_by(|a, b| a.total_cmp(b));
+                (p.clone(), v)
+            })
+            .collect()
+    }
 }
 
 #[cfg(test)]

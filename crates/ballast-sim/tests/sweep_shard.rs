@@ -229,6 +229,17 @@ fn sampled_sweep_sharded_and_merged_equals_the_single_run() {
     let run = t.0.iter().position(|c| c == "run").unwrap();
     let runs: Vec<&str> = t.1.iter().map(|r| r[run].as_str()).collect();
     assert_eq!(runs, ["0", "1", "2", "3", "4", "5", "6", "7"]);
+    // The error-distribution figure (a box per controller), drawn by the run and the merge.
+    for d in ["single", "merged"] {
+        for ext in ["png", "svg"] {
+            let f = base.join(d).join(format!("sweep_errors.{ext}"));
+            assert!(
+                std::fs::metadata(&f).unwrap().len() > 1000,
+                "{}",
+                f.display()
+            );
+        }
+    }
     // A part drawn with another seed is refused naming the seed.
     let other = base.join("seed12");
     let mut extra12 = sample.to_vec();

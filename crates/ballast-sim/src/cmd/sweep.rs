@@ -352,42 +352,75 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         Some(OutDir::prepare(&dir).map_err(refused)?)
     };
     let progress = Progress::new(runs.len(), "progress", "runs", args.quiet, Duration::ZERO);
+    // Rows are streamed to the CSV in run order, a block of runs at a time (memory stays flat
+    // however many runs: only 3 numbers per run are kept, for the summary).
+    let body = match (&shard, &out_dir) {
+        (Some((i, n)), _) => dir.join(format!(
+            ".{}.body-{}-{}",
+            sweep::part_name(*i, *n),
+            std::process::id(),
+            std::time::SystemTime::now()
+                .duration_since(std::time::UNIX_EPOCH)
+                .map_or(0, |d| d.as_nanos())
+        )),
+        (None, Some(o)) => o.path("sweep.csv"),
+        (None, None) => unreachable!("an unsharded sweep has its OutDir"),
+    };
+    let mut sink = Sink::new(&body, &definition).inspect_err(|_| {
+        let _ = std::fs::remove_file(&body);
+    })?;
     let t_runs = std::time::Instant::now();
-    let results: Vec<(Vec<String>, bool, bool)> = pool.install(|| {
-        runs.clone()
-            .into_par_iter()
-            .map(|r| {
-                let res = Scenario::from_table(&table, &args.scenario, &run_overrides(r), &lim)
-                    .and_then(|s| run_scenario(&s))
-                    .map(|(_, _, s)| s)
-                    .map_err(|e| e.to_string());
-                progress.inc();
-                let mut rec: Vec<String> = point(&axes, r / n_samples)
-                    .iter()
-                    .map(|kv| {
-                        kv.split_once('=')
-                            .map(|x| x.1.to_string())
-                            .unwrap_or_default()
-                    })
-                    .collect();
-                if !sampled.is_empty() {
-                    let (seed, v) = draw(r);
-                    rec.extend(v.iter().map(|x| ballast_sim::sample::toml_number(*x)));
-                    rec.push(r.to_string());
-                    rec.push(seed.to_string());
-                }
-                let diverged = res.as_ref().is_ok_and(|s| s.failure.is_some());
-                let error = res.is_err();
-                rec.extend(sweep::record(&res));
-                (rec, diverged, error)
-            })
-            .collect()
-    });
+    let (mut n_rows, mut n_failed, mut n_error) = (0usize, 0usize, 0usize);
+    let block = jobs * 64;
+    let mut start = runs.start;
+    while start < runs.end {
+        let end = (start + block).min(runs.end);
+        let recs: Vec<(Vec<String>, bool, bool)> = pool.install(|| {
+            (start..end)
+                .into_par_iter()
+                .map(|r| {
+                    let res = Scenario::from_table(&table, &args.scenario, &run_overrides(r), &lim)
+                        .and_then(|s| run_scenario(&s))
+                        .map(|(_, _, s)| s)
+                        .map_err(|e| e.to_string());
+                    progress.inc();
+                    let mut rec: Vec<String> = point(&axes, r / n_samples)
+                        .iter()
+                        .map(|kv| {
+                            kv.split_once('=')
+                                .map(|x| x.1.to_string())
+                                .unwrap_or_default()
+                        })
+                        .collect();
+                    if !sampled.is_empty() {
+                        let (seed, v) = draw(r);
+                        rec.extend(v.iter().map(|x| ballast_sim::sample::toml_number(*x)));
+                        rec.push(r.to_string());
+                        rec.push(seed.to_string());
+                    }
+                    let diverged = res.as_ref().is_ok_and(|s| s.failure.is_some());
+                    let error = res.is_err();
+                    rec.extend(sweep::record(&res));
+                    (rec, diverged, error)
+                })
+                .collect()
+        });
+        for (rec, diverged, error) in recs {
+            n_rows += 1;
+            n_failed += usize::from(diverged || error);
+            n_error += usize::from(error);
+            if let Err(e) = sink.push(&rec) {
+                let _ = std::fs::remove_file(&body);
+                return Err(e);
+            }
+        }
+        start = end;
+    }
     let runs_wall = t_runs.elapsed().as_secs_f64();
     progress.finish();
-    let n_failed = results.iter().filter(|r| r.1 || r.2).count();
-    let n_error = results.iter().filter(|r| r.2).count();
-    let rows: Vec<Vec<String>> = results.into_iter().map(|r| r.0).collect();
+    let summary = sink.finish().inspect_err(|_| {
+        let _ = std::fs::remove_file(&body);
+    })?;
     let final_path = match (shard, out_dir) {
         (Some((i, n)), _) => {
             let header = sweep::PartHeader {
@@ -400,10 +433,12 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
                 jobs,
                 wall_s: runs_wall,
             };
-            sweep::write_part(&dir, &header, &rows).map_err(failed)?
+            let r = sweep::finish_part(&dir, &header, &body);
+            let _ = std::fs::remove_file(&body);
+            r.map_err(failed)?
         }
         (None, Some(out_dir)) => {
-            write_outputs(&out_dir, &definition, &rows, jobs, runs_wall)?;
+            write_summary(&out_dir, &definition, summary, jobs, runs_wall)?;
             let p = out_dir.dir().join("sweep.csv");
             out_dir.commit().map_err(failed)?;
             p
@@ -412,32 +447,68 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     };
     match shard {
         Some((i, n)) => println!(
-            "{} runs ({} failed) of shard {i}/{n} (runs {}..{} of {n_runs}), in {}",
-            rows.len(),
-            n_failed,
+            "{n_rows} runs ({n_failed} failed) of shard {i}/{n} (runs {}..{} of {n_runs}), in {}",
             runs.start,
             runs.end,
             final_path.display()
         ),
         None => println!(
-            "{} runs ({} failed), summaries in {}",
-            rows.len(),
-            n_failed,
+            "{n_rows} runs ({n_failed} failed), summaries in {}",
             final_path.display()
         ),
     }
-    if !rows.is_empty() && n_error == rows.len() {
+    if n_rows > 0 && n_error == n_rows {
         return Err(failed(format!(
-            "none of the {} runs could be made (see the failure column of {})",
-            rows.len(),
+            "none of the {n_rows} runs could be made (see the failure column of {})",
             final_path.display()
         )));
     }
     Ok(ExitCode::SUCCESS)
 }
 
+/// The CSV of a sweep written row by row (header first), with its [`sweep::Summary`].
+pub struct Sink {
+    w: csv::Writer<std::io::BufWriter<std::fs::File>>,
+    summary: sweep::Summary,
+    path: PathBuf,
+}
+
+impl Sink {
+    /// Creates `path` and writes the header row of `def`'s columns.
+    pub fn new(path: &std::path::Path, def: &sweep::Definition) -> anyhow::Result<Sink> {
+        let f = std::fs::File::create(path)
+            .map_err(|e| failed(format!("Io: {}: {e}", path.display())))?;
+        let mut s = Sink {
+            w: csv::Writer::from_writer(std::io::BufWriter::new(f)),
+            summary: sweep::Summary::new(&def.columns, def.params.len(), def.samples),
+            path: path.to_path_buf(),
+        };
+        s.w.write_record(&def.columns).map_err(|e| s.err(e))?;
+        Ok(s)
+    }
+
+    fn err(&self, e: impl std::fmt::Display) -> anyhow::Error {
+        failed(format!("Io: {}: {e}", self.path.display()))
+    }
+
+    /// Writes the next row (run order).
+    pub fn push(&mut self, row: &[String]) -> anyhow::Result<()> {
+        self.summary.push(row);
+        let r = self.w.write_record(row);
+        r.map_err(|e| self.err(e))
+    }
+
+    /// Flushes the file; returns the summary.
+    pub fn finish(mut self) -> anyhow::Result<sweep::Summary> {
+        let r = self.w.flush();
+        r.map_err(|e| self.err(e))?;
+        Ok(self.summary)
+    }
+}
+
 /// Writes `sweep.csv` and `sweep_summary.json` of the whole sweep (its rows in run order) into
-/// the staging directory: what an unsharded run and `sweep-merge` both write.
+/// the staging directory: what `sweep-merge` writes (through the same [`Sink`] and
+/// [`write_summary`] as the unsharded sweep).
 pub fn write_outputs(
     out_dir: &OutDir,
     def: &sweep::Definition,
@@ -445,20 +516,75 @@ pub fn write_outputs(
     jobs: usize,
     wall_s: f64,
 ) -> anyhow::Result<()> {
-    let path = out_dir.path("sweep.csv");
-    let io = |e: &dyn std::fmt::Display| failed(format!("Io: {}: {e}", path.display()));
-    let f = std::fs::File::create(&path).map_err(|e| io(&e))?;
-    sweep::write_csv(std::io::BufWriter::new(f), &def.columns, rows).map_err(|e| io(&e))?;
-    let summary = sweep::summary(
-        &def.columns,
-        def.params.len(),
-        def.samples,
-        rows,
-        jobs,
-        wall_s,
-    );
+    let mut sink = Sink::new(&out_dir.path("sweep.csv"), def)?;
+    for r in rows {
+        sink.push(r)?;
+    }
+    let summary = sink.finish()?;
+    write_summary(out_dir, def, summary, jobs, wall_s)
+}
+
+/// Writes `sweep_summary.json` and, for a sampled sweep, the error-distribution figure
+/// `sweep_errors.png`/`.svg` (one box per grid point, of `final_tip_error_mm` when the runs
+/// have it, else `position_error_mm`, else `max_abs_joint_error_rad`).
+pub fn write_summary(
+    out_dir: &OutDir,
+    def: &sweep::Definition,
+    summary: sweep::Summary,
+    jobs: usize,
+    wall_s: f64,
+) -> anyhow::Result<()> {
+    if def.samples > 1 {
+        let order = [
+            (1, "final tip error, mm"),
+            (2, "position error, mm"),
+            (0, "largest joint error, rad"),
+        ];
+        if let Some((c, vals, ylabel)) = order.iter().find_map(|&(c, label)| {
+            let v = summary.values(c);
+            v.iter()
+                .any(|(_, x)| !x.is_empty())
+                .then_some((c, v, label))
+        }) {
+            let fig = ballast_sim::sweep_plot::BoxFigure {
+                title: format!(
+                    "{} per grid point ({} samples each)",
+                    sweep::ERROR_COLUMNS[c],
+                    def.samples
+                ),
+                ylabel: ylabel.into(),
+                boxes: vals
+                    .into_iter()
+                    .map(|(p, values)| ballast_sim::sweep_plot::BoxData {
+                        label: box_label(&def.columns[..p.len()], &p),
+                        values,
+                    })
+                    .collect(),
+            };
+            ballast_sim::sweep_plot::box_chart(&out_dir.path("sweep_errors"), &fig)
+                .map_err(failed)?;
+        }
+    }
+    let json = summary.finish(&def.columns, jobs, wall_s);
     let sp = out_dir.path("sweep_summary.json");
-    std::fs::write(&sp, serde_json::to_string_pretty(&summary).map_err(failed)?)
+    std::fs::write(&sp, serde_json::to_string_pretty(&json).map_err(failed)?)
         .map_err(|e| failed(format!("Io: {}: {e}", sp.display())))?;
     Ok(())
+}
+
+/// A short label of a grid point: its values, `controller.kind` unquoted and
+/// `controller.gravity_compensation` as `+GC` / `no GC`.
+fn box_label(keys: &[String], vals: &[String]) -> String {
+    if vals.is_empty() {
+        return "all runs".into();
+    }
+    keys.iter()
+        .zip(vals)
+        .map(|(k, v)| match k.as_str() {
+            "controller.gravity_compensation" if v == "true" => "+GC".to_string(),
+            "controller.gravity_compensation" if v == "false" => "no GC".to_string(),
+            _ => v.trim_matches('"').to_string(),
+        })
+        .collect::<Vec<_>>()
+        .join(" ")
 }
