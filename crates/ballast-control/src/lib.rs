@@ -59,7 +59,7 @@ pub use ballast_dynamics;
 /// library user builds matrices of the same version: `ballast_control::nalgebra::DMatrix`.
 pub use nalgebra;
 
-pub use crate::baseline::{ComputedTorque, PdConfig, PdGravity};
+pub use crate::baseline::{ComputedTorque, PdConfig, PdGravity, PD_BANDWIDTH, PD_DAMPING_RATIO};
 pub use crate::core::{
     AfterHorizon, CommonOptions, Diagnostics, FailurePolicy, GravityEvaluation, Saturation,
 };

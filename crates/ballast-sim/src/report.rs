@@ -1,16 +1,214 @@
 //! Files of a finished run: the CSV of the record and the standard figures.
 //!
-//! Arms: `joints` (q(t) with the targets dashed), `inputs` (τ(t)), `input_norm` (|τ| next to
-//! |g(q(t))|, the paper's Fig. 6), `trajectory` (3-D tip path with the configuration at start and
-//! end, Fig. 4). Vehicles: `trajectory` (3-D, Fig. 9), `positions` (Fig. 10), `angles`,
-//! `forces` (world force R F_B, Fig. 11), `rotors` (rpm, Fig. 12).
+//! CSV: the recorded columns (`t`, the state, `u*`, `u_cmd*`, diagnostics, extras) unchanged,
+//! then, for arms, `q_des{i}` (the target, rad or m), `tip_x`, `tip_y`, `tip_z` (the tip frame's
+//! origin in the world frame, m) and `g{i}` (the model's gravity torque g(q) at the recorded q,
+//! N m or N); joints are 0-based in the order of the model. [`columns`] describes every column
+//! (name, URDF joint, unit) for `summary.json`.
+//!
+//! Figures, each titled `<scenario> — <controller> + GC` (or `, no GC`), legends in a band right
+//! of the plot. Arms: `joints` (q(t), each target dashed in its joint's colour, legends
+//! `q{i} <URDF joint>`), `error_norm` (|q(t) − q_des| on a log scale), `inputs` (τ(t)),
+//! `input_norm` (|τ| next to |g(q(t))|, the paper's Fig. 6), `trajectory` (3-D tip path with the
+//! configuration at start and end, Fig. 4). Vehicles: `trajectory` (3-D, Fig. 9), `positions`
+//! (Fig. 10), `error_norm` (|ξ1 − ξ1,des| on a log scale), `angles`, `forces` (world force
+//! R F_B, Fig. 11), `rotors` (rpm, Fig. 12).
 
 use crate::plot::{line_chart, path_3d, LineFigure, Path3dFigure, Series};
-use crate::setup::{PlantInfo, Setup};
+use crate::record::Recorder;
+use crate::scenario::ControllerSpec;
+use crate::setup::{PlantInfo, RunSummary, Setup};
 use crate::sim::SimOutcome;
 use crate::SimError;
-use ballast_dynamics::{frame_placement, gravity, Data, Model};
+use ballast_dynamics::{frame_placement, gravity, Data, JointType, Model};
+use serde::Serialize;
 use std::path::{Path, PathBuf};
+
+/// The controller and gravity setting as a figure title reads it: `SDRE + GC`,
+/// `PD, no GC`, `computed torque + GC`.
+pub fn controller_title(spec: &ControllerSpec) -> String {
+    let kind = match spec.kind.name() {
+        "pd-gravity" => "PD".to_string(),
+        "computed-torque" => "computed torque".to_string(),
+        k => k.to_uppercase(),
+    };
+    if spec.gravity_compensation {
+        format!("{kind} + GC")
+    } else {
+        format!("{kind}, no GC")
+    }
+}
+
+/// The title of a run's figures: `xarm7 — SDRE + GC`.
+pub fn run_title(name: &str, spec: &ControllerSpec) -> String {
+    format!("{name} \u{2014} {}", controller_title(spec))
+}
+
+/// One column of the run's CSV, as `summary.json` lists it.
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct Column {
+    /// Header name.
+    pub name: String,
+    /// The URDF joint the column belongs to (0-based index in the name), if any.
+    pub joint: Option<String>,
+    /// Unit (`rad`, `m`, `rad/s`, `N m`, `s`, ...); empty for dimensionless columns and flags.
+    pub unit: String,
+}
+
+/// Splits `q_des3` into ("q_des", 3).
+fn indexed(name: &str) -> Option<(&str, usize)> {
+    let k = name.len() - name.bytes().rev().take_while(u8::is_ascii_digit).count();
+    if k == name.len() || k == 0 {
+        return None;
+    }
+    Some((&name[..k], name[k..].parse().ok()?))
+}
+
+/// Describes the columns `names` of a run of `setup` (see the module doc).
+pub fn columns(setup: &Setup, names: &[String]) -> Vec<Column> {
+    let arm = match &setup.info {
+        PlantInfo::Arm { model, .. } => Some(model),
+        PlantInfo::Vehicle { .. } => None,
+    };
+    let nq = setup.x0.len() / 2;
+    names
+        .iter()
+        .map(|n| {
+            let (mut joint, mut unit) = (None, "");
+            match (arm, indexed(n)) {
+                (Some(model), Some((p, i))) if i < nq => {
+                    let prismatic = model.joint_types().get(i) == Some(&JointType::Prismatic);
+                    let u = match p {
+                        "q" | "q_des" => Some(if prismatic { "m" } else { "rad" }),
+                        "qd" => Some(if prismatic { "m/s" } else { "rad/s" }),
+                        "u" | "u_cmd" | "g" => Some(if prismatic { "N" } else { "N m" }),
+                        _ => None,
+                    };
+                    if let Some(u) = u {
+                        unit = u;
+                        joint = model.joint_names().get(i).cloned();
+                    }
+                }
+                (None, Some(("u" | "u_cmd", i))) => unit = if i < 3 { "N" } else { "N m" },
+                (None, Some(("rotor", _))) => unit = "rpm",
+                _ => {}
+            }
+            if unit.is_empty() {
+                unit = match n.as_str() {
+                    "t" => "s",
+                    "tip_x" | "tip_y" | "tip_z" => "m",
+                    "fastest_pole" => "rad/s",
+                    _ if n.ends_with("_rpm") => "rpm",
+                    "x" | "y" | "z" if arm.is_none() => "m",
+                    "phi" | "theta" | "psi" if arm.is_none() => "rad",
+                    "u" | "v" | "w" if arm.is_none() => "m/s",
+                    "p" | "q" | "r" if arm.is_none() => "rad/s",
+                    _ => "",
+                };
+            }
+            Column {
+                name: n.clone(),
+                joint,
+                unit: unit.to_string(),
+            }
+        })
+        .collect()
+}
+
+/// The header of [`csv_table`].
+pub fn csv_names(setup: &Setup, out: &SimOutcome) -> Vec<String> {
+    let mut names = out.record.names().to_vec();
+    if let PlantInfo::Arm { .. } = setup.info {
+        let nq = setup.x0.len() / 2;
+        names.extend((0..nq).map(|i| format!("q_des{i}")));
+        names.extend(["tip_x", "tip_y", "tip_z"].map(String::from));
+        names.extend((0..nq).map(|i| format!("g{i}")));
+    }
+    names
+}
+
+/// The run's table as written to CSV: the record with, for arms, `q_des{i}`, `tip_x/y/z` and
+/// `g{i}` appended (see the module doc). Allocates (after the run).
+pub fn csv_table(setup: &Setup, out: &SimOutcome) -> Recorder {
+    let rec = &out.record;
+    let PlantInfo::Arm { model, tip, .. } = &setup.info else {
+        return rec.clone();
+    };
+    let nq = setup.x0.len() / 2;
+    let names = csv_names(setup, out);
+    let qi: Vec<Option<usize>> = (0..nq).map(|i| rec.index(&format!("q{i}"))).collect();
+    let mut table = Recorder::new(names, rec.rows());
+    let mut d = Data::new(model);
+    let (mut q, mut row) = (vec![0.0; nq], Vec::new());
+    for r in 0..rec.rows() {
+        let src = rec.row(r);
+        for (k, j) in qi.iter().enumerate() {
+            q[k] = j.map_or(f64::NAN, |j| src[j]);
+        }
+        row.clear();
+        row.extend_from_slice(src);
+        row.extend(setup.x_des.iter().take(nq));
+        let finite = q.iter().all(|v| v.is_finite());
+        match frame_placement(model, &mut d, &q, *tip) {
+            Ok(p) if finite => row.extend(p.translation.vector.iter()),
+            _ => row.extend([f64::NAN; 3]),
+        }
+        match gravity(model, &mut d, &q) {
+            Ok(g) if finite => row.extend(g.iter()),
+            _ => row.extend(std::iter::repeat_n(f64::NAN, nq)),
+        }
+        table.push_row(&row);
+    }
+    table
+}
+
+/// `summary.json` of `ballast run`: the [`RunSummary`] (the same keys as `--json` before), then
+/// `columns` (the CSV's columns), and for a `target.tip_position` run `target_q` (the solved IK
+/// target, rad) and `tip_frame`.
+#[derive(Debug, Clone, Serialize)]
+pub struct RunReport<'a> {
+    /// The run's summary.
+    #[serde(flatten)]
+    pub summary: &'a RunSummary,
+    /// The CSV's columns in order.
+    pub columns: Vec<Column>,
+    /// The joint target the IK solved for `target.tip_position` (arms with a tip target).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub target_q: Option<Vec<f64>>,
+    /// The tip frame of a `target.tip_position` run.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub tip_frame: Option<String>,
+}
+
+impl<'a> RunReport<'a> {
+    /// The report of a run whose CSV has the columns `names`.
+    pub fn new(setup: &Setup, summary: &'a RunSummary, names: &[String]) -> Self {
+        let (target_q, tip_frame) = match &setup.info {
+            PlantInfo::Arm {
+                tip_name,
+                tip_target: Some(_),
+                ..
+            } => (
+                Some(
+                    setup
+                        .x_des
+                        .iter()
+                        .take(setup.x0.len() / 2)
+                        .copied()
+                        .collect(),
+                ),
+                Some(tip_name.clone()),
+            ),
+            _ => (None, None),
+        };
+        RunReport {
+            summary,
+            columns: columns(setup, names),
+            target_q,
+            tip_frame,
+        }
+    }
+}
 
 fn col(out: &SimOutcome, name: &str) -> Vec<f64> {
     out.record.column_by_name(name)
@@ -50,7 +248,7 @@ pub fn write_run(
         source: e,
     })?;
     let csv = dir.join(format!("{prefix}.csv"));
-    out.record.write_csv(&csv)?;
+    csv_table(setup, out).write_csv(&csv)?;
     let mut files = vec![csv];
     if !figures || out.record.rows() < 2 {
         return Ok(files);
@@ -59,6 +257,10 @@ pub fn write_run(
     let stem = |f: &str| dir.join(format!("{prefix}_{f}"));
     let nq = setup.x0.len() / 2;
     let m = setup.plant.input_dim();
+    files.extend(line_chart(
+        &stem("error_norm"),
+        &error_norm_figure(title, setup, out),
+    )?);
     match &setup.info {
         PlantInfo::Arm {
             model,
@@ -73,7 +275,7 @@ pub fn write_run(
                 ..Default::default()
             };
             // Legends name the URDF joint with its 0-based index (the CSV's `q{i}`); every
-            // target is a grey dashed line, labelled once.
+            // target is dashed in its joint's colour.
             let names = model.joint_names();
             for i in 0..nq {
                 let label = match names.get(i) {
@@ -81,12 +283,16 @@ pub fn write_run(
                     _ => format!("q{i}"),
                 };
                 fig.series
-                    .push(Series::new(label, t.clone(), col(out, &format!("q{i}"))));
+                    .push(Series::new(label, t.clone(), col(out, &format!("q{i}"))).with_colour(i));
             }
+            let (t0, t1) = (t[0], t[t.len() - 1]);
             for i in 0..nq {
-                let label = if i == 0 { "target (dashed)" } else { "" };
-                fig.hlines.push((label.to_string(), setup.x_des[i]));
+                let q = setup.x_des[i];
+                fig.series
+                    .push(Series::dashed("", vec![t0, t1], vec![q, q]).with_colour(i));
             }
+            fig.series
+                .push(Series::dashed("targets (dashed)", vec![], vec![]).with_colour(8));
             files.extend(line_chart(&stem("joints"), &fig)?);
             let mut fig = LineFigure {
                 title: format!("{title}: input torques"),
@@ -133,7 +339,7 @@ pub fn write_run(
                     Series::new("|u|", t.clone(), un),
                     Series::dashed("|g(q)|", t.clone(), gn),
                 ],
-                hlines: vec![],
+                ..Default::default()
             };
             files.extend(line_chart(&stem("input_norm"), &fig)?);
             // 3-D tip path.
@@ -191,9 +397,14 @@ pub fn write_run(
                 ylabel: "[m]".into(),
                 ..Default::default()
             };
+            let (t0, t1) = (t[0], t[t.len() - 1]);
             for (k, n) in ["x", "y", "z"].iter().enumerate() {
-                fig.series.push(Series::new(*n, t.clone(), col(out, n)));
-                fig.hlines.push((format!("{n} des"), setup.x_des[k]));
+                fig.series
+                    .push(Series::new(*n, t.clone(), col(out, n)).with_colour(k));
+                let v = setup.x_des[k];
+                fig.series.push(
+                    Series::dashed(format!("{n} des"), vec![t0, t1], vec![v, v]).with_colour(k),
+                );
             }
             files.extend(line_chart(&stem("positions"), &fig)?);
             let mut fig = LineFigure {
@@ -202,9 +413,14 @@ pub fn write_run(
                 ylabel: "[rad]".into(),
                 ..Default::default()
             };
+            let (t0, t1) = (t[0], t[t.len() - 1]);
             for (k, n) in ["phi", "theta", "psi"].iter().enumerate() {
-                fig.series.push(Series::new(*n, t.clone(), col(out, n)));
-                fig.hlines.push((format!("{n} des"), setup.x_des[3 + k]));
+                fig.series
+                    .push(Series::new(*n, t.clone(), col(out, n)).with_colour(k));
+                let v = setup.x_des[3 + k];
+                fig.series.push(
+                    Series::dashed(format!("{n} des"), vec![t0, t1], vec![v, v]).with_colour(k),
+                );
             }
             files.extend(line_chart(&stem("angles"), &fig)?);
             // World force F = R(ξ2) F_B of the achieved wrench.
@@ -229,6 +445,7 @@ pub fn write_run(
                     Series::new("F_Z", t.clone(), fz),
                 ],
                 hlines: vec![("m g".into(), params.mass * params.gravity)],
+                ..Default::default()
             };
             files.extend(line_chart(&stem("forces"), &fig)?);
             let mut fig = LineFigure {
@@ -258,6 +475,45 @@ pub fn write_run(
         }
     }
     Ok(files)
+}
+
+/// |q(t) − q_des| (arms, rad) or |ξ1(t) − ξ1,des| (vehicles, m) on a log axis.
+fn error_norm_figure(title: &str, setup: &Setup, out: &SimOutcome) -> LineFigure {
+    let (series, ylabel) = error_norm(setup, out);
+    LineFigure {
+        title: format!("{title}: error norm"),
+        xlabel: "t [s]".into(),
+        ylabel: ylabel.into(),
+        series: vec![Series::new("", col(out, "t"), series)],
+        log_y: true,
+        ..Default::default()
+    }
+}
+
+/// The error norm over a run: |q − q_des| (arms, all joints, rad) or |ξ1 − ξ1,des| (vehicles,
+/// position, m), with its axis label.
+pub fn error_norm(setup: &Setup, out: &SimOutcome) -> (Vec<f64>, &'static str) {
+    let (k, label) = match setup.info {
+        PlantInfo::Arm { .. } => (setup.x0.len() / 2, "|q - q_des| [rad]"),
+        PlantInfo::Vehicle { .. } => (3, "|position error| [m]"),
+    };
+    let idx: Vec<Option<usize>> = setup
+        .state_names
+        .iter()
+        .take(k)
+        .map(|n| out.record.index(n))
+        .collect();
+    let v = (0..out.record.rows())
+        .map(|r| {
+            let row = out.record.row(r);
+            idx.iter()
+                .enumerate()
+                .map(|(i, j)| j.map_or(f64::NAN, |j| (row[j] - setup.x_des[i]).powi(2)))
+                .sum::<f64>()
+                .sqrt()
+        })
+        .collect();
+    (v, label)
 }
 
 /// The paper's vehicle (Table 1: mass, rotors, geometry, lift), whatever its rotor band: only its

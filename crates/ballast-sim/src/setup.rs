@@ -436,20 +436,29 @@ pub fn build_controller(
         ControllerKind::PdGravity | ControllerKind::ComputedTorque => {
             let dof = plant.dof();
             let ct = spec.kind == ControllerKind::ComputedTorque;
-            let kp = gains(
-                file,
-                "controller.kp",
-                spec.kp.as_ref(),
-                dof,
-                if ct { 100.0 } else { 50.0 },
-            )?;
-            let kd = gains(
-                file,
-                "controller.kd",
-                spec.kd.as_ref(),
-                dof,
-                if ct { 20.0 } else { 10.0 },
-            )?;
+            let (kp0, kd0) = if ct { (100.0, 20.0) } else { (50.0, 10.0) };
+            let mut kp = gains(file, "controller.kp", spec.kp.as_ref(), dof, kp0)?;
+            let mut kd = gains(file, "controller.kd", spec.kd.as_ref(), dof, kd0)?;
+            // pd-gravity without kp/kd on a plant with M(q): gains scaled to M_ii(q_des) for
+            // PD_BANDWIDTH and PD_DAMPING_RATIO (docs/control.md); an explicit key keeps its
+            // value; vehicles keep 50, 10.
+            if !ct && (spec.kp.is_none() || spec.kd.is_none()) {
+                if let Some((mkp, mkd)) = PdConfig::model_gains(
+                    plant,
+                    x_des,
+                    ballast_control::PD_BANDWIDTH,
+                    ballast_control::PD_DAMPING_RATIO,
+                )
+                .map_err(|e| ctl_err(file, "controller.kp/kd", e))?
+                {
+                    if spec.kp.is_none() {
+                        kp = mkp;
+                    }
+                    if spec.kd.is_none() {
+                        kd = mkd;
+                    }
+                }
+            }
             let mut cfg = PdConfig::new(kp, kd, x_des.clone());
             cfg.gravity_compensation = gc;
             cfg.common = common;

@@ -7,7 +7,7 @@
 use super::{failed, limits, refused};
 use ballast_sim::limits::Work;
 use ballast_sim::output::OutDir;
-use ballast_sim::report::write_run;
+use ballast_sim::report::{csv_names, run_title, write_run, RunReport};
 use ballast_sim::scenario::Scenario;
 use ballast_sim::setup::{build, run_setup};
 use std::path::PathBuf;
@@ -27,7 +27,8 @@ pub struct Args {
     /// Output directory for CSV, figures and summary.json (default: results/<scenario name>).
     #[arg(long)]
     pub out: Option<PathBuf>,
-    /// Print only the JSON summary on stdout.
+    /// Print only the JSON summary on stdout (the content of summary.json); the CSV, the
+    /// figures and summary.json are still written to the output directory.
     #[arg(long)]
     pub json: bool,
     /// Override a scenario key, e.g. `--set sim.duration=1 --set controller.kind=lqr`.
@@ -102,13 +103,15 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     write_run(
         out_dir.staging(),
         "run",
-        &scen.name,
+        &run_title(&scen.name, &scen.controller),
         &setup,
         &out,
         !args.no_figures,
     )
     .map_err(failed)?;
-    let json = serde_json::to_string_pretty(&summary).map_err(failed)?;
+    let names = csv_names(&setup, &out);
+    let report = RunReport::new(&setup, &summary, &names);
+    let json = serde_json::to_string_pretty(&report).map_err(failed)?;
     out_dir
         .write("summary.json", json.as_bytes())
         .map_err(failed)?;
