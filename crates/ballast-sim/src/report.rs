@@ -68,8 +68,9 @@ fn indexed(name: &str) -> Option<(&str, usize)> {
 pub fn columns(setup: &Setup, names: &[String]) -> Vec<Column> {
     let arm = match &setup.info {
         PlantInfo::Arm { model, .. } => Some(model),
-        PlantInfo::Vehicle { .. } => None,
+        PlantInfo::Vehicle { .. } | PlantInfo::Aerial(_) => None,
     };
+    let aerial = matches!(setup.info, PlantInfo::Aerial(_));
     let nq = setup.x0.len() / 2;
     names
         .iter()
@@ -89,7 +90,11 @@ pub fn columns(setup: &Setup, names: &[String]) -> Vec<Column> {
                         joint = model.joint_names().get(i).cloned();
                     }
                 }
-                (None, Some(("u" | "u_cmd", i))) => unit = if i < 3 { "N" } else { "N m" },
+                (None, Some(("q", _))) if aerial => unit = "rad",
+                (None, Some(("qd", _))) if aerial => unit = "rad/s",
+                (None, Some(("u" | "u_cmd", i))) if !aerial => {
+                    unit = if i < 3 { "N" } else { "N m" }
+                }
                 (None, Some(("rotor", _))) => unit = "rpm",
                 _ => {}
             }
@@ -150,7 +155,7 @@ pub fn csv_table(setup: &Setup, out: &SimOutcome) -> Recorder {
         row.extend(setup.x_des.iter().take(nq));
         let finite = q.iter().all(|v| v.is_finite());
         match frame_placement(model, &mut d, &q, *tip) {
-            Ok(p) if finite => row.extend(p.translation.vector.iter()),
+            Ok(p) if finite => row.extend(p.translation.iter()),
             _ => row.extend([f64::NAN; 3]),
         }
         match gravity(model, &mut d, &q) {
@@ -495,7 +500,7 @@ fn error_norm_figure(title: &str, setup: &Setup, out: &SimOutcome) -> LineFigure
 pub fn error_norm(setup: &Setup, out: &SimOutcome) -> (Vec<f64>, &'static str) {
     let (k, label) = match setup.info {
         PlantInfo::Arm { .. } => (setup.x0.len() / 2, "|q - q_des| [rad]"),
-        PlantInfo::Vehicle { .. } => (3, "|position error| [m]"),
+        PlantInfo::Vehicle { .. } | PlantInfo::Aerial(_) => (3, "|position error| [m]"),
     };
     let idx: Vec<Option<usize>> = setup
         .state_names

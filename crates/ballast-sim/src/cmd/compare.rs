@@ -155,7 +155,7 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         };
         let joint_names = first_setup.as_ref().and_then(|s| match &s.info {
             PlantInfo::Arm { model, .. } => Some(model.joint_names().to_vec()),
-            PlantInfo::Vehicle { .. } => None,
+            PlantInfo::Vehicle { .. } | PlantInfo::Aerial(_) => None,
         });
         for sig in &names_sig {
             let ys: Vec<Vec<f64>> = runs
