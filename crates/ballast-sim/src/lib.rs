@@ -41,5 +41,6 @@ pub mod sim;
 pub mod sweep;
 pub mod sweep_plot;
 pub mod truth;
+pub mod warnings;
 
 pub use error::SimError;
