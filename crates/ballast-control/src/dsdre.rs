@@ -177,8 +177,10 @@ impl DiscreteSdreConfig {
 /// gain of that sweep is applied (eq. 32): u\[k\] = −(B_dᵀK_{k+1}B_d + R)⁻¹(B_dᵀK_{k+1}A_d + Sᵀ) e\[k\].
 /// The simulator holds u\[k\]; gravity is added after the hold (see [`GravityEvaluation`]).
 ///
-/// With the model frozen, sweeping N − k steps from F equals the K_k, L_k of a full N-step sweep,
-/// so each sample runs one full N-step sweep and reads index k (cost N steps per sample).
+/// With the model frozen, sweeping N − k steps from F gives the K_k, L_k of a full N-step sweep
+/// bit for bit, so each sample sweeps only the remaining N − k steps and reads index k (cost
+/// N − k steps per sample, O(N²/2) per run instead of O(N²); the receding mode after the
+/// horizon sweeps all N).
 ///
 /// `riccati_residual`: relative residual ‖K_k − RHS₃₃(K_{k+1})‖_F / ‖K_k‖_F of eq. 33 at the
 /// applied step, recomputed independently of the sweep.
@@ -289,7 +291,7 @@ impl DiscreteSdre {
         c.b.copy_from(bd);
         c.check_ctrb(t, x)?;
         self.sweep
-            .sweep_constant(&c.a, &c.b, &self.q, &self.r, self.s.as_ref(), &self.f)
+            .sweep_constant_remaining(k, &c.a, &c.b, &self.q, &self.r, self.s.as_ref(), &self.f)
             .map_err(|e| riccati_err(t, x, e))?;
         self.step_index = k;
         c.diag.gain.copy_from(self.sweep.k(k));

@@ -55,6 +55,22 @@ impl DiscreteRiccatiSweep {
     /// Sweep with per-step `(A_k, B_k)` written by `ab(k, A_k, B_k)` (k = N−1 down to 0).
     pub fn sweep(
         &mut self,
+        ab: impl FnMut(usize, &mut DMatrix<f64>, &mut DMatrix<f64>),
+        q: &DMatrix<f64>,
+        r: &DMatrix<f64>,
+        s: Option<&DMatrix<f64>>,
+        f: &DMatrix<f64>,
+    ) -> Result<(), RiccatiError> {
+        self.sweep_from(0, ab, q, r, s, f)
+    }
+
+    /// The sweep for k = N−1 down to `first` only (`first ≤ N`): `K_first..K_N` and
+    /// `L_first..L_{N−1}` are written (the same values, bit for bit, as a full sweep's: the
+    /// recursion runs backward from `K_N = F`), the entries below `first` are left as they were.
+    /// Cost `N − first` steps: the discrete SDRE at sample `first` needs only these.
+    fn sweep_from(
+        &mut self,
+        first: usize,
         mut ab: impl FnMut(usize, &mut DMatrix<f64>, &mut DMatrix<f64>),
         q: &DMatrix<f64>,
         r: &DMatrix<f64>,
@@ -76,9 +92,15 @@ impl DiscreteRiccatiSweep {
         check_symmetric("R", r)?;
         check_symmetric("F", f)?;
         let steps = self.l.len();
+        if first > steps {
+            return Err(RiccatiError::InvalidInput {
+                matrix: "first",
+                reason: format!("first step {first} is past the horizon of {steps} steps"),
+            });
+        }
         self.k[steps].copy_from(f);
         symmetrize(n, self.k[steps].as_mut_slice());
-        for k in (0..steps).rev() {
+        for k in (first..steps).rev() {
             ab(k, &mut self.a, &mut self.b);
             if !(self.a.iter().all(|v| v.is_finite()) && self.b.iter().all(|v| v.is_finite())) {
                 return Err(RiccatiError::NonFinite {
@@ -154,11 +176,30 @@ impl DiscreteRiccatiSweep {
         s: Option<&DMatrix<f64>>,
         f: &DMatrix<f64>,
     ) -> Result<(), RiccatiError> {
+        self.sweep_constant_remaining(0, a, b, q, r, s, f)
+    }
+
+    /// Sweep with constant `(A, B)` over the remaining steps k = N−1 down to `first` only
+    /// (`first ≤ N`, else [`RiccatiError::InvalidInput`]): `K_first..K_N`, `L_first..L_{N−1}`
+    /// equal a full sweep's bit for bit; entries below `first` are not touched. Cost `N − first`
+    /// steps.
+    #[allow(clippy::too_many_arguments)]
+    pub fn sweep_constant_remaining(
+        &mut self,
+        first: usize,
+        a: &DMatrix<f64>,
+        b: &DMatrix<f64>,
+        q: &DMatrix<f64>,
+        r: &DMatrix<f64>,
+        s: Option<&DMatrix<f64>>,
+        f: &DMatrix<f64>,
+    ) -> Result<(), RiccatiError> {
         check_shape("A", a, self.n, self.n)?;
         check_shape("B", b, self.n, self.m)?;
         check_finite("A", a)?;
         check_finite("B", b)?;
-        self.sweep(
+        self.sweep_from(
+            first,
             |_, ak, bk| {
                 ak.copy_from(a);
                 bk.copy_from(b);

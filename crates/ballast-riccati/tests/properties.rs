@@ -427,3 +427,44 @@ fn time_varying_route() {
         );
     }
 }
+
+/// The discrete SDRE's per-sample sweep over the remaining steps only: with constant (A, B),
+/// `K_k..K_N`, `L_k..L_{N−1}` of the sweep from `first = k` equal a full sweep's bit for bit
+/// (the recursion runs backward from `K_N = F`, the same arithmetic in the same order); the
+/// entries below `k` are not touched; `first > N` is refused.
+#[test]
+fn remaining_sweep_equals_full_sweep_tail() {
+    let (n, m, steps) = (4usize, 2usize, 12usize);
+    let a = DMatrix::from_fn(n, n, |i, j| {
+        0.3 * ((i + 2 * j) as f64).cos() + if i == j { 0.9 } else { 0.0 }
+    });
+    let b = DMatrix::from_fn(n, m, |i, j| 0.1 * (1 + i + j) as f64);
+    let q = DMatrix::identity(n, n);
+    let r = DMatrix::identity(m, m) * 0.3;
+    let s = DMatrix::from_fn(n, m, |i, j| 0.01 * (i * j) as f64);
+    let f = DMatrix::identity(n, n) * 2.0;
+    let mut full = DiscreteRiccatiSweep::new(n, m, steps);
+    full.sweep_constant(&a, &b, &q, &r, Some(&s), &f).unwrap();
+    for first in [0, 1, 5, steps - 1, steps] {
+        let mut part = DiscreteRiccatiSweep::new(n, m, steps);
+        part.sweep_constant_remaining(first, &a, &b, &q, &r, Some(&s), &f)
+            .unwrap();
+        for k in first..=steps {
+            assert_eq!(part.k(k), full.k(k), "first={first} K_{k}");
+        }
+        for k in first..steps {
+            assert_eq!(part.l(k), full.l(k), "first={first} L_{k}");
+        }
+        for k in 0..first {
+            assert!(
+                part.k(k).iter().all(|v| *v == 0.0),
+                "first={first}: K_{k} touched"
+            );
+        }
+    }
+    let mut part = DiscreteRiccatiSweep::new(n, m, steps);
+    let err = part
+        .sweep_constant_remaining(steps + 1, &a, &b, &q, &r, Some(&s), &f)
+        .unwrap_err();
+    assert_eq!(err.variant_name(), "InvalidInput");
+}
