@@ -17,7 +17,6 @@ const OVER_LIMIT: &[(&str, usize)] = &[
     ("crates/ballast-sim/src/scenario.rs", 1445),
     ("crates/ballast-sim/src/setup.rs", 1381),
     ("crates/ballast-sim/src/sim.rs", 653),
-    ("crates/ballast-sim/src/sweep.rs", 680),
     ("crates/ballast-sim/src/truth.rs", 900),
 ];
 

@@ -40,6 +40,7 @@ pub mod setup;
 pub mod sim;
 pub mod sweep;
 pub mod sweep_plot;
+pub mod sweep_summary;
 pub mod truth;
 pub mod warnings;
 
