@@ -14,7 +14,10 @@
 
 use crate::plot::{line_chart, path_3d, LineFigure, Path3dFigure, Series};
 use crate::scenario::{check_len, Scenario, TargetSpec};
-use crate::setup::{build_controller, scen_err, PlantInfo, RotorSummary, Setup};
+use crate::setup::{
+    build_controller, rotor_extra_names, scen_err, write_rotor_extras, PlantInfo, RotorSummary,
+    Setup,
+};
 use crate::sim::{Actuator, SimOutcome, SimSettings};
 use crate::SimError;
 use ballast_control::Plant;
@@ -159,17 +162,11 @@ impl Actuator for AerialActuator {
     }
 
     fn extra_names(&self) -> Vec<String> {
-        let mut v: Vec<String> = (1..=self.rpm.len())
-            .map(|i| format!("rotor{i}_rpm"))
-            .collect();
-        v.push("negative_omega_sq".into());
-        v
+        rotor_extra_names(self.rpm.len())
     }
 
     fn extras(&self, out: &mut [f64]) {
-        let n = self.rpm.len();
-        out[..n].copy_from_slice(&self.rpm);
-        out[n] = self.neg as f64;
+        write_rotor_extras(&self.rpm, self.neg, out);
     }
 
     fn as_any(&self) -> Option<&dyn std::any::Any> {

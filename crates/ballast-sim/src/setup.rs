@@ -197,6 +197,21 @@ impl RotorActuator {
     }
 }
 
+/// The per-rotor record columns of a rotor actuator: `rotor1_rpm` … `rotorN_rpm` (1-based, as
+/// the paper numbers rotors), then `negative_omega_sq`.
+pub(crate) fn rotor_extra_names(rotors: usize) -> Vec<String> {
+    let mut v: Vec<String> = (1..=rotors).map(|i| format!("rotor{i}_rpm")).collect();
+    v.push("negative_omega_sq".into());
+    v
+}
+
+/// Writes the values of [`rotor_extra_names`]' columns: the applied rotor speeds (rpm) and the
+/// number of rotors whose latest allocation asked for ω² < 0.
+pub(crate) fn write_rotor_extras(rpm: &[f64], negative_omega_sq: usize, out: &mut [f64]) {
+    out[..rpm.len()].copy_from_slice(rpm);
+    out[rpm.len()] = negative_omega_sq as f64;
+}
+
 fn mr_err(e: ballast_multirotor::MultirotorError) -> SimError {
     SimError::Multirotor(e.to_string())
 }
@@ -277,17 +292,11 @@ impl Actuator for RotorActuator {
     }
 
     fn extra_names(&self) -> Vec<String> {
-        let mut v: Vec<String> = (1..=self.rpm.len())
-            .map(|i| format!("rotor{i}_rpm"))
-            .collect();
-        v.push("negative_omega_sq".into());
-        v
+        rotor_extra_names(self.rpm.len())
     }
 
     fn extras(&self, out: &mut [f64]) {
-        let n = self.rpm.len();
-        out[..n].copy_from_slice(&self.rpm);
-        out[n] = self.neg as f64;
+        write_rotor_extras(&self.rpm, self.neg, out);
     }
 
     fn as_any(&self) -> Option<&dyn std::any::Any> {
