@@ -2,7 +2,7 @@
 
 use nalgebra::{DMatrix, DVector};
 
-use crate::core::{CommonOptions, Core, Diagnostics};
+use crate::law::{CommonOptions, Core, Diagnostics};
 use crate::error::{invalid, ControlError};
 use crate::plant::{check_vec, Plant};
 use crate::Controller;

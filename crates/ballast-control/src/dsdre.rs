@@ -3,7 +3,7 @@
 use ballast_riccati::{DiscreteRiccatiSweep, Zoh};
 use nalgebra::{DMatrix, DVector};
 
-use crate::core::{
+use crate::law::{
     check_weight, AfterHorizon, CommonOptions, Core, Diagnostics, GravityEvaluation,
 };
 use crate::error::{invalid, ControlError};

@@ -43,7 +43,7 @@
 
 pub mod arm;
 mod baseline;
-mod core;
+mod law;
 mod dsdre;
 mod error;
 mod lqr;
@@ -60,7 +60,7 @@ pub use ballast_dynamics;
 pub use nalgebra;
 
 pub use crate::baseline::{ComputedTorque, PdConfig, PdGravity, PD_BANDWIDTH, PD_DAMPING_RATIO};
-pub use crate::core::{
+pub use crate::law::{
     AfterHorizon, CommonOptions, Diagnostics, FailurePolicy, GravityEvaluation, Saturation,
 };
 pub use crate::dsdre::{DiscreteSdre, DiscreteSdreConfig, Horizon, HorizonSpec};

@@ -3,7 +3,7 @@
 use ballast_riccati::{Dare, Zoh};
 use nalgebra::{DMatrix, DVector};
 
-use crate::core::{check_weight, CommonOptions, Core, Diagnostics, GravityEvaluation};
+use crate::law::{check_weight, CommonOptions, Core, Diagnostics, GravityEvaluation};
 use crate::error::{invalid, ControlError};
 use crate::plant::{check_mat, Plant};
 use crate::Controller;

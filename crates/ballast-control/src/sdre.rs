@@ -3,7 +3,7 @@
 use ballast_riccati::{Care, FiniteHorizonCare};
 use nalgebra::{DMatrix, DVector};
 
-use crate::core::{check_weight, AfterHorizon, CommonOptions, Core, Diagnostics};
+use crate::law::{check_weight, AfterHorizon, CommonOptions, Core, Diagnostics};
 use crate::error::{invalid, ControlError};
 use crate::lqr::{check_weights, riccati_err};
 use crate::plant::Plant;
