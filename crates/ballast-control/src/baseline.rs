@@ -2,8 +2,8 @@
 
 use nalgebra::{DMatrix, DVector};
 
-use crate::law::{CommonOptions, Core, Diagnostics};
 use crate::error::{invalid, ControlError};
+use crate::law::{CommonOptions, Core, Diagnostics};
 use crate::plant::{check_vec, Plant};
 use crate::Controller;
 

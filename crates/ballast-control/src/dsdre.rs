@@ -3,10 +3,8 @@
 use ballast_riccati::{DiscreteRiccatiSweep, Zoh};
 use nalgebra::{DMatrix, DVector};
 
-use crate::law::{
-    check_weight, AfterHorizon, CommonOptions, Core, Diagnostics, GravityEvaluation,
-};
 use crate::error::{invalid, ControlError};
+use crate::law::{check_weight, AfterHorizon, CommonOptions, Core, Diagnostics, GravityEvaluation};
 use crate::lqr::{check_weights, held_output, riccati_err};
 use crate::plant::Plant;
 use crate::Controller;

@@ -43,9 +43,9 @@
 
 pub mod arm;
 mod baseline;
-mod law;
 mod dsdre;
 mod error;
+mod law;
 mod lqr;
 mod plant;
 mod sdre;
@@ -60,11 +60,11 @@ pub use ballast_dynamics;
 pub use nalgebra;
 
 pub use crate::baseline::{ComputedTorque, PdConfig, PdGravity, PD_BANDWIDTH, PD_DAMPING_RATIO};
+pub use crate::dsdre::{DiscreteSdre, DiscreteSdreConfig, Horizon, HorizonSpec};
+pub use crate::error::ControlError;
 pub use crate::law::{
     AfterHorizon, CommonOptions, Diagnostics, FailurePolicy, GravityEvaluation, Saturation,
 };
-pub use crate::dsdre::{DiscreteSdre, DiscreteSdreConfig, Horizon, HorizonSpec};
-pub use crate::error::ControlError;
 pub use crate::lqr::{Dlqr, DlqrConfig, Lqr, LqrConfig};
 pub use crate::plant::{LinearPlant, Pendulum, Plant, PointMass};
 pub use crate::sdre::{Sddre, SddreConfig, SddreRoute, Sdre, SdreConfig};

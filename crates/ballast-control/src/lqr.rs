@@ -3,8 +3,8 @@
 use ballast_riccati::{Dare, Zoh};
 use nalgebra::{DMatrix, DVector};
 
-use crate::law::{check_weight, CommonOptions, Core, Diagnostics, GravityEvaluation};
 use crate::error::{invalid, ControlError};
+use crate::law::{check_weight, CommonOptions, Core, Diagnostics, GravityEvaluation};
 use crate::plant::{check_mat, Plant};
 use crate::Controller;
 

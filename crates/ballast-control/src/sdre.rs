@@ -3,8 +3,8 @@
 use ballast_riccati::{Care, FiniteHorizonCare};
 use nalgebra::{DMatrix, DVector};
 
-use crate::law::{check_weight, AfterHorizon, CommonOptions, Core, Diagnostics};
 use crate::error::{invalid, ControlError};
+use crate::law::{check_weight, AfterHorizon, CommonOptions, Core, Diagnostics};
 use crate::lqr::{check_weights, riccati_err};
 use crate::plant::Plant;
 use crate::Controller;
