@@ -117,3 +117,25 @@ def test_sweep_monte_carlo_samples_like_the_cli():
         ballast.sweep(SCEN / "paper-arm.toml", None, SHORT, sample={"controller.R": "uniform(1, 0)"})
     with pytest.raises(ballast.InvalidInput):
         ballast.sweep(SCEN / "paper-arm.toml", None, SHORT, sample=sample, samples=0)
+
+
+def test_sweep_columns_are_the_cli_header(tmp_path):
+    """The Python table's columns are those of `ballast sweep`'s sweep.csv (the CLI built by
+    `cargo test --workspace --release`, which the README's test command runs first)."""
+    import csv
+    import subprocess
+
+    exe = ROOT / "target" / "release" / "ballast"
+    if not exe.exists():
+        pytest.skip("target/release/ballast not built (run cargo test --workspace --release first)")
+    out = tmp_path / "sw"
+    subprocess.run(
+        [str(exe), "sweep", str(SCEN / "paper-arm.toml"), "--param", "controller.R=0.1,1.0",
+         "--set", "sim.duration=0.05", "--out", str(out), "--quiet"],
+        check=True, capture_output=True,
+    )
+    with open(out / "sweep.csv", newline="") as f:
+        header = next(csv.reader(f))
+    t = ballast.sweep(SCEN / "paper-arm.toml", {"controller.R": [0.1, 1.0]}, {"sim.duration": 0.05})
+    assert header == list(t.columns)
+    assert header[1:] == ballast._sim.SWEEP_COLUMNS

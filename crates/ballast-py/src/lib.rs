@@ -21,6 +21,8 @@ use pyo3::prelude::*;
 #[pymodule]
 fn _ballast(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    // the columns of sweep.csv after the parameter (and sampled) columns, from the simulator
+    m.add("SWEEP_COLUMNS", ballast_sim::sweep::COLUMNS.to_vec())?;
     m.add_class::<dynamics::Model>()?;
     m.add_class::<control::Controller>()?;
     m.add_class::<control::Vehicle>()?;

@@ -11,6 +11,7 @@ C128 = npt.NDArray[np.complex128]
 PathLike = Union[str, os.PathLike]
 
 __version__: str
+SWEEP_COLUMNS: List[str]
 
 class Model:
     """A rigid-body model from a URDF (Pinocchio's conventions; every method also takes

@@ -14,21 +14,9 @@ from .errors import InvalidInput
 
 __all__ = ["RunResult", "run", "compare", "sweep", "SWEEP_COLUMNS"]
 
-# The columns of `ballast sweep`'s sweep.csv after the parameter columns (same order).
-SWEEP_COLUMNS = [
-    "max_abs_joint_error_rad",
-    "final_tip_error_mm",
-    "position_error_mm",
-    "peak_input_max",
-    "saturated_steps",
-    "control_steps",
-    "fastest_closed_loop_pole",
-    "wall_s",
-    "failure",
-    "failure_time_s",
-    "pole_hold_product",
-    "warnings",
-]
+# The columns of `ballast sweep`'s sweep.csv after the parameter columns (same order), as the
+# simulator defines them (`ballast_sim::sweep::COLUMNS`).
+SWEEP_COLUMNS: List[str] = list(_ballast.SWEEP_COLUMNS)
 
 
 def _toml_key(k: Any) -> str:
