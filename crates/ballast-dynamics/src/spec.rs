@@ -230,10 +230,30 @@ impl JointSpec {
     }
 }
 
-/// Programmatic construction of a [`Model`](crate::Model) (the URDF loader goes through it
-/// too); [`ModelBuilder::build`] validates and builds.
+/// Programmatic construction of a [`Model`](crate::Model), and the parsed form of a URDF:
+/// [`ModelBuilder::from_urdf_str`] / [`ModelBuilder::from_urdf_file`] parse a document once,
+/// and [`ModelBuilder::build`] validates and builds a model from it as often as needed, each
+/// time with its own [`LoadOptions`] (locks, base→tip chain, mimic coupling, floating base,
+/// gravity, damping are all applied at build, none at parse). A builder may be edited between
+/// builds (e.g. scaled link inertials, an added payload link): its fields are plain data.
+///
+/// ```
+/// use ballast_dynamics::{LoadOptions, ModelBuilder};
+/// let spec = ModelBuilder::from_urdf_str(r#"<robot name="r"><link name="a"/>
+///   <link name="b"><inertial><mass value="1"/>
+///   <inertia ixx="1e-3" ixy="0" ixz="0" iyy="1e-3" iyz="0" izz="1e-3"/></inertial></link>
+///   <joint name="j" type="revolute"><parent link="a"/><child link="b"/>
+///   <limit lower="-1" upper="1" effort="5" velocity="1"/></joint></robot>"#)?;
+/// let free = spec.build(&LoadOptions::default())?.model;
+/// let locked = spec.build(&LoadOptions { lock: vec![("j".into(), 0.5)], ..LoadOptions::default() })?.model;
+/// assert_eq!((free.nv(), locked.nv(), free.name()), (1, 0, "r"));
+/// # Ok::<(), ballast_dynamics::DynamicsError>(())
+/// ```
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct ModelBuilder {
+    /// Name of the built model: the URDF's `<robot name>` when parsed; `""` (the default)
+    /// builds a model named `"model"`.
+    pub name: String,
     /// The links, in any order.
     pub links: Vec<LinkSpec>,
     /// The joints, in any order (the builder orders the bodies depth-first).

@@ -125,8 +125,8 @@ fn strip(xml: &str) -> Result<String, DynamicsError> {
     Ok(format!("{root}"))
 }
 
-/// Parse URDF text into the robot name and a builder.
-fn parse(xml: &str) -> Result<(String, ModelBuilder), DynamicsError> {
+/// Parse URDF text into a builder (named after the robot).
+fn parse(xml: &str) -> Result<ModelBuilder, DynamicsError> {
     pre_scan(xml)?;
     let stripped = strip(xml)?;
     let robot = urdf_rs::read_from_string(&stripped).map_err(|e| DynamicsError::MalformedUrdf {
@@ -191,7 +191,34 @@ fn parse(xml: &str) -> Result<(String, ModelBuilder), DynamicsError> {
             }),
         });
     }
-    Ok((robot.name, b))
+    b.name = robot.name;
+    Ok(b)
+}
+
+fn read(path: &std::path::Path) -> Result<String, DynamicsError> {
+    std::fs::read_to_string(path).map_err(|e| DynamicsError::Io {
+        path: path.display().to_string(),
+        message: e.to_string(),
+    })
+}
+
+impl ModelBuilder {
+    /// Parse URDF text into a builder, once: the links and joints as written (nothing
+    /// validated, no option applied) and the robot's name. [`ModelBuilder::build`] then makes
+    /// a [`Model`] with any [`LoadOptions`]; `Model::from_urdf_str(xml, opts)` is
+    /// `ModelBuilder::from_urdf_str(xml)?.build(opts)` (for a robot named `""` the model keeps
+    /// that name).
+    pub fn from_urdf_str(xml: &str) -> Result<ModelBuilder, DynamicsError> {
+        parse(xml)
+    }
+
+    /// [`ModelBuilder::from_urdf_str`] of a file's text (an `Io` error naming the path when it
+    /// cannot be read).
+    pub fn from_urdf_file(
+        path: impl AsRef<std::path::Path>,
+    ) -> Result<ModelBuilder, DynamicsError> {
+        parse(&read(path.as_ref())?)
+    }
 }
 
 impl Model {
@@ -200,17 +227,12 @@ impl Model {
         path: impl AsRef<std::path::Path>,
         opts: &LoadOptions,
     ) -> Result<Loaded, DynamicsError> {
-        let p = path.as_ref();
-        let text = std::fs::read_to_string(p).map_err(|e| DynamicsError::Io {
-            path: p.display().to_string(),
-            message: e.to_string(),
-        })?;
-        Self::from_urdf_str(&text, opts)
+        Self::from_urdf_str(&read(path.as_ref())?, opts)
     }
 
     /// Load from URDF text.
     pub fn from_urdf_str(xml: &str, opts: &LoadOptions) -> Result<Loaded, DynamicsError> {
-        let (name, builder) = parse(xml)?;
-        crate::build::build(&builder, &name, opts)
+        let builder = parse(xml)?;
+        crate::build::build(&builder, &builder.name, opts)
     }
 }

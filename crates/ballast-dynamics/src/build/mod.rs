@@ -21,9 +21,15 @@ mod assemble;
 use assemble::finish;
 
 impl ModelBuilder {
-    /// Validate and build (the model is named `"model"`).
+    /// Validate and build with `opts`; the model is named [`ModelBuilder::name`] (`"model"`
+    /// when that is empty). The builder is not changed: build it again with other options.
     pub fn build(&self, opts: &LoadOptions) -> Result<Loaded, DynamicsError> {
-        build(self, "model", opts)
+        let name = if self.name.is_empty() {
+            "model"
+        } else {
+            &self.name
+        };
+        build(self, name, opts)
     }
 }
 
