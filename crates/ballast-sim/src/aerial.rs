@@ -12,12 +12,12 @@
 //! `body_peak_deviation_mm` = max over the recorded t ≥ t_move of ‖p(t) − p_des‖, where t_move is
 //! the first recorded instant at which an arm joint rate is non-zero (|q̇_j| > 1e-9 rad/s).
 
+use crate::actuator::{rotor_extra_names, write_rotor_extras};
 use crate::plot::{line_chart, path_3d, LineFigure, Path3dFigure, Series};
+use crate::report::RotorSummary;
 use crate::scenario::{check_len, Scenario, TargetSpec};
-use crate::setup::{
-    build_controller, rotor_extra_names, scen_err, write_rotor_extras, PlantInfo, RotorSummary,
-    Setup,
-};
+use crate::setup::controller::build_controller;
+use crate::setup::pieces::{scen_err, PlantInfo, Setup};
 use crate::sim::{Actuator, SimOutcome, SimSettings};
 use crate::SimError;
 use ballast_control::Plant;

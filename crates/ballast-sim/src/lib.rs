@@ -24,6 +24,7 @@
 //! assert!((x[0] - (-1.0f64).exp()).abs() < 1e-9);
 //! ```
 
+pub mod actuator;
 pub mod aerial;
 mod error;
 pub mod input;

@@ -17,12 +17,15 @@
 use crate::plot::{line_chart, path_3d, LineFigure, Path3dFigure, Series};
 use crate::record::Recorder;
 use crate::scenario::ControllerSpec;
-use crate::setup::{PlantInfo, RunSummary, Setup};
+use crate::setup::pieces::{PlantInfo, Setup};
 use crate::sim::SimOutcome;
 use crate::SimError;
 use ballast_dynamics::{frame_placement, gravity, Data, JointType, Model};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
+
+mod summary;
+pub use summary::{summarize, tip_position, RotorSummary, RunSummary};
 
 /// The controller and gravity setting as a figure title reads it: `SDRE + GC`,
 /// `PD, no GC`, `computed torque + GC`.

@@ -1,0 +1,72 @@
+//! From a [`Scenario`] to runnable pieces: plant, controller, actuator, initial and target state,
+//! settings — and from a finished run to its [`RunSummary`].
+//!
+//! Composition only: the arm plant is `ballast_control::arm::ArmPlant`, the vehicle's SDC is
+//! `ballast_multirotor::HoverModel`, rotor allocation is `ballast_multirotor::ActuatedVehicle`,
+//! controllers are `ballast_control`'s; this module maps scenario keys onto their configs.
+//!
+//! Files: `pieces` (the [`Setup`] and [`PlantInfo`]), `arm` and `vehicle` (one plant kind
+//! each; multibody vehicles in `crate::aerial`), `controller` (the `[controller]` table →
+//! a controller, and the sampled-loop spectral radius). The summary is `crate::report`'s.
+
+mod arm;
+pub(crate) mod controller;
+pub(crate) mod pieces;
+mod vehicle;
+
+use crate::report::summarize;
+use crate::scenario::{PlantSpec, Scenario};
+use crate::sim::SimOutcome;
+use crate::SimError;
+use pieces::settings_of;
+
+pub use crate::actuator::RotorActuator;
+pub use crate::report::{tip_position, RotorSummary, RunSummary};
+pub use crate::warnings::{
+    arm_warnings, hover_warning, pole_hold_warning, saturation_warning, POLE_HOLD_LIMIT,
+    SAMPLED_RADIUS_LIMIT,
+};
+pub use controller::{build_controller, sampled_loop_spectral_radius};
+pub use pieces::{PlantInfo, Setup};
+pub use vehicle::hover_rpm;
+
+/// Builds the run described by a scenario (loads the URDF or vehicle file, solves the IK target,
+/// checks every size against the plant).
+pub fn build(s: &Scenario) -> Result<Setup, SimError> {
+    let mut setup = build_parts(s)?;
+    let vehicle = matches!(setup.info, PlantInfo::Vehicle { .. } | PlantInfo::Aerial(_));
+    setup.sampled_loop_spectral_radius =
+        sampled_loop_spectral_radius(&s.file, &s.controller, &mut setup, s.sim.duration, vehicle);
+    Ok(setup)
+}
+
+fn build_parts(s: &Scenario) -> Result<Setup, SimError> {
+    let settings = settings_of(s);
+    match &s.plant {
+        PlantSpec::Arm { .. } => arm::build(s, settings),
+        PlantSpec::Vehicle { .. } => vehicle::build(s, settings),
+    }
+}
+
+/// Builds and runs a scenario; returns the setup (for plots), the outcome and the summary.
+pub fn run_scenario(s: &Scenario) -> Result<(Setup, SimOutcome, RunSummary), SimError> {
+    let mut setup = build(s)?;
+    let (out, sum) = run_setup(&mut setup)?;
+    Ok((setup, out, sum))
+}
+
+/// Simulates a built setup; returns the outcome and its summary.
+pub fn run_setup(setup: &mut Setup) -> Result<(SimOutcome, RunSummary), SimError> {
+    let t0 = std::time::Instant::now();
+    let out = crate::sim::simulate(
+        setup.plant.as_mut(),
+        setup.controller.as_mut(),
+        setup.actuator.as_mut(),
+        &setup.x0,
+        &setup.state_names,
+        &setup.settings,
+    )?;
+    let wall = t0.elapsed().as_secs_f64();
+    let sum = summarize(setup, &out, wall);
+    Ok((out, sum))
+}

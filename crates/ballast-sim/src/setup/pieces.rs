@@ -1,0 +1,95 @@
+//! The pieces of a run, as [`build`](super::build) assembles them: the [`Setup`] (plant,
+//! controller, actuator, initial and target state, settings) and the [`PlantInfo`] the summary
+//! and the figures need; the scenario error helper [`scen_err`].
+
+use crate::scenario::Scenario;
+use crate::sim::{Actuator, SimSettings};
+use crate::SimError;
+use ballast_control::{Controller, Plant};
+use ballast_dynamics::{FrameId, Model};
+use ballast_multirotor::VehicleParams;
+use nalgebra::DVector;
+use std::sync::Arc;
+
+/// What kind of plant a run has, with what the summary needs.
+pub enum PlantInfo {
+    /// An arm.
+    Arm {
+        /// The model (shared).
+        model: Arc<Model>,
+        /// Tip frame.
+        tip: FrameId,
+        /// Tip frame name.
+        tip_name: String,
+        /// The point asked for in `target.tip_position`, if any.
+        tip_target: Option<[f64; 3]>,
+    },
+    /// A multirotor.
+    Vehicle {
+        /// Parameters.
+        params: VehicleParams,
+        /// Level-hover rotor speed, rpm (unconstrained allocation of [0, 0, m g, 0, 0, 0]).
+        hover_rpm: f64,
+    },
+    /// A multibody vehicle (airframe + arm on a floating base, `crate::aerial`).
+    Aerial(Box<crate::aerial::AerialInfo>),
+}
+
+/// Everything a run needs.
+pub struct Setup {
+    /// Scenario name.
+    pub name: String,
+    /// The plant the controller sees.
+    pub plant: Box<dyn Plant + Send>,
+    /// The controller.
+    pub controller: Box<dyn Controller + Send>,
+    /// Between controller and truth.
+    pub actuator: Box<dyn Actuator + Send>,
+    /// Initial state.
+    pub x0: DVector<f64>,
+    /// Target state.
+    pub x_des: DVector<f64>,
+    /// State names.
+    pub state_names: Vec<String>,
+    /// Simulation settings.
+    pub settings: SimSettings,
+    /// Plant kind and details.
+    pub info: PlantInfo,
+    /// Loader warnings (URDF).
+    pub warnings: Vec<String>,
+    /// Arms: the rest offset predicted from the gravity mismatch at the target through the
+    /// linearised loop (`crate::truth::predicted_offset`), rad.
+    pub predicted_offset: Option<Vec<f64>>,
+    /// Spectral radius of the closed loop sampled under the zero-order hold
+    /// ([`sampled_loop_spectral_radius`](crate::setup::sampled_loop_spectral_radius)); `None` under continuous control.
+    pub sampled_loop_spectral_radius: Option<f64>,
+}
+
+/// A [`SimError::Scenario`] naming `file`, the dotted `key` and the `reason`.
+pub(crate) fn scen_err(file: &str, key: &str, reason: impl Into<String>) -> SimError {
+    SimError::Scenario {
+        file: file.into(),
+        key: key.into(),
+        reason: reason.into(),
+    }
+}
+
+/// The simulation settings of a scenario: `sim.*`, with the control period defaulting to the
+/// step and the record period to max(step, control period, duration / 2000).
+pub(crate) fn settings_of(s: &Scenario) -> SimSettings {
+    let sim = &s.sim;
+    let cp = sim.control_period.unwrap_or(sim.step);
+    let rp = sim
+        .record_period
+        .unwrap_or_else(|| sim.step.max(cp).max(sim.duration / 2000.0));
+    SimSettings {
+        duration: sim.duration,
+        integrator: sim.integrator,
+        step: sim.step,
+        control_period: cp,
+        record_period: rp,
+        rtol: sim.rtol,
+        atol: sim.atol,
+        divergence_limit: sim.divergence_limit,
+    }
+}
