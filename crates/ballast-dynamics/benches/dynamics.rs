@@ -1,4 +1,4 @@
-//! `cargo bench -p ballast-dynamics`: rnea, crba, gravity, coriolis_matrix and aba on the
+//! `cargo bench -p ballast-dynamics`: rnea (also batched, 64 samples per call), crba, gravity, coriolis_matrix and aba on the
 //! 7-DoF Panda (fingers locked) and the paper's 3-DoF arm. See docs/performance/dynamics.md.
 use std::hint::black_box;
 
@@ -26,6 +26,23 @@ fn bench_model(c: &mut Criterion, name: &str, m: &Model) {
             rnea(m, &mut d, black_box(&q), black_box(&qd), black_box(&qdd)).unwrap();
         })
     });
+    // 64 samples per call (the Python binding's task size); the throughput is samples/s
+    let batch = 64;
+    let rows = |x: &[f64]| -> Vec<f64> {
+        (0..batch)
+            .flat_map(|k| x.iter().map(move |v| v + 1e-3 * k as f64))
+            .collect()
+    };
+    let (bq, bqd, bqdd) = (rows(&q), rows(&qd), rows(&qdd));
+    let mut tau = vec![0.0; batch * n];
+    let mut ws = RneaBatch::new(m);
+    g.throughput(criterion::Throughput::Elements(batch as u64));
+    g.bench_function("rnea_batch_64", |b| {
+        b.iter(|| {
+            rnea_batch(m, &mut ws, black_box(&bq), &bqd, &bqdd, &mut tau).unwrap();
+        })
+    });
+    g.throughput(criterion::Throughput::Elements(1));
     g.bench_function("crba", |b| {
         b.iter(|| {
             crba(m, &mut d, black_box(&q)).unwrap();

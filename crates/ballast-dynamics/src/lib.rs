@@ -50,7 +50,8 @@
 //! assert!((m - 2.0 * 0.25).abs() < 1e-12);
 //! # Ok::<(), ballast_dynamics::DynamicsError>(())
 //! ```
-#![forbid(unsafe_code)]
+// one `unsafe` call in the crate: the AVX2 dispatch of `rnea_batch` (see its SAFETY note)
+#![deny(unsafe_code)]
 
 mod algorithms;
 mod build;
@@ -66,7 +67,8 @@ mod urdf;
 
 pub use algorithms::{
     aba, coriolis_matrix, crba, forward_kinematics, frame_jacobian, frame_placement, gravity,
-    mass_matrix_inverse, mass_matrix_solve, nonlinear_effects, rnea, Placement,
+    mass_matrix_inverse, mass_matrix_solve, nonlinear_effects, rnea, rnea_batch, Placement,
+    RneaBatch,
 };
 pub use data::Data;
 pub use error::{DynamicsError, Warning};

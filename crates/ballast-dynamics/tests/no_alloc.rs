@@ -65,3 +65,40 @@ fn algorithms_do_not_allocate() {
         drop(v);
     }
 }
+
+#[test]
+fn rnea_batch_does_not_allocate() {
+    let root = ballast_testkit::repo_root();
+    // the vector path (fixed base) and the per-row path (floating base, coupled mimic)
+    for (f, enforce_mimic, floating_base) in [
+        ("tests/data/dynamics/panda.urdf", false, false),
+        ("tests/data/dynamics/panda.urdf", true, false),
+        ("tests/data/dynamics/panda.urdf", false, true),
+    ] {
+        let opts = LoadOptions {
+            enforce_mimic,
+            floating_base,
+            ..Default::default()
+        };
+        let m = Model::from_urdf_file(root.join(f), &opts).unwrap().model;
+        let (nq, nv, n) = (m.nq(), m.nv(), 11);
+        let mut q: Vec<f64> = (0..n * nq).map(|i| 0.01 * i as f64).collect();
+        if floating_base {
+            for k in 0..n {
+                q[k * nq + 3..k * nq + 7].copy_from_slice(&[0.5, -0.5, 0.5, 0.5]);
+            }
+        }
+        let qd: Vec<f64> = (0..n * nv).map(|i| 0.2 - 0.003 * i as f64).collect();
+        let mut tau = vec![0.0; n * nv];
+        let mut ws = RneaBatch::new(&m);
+        let before = allocs();
+        for _ in 0..10 {
+            rnea_batch(&m, &mut ws, &q, &qd, &qd, &mut tau).unwrap();
+        }
+        assert_eq!(
+            allocs() - before,
+            0,
+            "{f} (mimic {enforce_mimic}, floating {floating_base})"
+        );
+    }
+}

@@ -288,6 +288,23 @@ fn run_file(dir: &str, file: &str) -> Worst {
             }
         }
     }
+    // all samples at once through the batched RNEA (four samples per vector block; the
+    // sample count is not a multiple of four in general, so the padded last block is hit)
+    let samples = ref_["samples"].as_array().unwrap();
+    let stack = |key: &str| -> Vec<f64> { samples.iter().flat_map(|s| vecf(&s[key])).collect() };
+    let (q, qd, qdd) = (stack("q"), stack("qd"), stack("qdd"));
+    let mut tau = vec![0.0; samples.len() * model.nv()];
+    let mut ws = RneaBatch::new(&model);
+    rnea_batch(&model, &mut ws, &q, &qd, &qdd, &mut tau).unwrap();
+    for (k, s) in samples.iter().enumerate() {
+        let nv = model.nv();
+        w.check(
+            "tau_batch",
+            &format!("{file}#{k} tau (rnea_batch)"),
+            &tau[k * nv..(k + 1) * nv],
+            &vecf(&s["tau"]),
+        );
+    }
     eprintln!(
         "{dir}/{file}: nv {}, {} checks, worst relative error {:e}, per quantity {:?}",
         model.nv(),

@@ -341,15 +341,46 @@ impl Model {
     ) -> PyResult<Bound<'py, PyAny>> {
         let (nq, nv) = (self.model.nq(), self.model.nv());
         let (q, v, a) = (rows(q, "q", nq)?, rows(v, "v", nv)?, rows(a, "a", nv)?);
-        self.eval(
-            py,
-            &[("q", &q, nq), ("v", &v, nv), ("a", &a, nv)],
-            &[nv],
-            &|m, d, x, o| {
-                o.copy_from_slice(dynamics::rnea(m, d, x[0], x[1], x[2])?.as_slice());
-                Ok(())
-            },
-        )
+        let args = [("q", &q, nq), ("v", &v, nv), ("a", &a, nv)];
+        if let Some(n) = same_batch(&args)? {
+            // batches: the vectorised kernel (four samples in lockstep), TASK_SAMPLES rows per
+            // rayon task, one workspace per thread
+            let (qs, vs, as_) = (q.data(), v.data(), a.data());
+            let m = &self.model;
+            return array_out(py, Some(n), &[nv], |out| {
+                py.detach(|| {
+                    let task = |ws: &mut dynamics::RneaBatch, (c, o): (usize, &mut [f64])| {
+                        let rows = o.len() / nv.max(1);
+                        let (r0, r1) = (c * TASK_SAMPLES, c * TASK_SAMPLES + rows);
+                        dynamics::rnea_batch(
+                            m,
+                            ws,
+                            &qs[r0 * nq..r1 * nq],
+                            &vs[r0 * nv..r1 * nv],
+                            &as_[r0 * nv..r1 * nv],
+                            o,
+                        )
+                    };
+                    if nv == 0 {
+                        Ok(())
+                    } else if n >= PARALLEL_BATCH {
+                        out.par_chunks_mut(TASK_SAMPLES * nv)
+                            .enumerate()
+                            .try_for_each_init(|| dynamics::RneaBatch::new(m), task)
+                    } else {
+                        let mut ws = dynamics::RneaBatch::new(m);
+                        out.chunks_mut(TASK_SAMPLES * nv)
+                            .enumerate()
+                            .try_for_each(|co| task(&mut ws, co))
+                    }
+                })
+                .py()
+            });
+        }
+        self.eval(py, &args, &[nv], &|m, d, x, o| {
+            o.copy_from_slice(dynamics::rnea(m, d, x[0], x[1], x[2])?.as_slice());
+            Ok(())
+        })
     }
 
     /// Joint-space mass matrix M(q), full and symmetric: (nv, nv) or (N, nv, nv).

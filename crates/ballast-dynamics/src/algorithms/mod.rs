@@ -8,6 +8,7 @@
 //! | file | computes |
 //! |---|---|
 //! | `rnea.rs` | `τ = rnea(q, q̇, q̈)`, `g(q) = rnea(q, 0, 0)`, `C q̇ + g = rnea(q, q̇, 0)` |
+//! | `rnea_batch.rs` | `rnea` of many samples, four in lockstep (vector lanes) |
 //! | `crba.rs` | `M(q)` (composite rigid bodies), `M⁻¹`, `M⁻¹ b` (Cholesky) |
 //! | `coriolis.rs` | `C(q, q̇)` with `Ṁ − 2C` skew-symmetric |
 //! | `aba.rs` | `q̈ = M⁻¹ (τ − C q̇ − g)` (articulated bodies) |
@@ -30,12 +31,14 @@ mod coriolis;
 mod crba;
 mod frames;
 mod rnea;
+mod rnea_batch;
 
 pub use aba::aba;
 pub use coriolis::coriolis_matrix;
 pub use crba::{crba, mass_matrix_inverse, mass_matrix_solve};
 pub use frames::{forward_kinematics, frame_jacobian, frame_placement, Placement};
 pub use rnea::{gravity, nonlinear_effects, rnea};
+pub use rnea_batch::{rnea_batch, RneaBatch};
 
 pub(super) fn check_data(m: &Model, d: &Data) -> Result<(), DynamicsError> {
     if d.nv != m.nv() || d.li.len() != m.bodies.len() || d.full.is_some() != m.coupling.is_some() {
