@@ -103,7 +103,10 @@ def test_batches_equal_single_calls(rng):
     assert out["rnea"].shape == (N, m.nv) and out["crba"].shape == (N, m.nv, m.nv)
     assert out["J"].shape == (N, 6, m.nv) and R.shape == (N, 3, 3) and p.shape == (N, 3)
     for i in range(N):
-        assert np.array_equal(out["rnea"][i], m.rnea(q[i], v[i], a[i]))
+        # the batch runs the vectorised kernel (four samples in lockstep, another operation
+        # order): equal to rounding, a few ulp of the largest torque
+        tau = m.rnea(q[i], v[i], a[i])
+        assert np.abs(out["rnea"][i] - tau).max() <= 1e-12 * max(1.0, np.abs(tau).max())
         assert np.array_equal(out["crba"][i], m.crba(q[i]))
         assert np.array_equal(out["gravity"][i], m.gravity(q[i]))
         assert np.array_equal(out["nle"][i], m.nonlinear_effects(q[i], v[i]))
@@ -118,6 +121,24 @@ def test_batches_equal_single_calls(rng):
     assert m.crba(qf).flags.c_contiguous
     # an empty batch is a batch
     assert m.rnea(q[:0], v[:0], a[:0]).shape == (0, m.nv)
+
+
+def test_large_batched_rnea_matches_pinocchio(rng):
+    """The parallel batch path (N over the threshold, not a multiple of the task or lane
+    size) against pin.rnea sample by sample, on a fixed-base arm and a floating base."""
+    for urdf, floating in ((MODELS / "panda.urdf", False), (MODELS / "ur5.urdf", True)):
+        m = ballast.Model.from_urdf(urdf, floating_base=floating)
+        pm = pin.buildModelFromUrdf(str(urdf), pin.JointModelFreeFlyer()) if floating else pin.buildModelFromUrdf(str(urdf))
+        pd = pm.createData()
+        N = 1003
+        q = rng.uniform(-3, 3, (N, m.nq))
+        if floating:
+            quat = rng.normal(size=(N, 4))
+            q[:, 3:7] = quat / np.linalg.norm(quat, axis=1, keepdims=True)
+        v, a = rng.uniform(-2, 2, (N, m.nv)), rng.uniform(-5, 5, (N, m.nv))
+        tau = m.rnea(q, v, a)
+        ref = np.array([pin.rnea(pm, pd, q[i], v[i], a[i]) for i in range(N)])
+        assert np.abs(tau - ref).max() <= 1e-11 * max(1.0, np.abs(ref).max())
 
 
 def test_loading_options_and_properties():
