@@ -78,14 +78,20 @@ impl Diagnostics {
 
 /// What the closed loop does when a step cannot produce a fresh gain (the SDC pair fails the
 /// controllability test, or the Riccati solve fails).
+///
+/// With the `serde` feature it deserializes from `"hold"` / `"stop"` (a scenario's
+/// `controller.on_failure`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Deserialize))]
 pub enum FailurePolicy {
     /// Keep applying the last good feedback gain L (with gravity compensation and saturation as
     /// usual), flag `held_gain` in the diagnostics. If there is no good gain yet (the very first
     /// step fails) the error is returned.
+    #[cfg_attr(feature = "serde", serde(rename = "hold"))]
     HoldLastGain,
     /// Return the error (carrying state and time); the caller decides. Default.
     #[default]
+    #[cfg_attr(feature = "serde", serde(rename = "stop"))]
     Stop,
 }
 
@@ -147,13 +153,19 @@ pub enum GravityEvaluation {
 }
 
 /// What a finite-horizon controller does once t passes the horizon t_f.
+///
+/// With the `serde` feature it deserializes from `"hold"` / `"receding"` (a scenario's
+/// `controller.after_horizon`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Deserialize))]
 pub enum AfterHorizon {
     /// Keep the terminal time-to-go: K = F for SDDRE (K(t_f) = F of eq. 15), the one-step-to-go
     /// gain from K_N = F for the discrete SDRE. Default.
     #[default]
+    #[cfg_attr(feature = "serde", serde(rename = "hold"))]
     HoldTerminal,
     /// Receding horizon: the time-to-go is the full horizon t_f (N steps) at every step after t_f.
+    #[cfg_attr(feature = "serde", serde(rename = "receding"))]
     Receding,
 }
 

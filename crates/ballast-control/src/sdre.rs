@@ -258,6 +258,34 @@ pub enum SddreRoute {
     },
 }
 
+impl SddreRoute {
+    /// Relative tolerance of [`SddreRoute::Integration`] when the route is chosen by name
+    /// (`"integration"`, e.g. a scenario's `controller.route`).
+    pub const DEFAULT_INTEGRATION_RTOL: f64 = 1e-9;
+
+    /// The route named `"closed-form"` or `"integration"` (the latter at
+    /// [`SddreRoute::DEFAULT_INTEGRATION_RTOL`]); `None` for any other name.
+    pub fn from_name(name: &str) -> Option<SddreRoute> {
+        match name {
+            "closed-form" => Some(SddreRoute::ClosedForm),
+            "integration" => Some(SddreRoute::Integration {
+                rtol: Self::DEFAULT_INTEGRATION_RTOL,
+            }),
+            _ => None,
+        }
+    }
+}
+
+/// With the `serde` feature: deserializes from the names of [`SddreRoute::from_name`].
+#[cfg(feature = "serde")]
+impl<'de> serde::Deserialize<'de> for SddreRoute {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        const NAMES: &[&str] = &["closed-form", "integration"];
+        let name = <std::borrow::Cow<'de, str>>::deserialize(d)?;
+        SddreRoute::from_name(&name).ok_or_else(|| serde::de::Error::unknown_variant(&name, NAMES))
+    }
+}
+
 /// Configuration of [`Sddre`].
 #[derive(Clone, Debug)]
 pub struct SddreConfig {

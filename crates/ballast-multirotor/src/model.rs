@@ -233,10 +233,15 @@ pub struct AllocationStats {
 
 /// Which force the mixer receives from the controller's u = [F_B; τ_η] (the torque part is
 /// always the body torque τ_B = Tᵀ τ_η).
+///
+/// With the `serde` feature it deserializes from `"body"` / `"world_unrotated"` (a scenario's
+/// `plant.mixer_force`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Deserialize))]
 pub enum MixerForceInput {
     /// The body force F_B = u[0..3]: the wrench the rotors must produce (physical; default).
     #[default]
+    #[cfg_attr(feature = "serde", serde(rename = "body"))]
     Body,
     /// The world force F = R F_B fed to the mixer as if it were a body force, i.e. eq. 43 applied
     /// to the paper's u = [F (global); τ] without the rotation F_B = Rᵀ F. Not physical: the
@@ -244,6 +249,7 @@ pub enum MixerForceInput {
     /// paper's target they stay near the level-hover speed). This is the reading that
     /// reproduces the paper's Fig. 12 band (docs/reproduction.md); use it only to report speeds
     /// from a command, never to fly the rigid body.
+    #[cfg_attr(feature = "serde", serde(rename = "world_unrotated"))]
     WorldUnrotated,
 }
 
