@@ -13,7 +13,6 @@ const OVER_LIMIT: &[(&str, usize)] = &[
     ("crates/ballast-multirotor/src/aerial.rs", 851),
     ("crates/ballast-multirotor/src/mixer.rs", 603),
     ("crates/ballast-sim/src/aerial.rs", 637),
-    ("crates/ballast-sim/src/ode.rs", 684),
     ("crates/ballast-sim/src/scenario.rs", 1445),
     ("crates/ballast-sim/src/sim.rs", 653),
     ("crates/ballast-sim/src/truth.rs", 900),

@@ -1,7 +1,7 @@
 //! Dense linear-algebra kernels for Ballast, on column-major `f64` slices (`a[i + j * ld]`),
 //! written to make **no heap allocation** after setup: every kernel either needs no workspace or
 //! takes it from the caller, sized by a `*_scratch(n)` function, or owns it in a workspace type
-//! made once per shape ([`Eigenvalues`], [`ControllabilityTest`]). The only allocating items are
+//! made once per shape ([`Eigenvalues`], [`ControllabilityTest`], [`Dopri`]). The only allocating items are
 //! the scaling helpers of [`scaling`] (retry paths) and [`is_controllable`] (a convenience).
 //!
 //! | module | kernels |
@@ -13,6 +13,7 @@
 //! | [`controllability`] | staircase rank of `[B, AB, …]` ([`ControllabilityTest`]) |
 //! | [`dd`] | double-double: TwoSum, FMA products, compensated products and gain refinement |
 //! | [`scaling`] | power-of-two diagonal scalings of Riccati-type data and solutions |
+//! | [`ode`] | Dormand–Prince 5(4) with adaptive steps on a slice state ([`Dopri`], the workspace's one tableau) |
 //!
 //! Kernels check slice lengths with assertions: a panic here is a caller's programming error,
 //! never the result of user data (callers validate shapes and finiteness first).
@@ -35,6 +36,7 @@ pub mod cholesky;
 pub mod controllability;
 pub mod dd;
 pub mod lu;
+pub mod ode;
 pub mod product;
 pub mod scaling;
 pub mod schur;
@@ -45,6 +47,7 @@ pub use cholesky::{
 pub use controllability::{is_controllable, ControllabilityTest};
 pub use dd::{dd_fma, dd_product, dd_refined_gain, two_sum};
 pub use lu::{lu_factor, lu_scratch, lu_solve, lu_solve_t};
+pub use ode::{Dopri, DopriError, DopriOptions};
 pub use product::{add_symmetric, fro, gemm, mm, mul, set_identity, symmetrize, transpose};
 pub use scaling::{balance_scaling, scale_problem, solution_scaling, unscale_solution};
 pub use schur::{hessenberg, hessenberg_scratch, schur_hqr, Eigenvalues};

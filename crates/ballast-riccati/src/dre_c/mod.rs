@@ -14,22 +14,24 @@
 //! which needs neither `P0⁻¹` (it holds for singular `P0` by continuity) nor the growing
 //! `e^{−Acl τ}` of the textbook form. `I + P0 W(τ)` is nonsingular wherever `K` exists.
 //!
-//! Route (b): Dormand–Prince 5(4) with adaptive steps (Dormand & Prince 1980; Hairer, Nørsett &
-//! Wanner, vol. I, II.4), mixed error test `|err_ij| ≤ rtol (|K_ij| + ‖K‖_max)` (normwise
-//! relative), integrating in `τ` and stopping exactly at each requested instant.
-mod dopri;
+//! Route (b): Dormand–Prince 5(4) with adaptive steps (`ballast_linalg::ode`, options
+//! [`DopriOptions::mixed_max`]) on the symmetric n x n state, mixed error test
+//! `|err_ij| ≤ rtol (|K_ij| + ‖K‖_max)` (normwise relative), step factor `0.9 err^(−1/5)`
+//! clamped to (0.2, 5) after an accepted and (0.1, 0.9) after a rejected step, integrating in
+//! `τ` and stopping exactly at each requested instant.
 
 use crate::care::Care;
 use crate::expm::Expm;
 use crate::lyap::SchurLyap;
 use crate::validate::{check_finite, check_shape, check_symmetric};
 use crate::RiccatiError;
+use ballast_linalg::ode::{Dopri, DopriError, DopriOptions};
 use ballast_linalg::{
     chol_lsolve, chol_ltsolve, cholesky, gemm, lu_factor, lu_solve, mm, set_identity, symmetrize,
     transpose,
 };
-use dopri::Ode;
 use nalgebra::DMatrix;
+use std::convert::Infallible;
 
 /// Which route [`dre_c`] takes.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -45,6 +47,24 @@ pub const DRE_DEFAULT_RTOL: f64 = 1e-12;
 
 const MAX_STEPS: usize = 2_000_000;
 
+/// The integrator's failure as the crate's error.
+fn ode_error(e: DopriError<Infallible>) -> RiccatiError {
+    match e {
+        DopriError::Rhs(never) => match never {},
+        DopriError::TooManySteps { steps, .. } => RiccatiError::NoConvergence {
+            iterations: steps,
+            reason: "Riccati ODE integration: step limit reached".into(),
+        },
+        DopriError::StepSizeTooSmall { steps, .. } => RiccatiError::NoConvergence {
+            iterations: steps,
+            reason: "Riccati ODE integration: step size underflow".into(),
+        },
+        DopriError::NotFinite { .. } => RiccatiError::NoStabilizingSolution {
+            reason: "Riccati ODE solution escaped to infinity".into(),
+        },
+    }
+}
+
 /// Finite-horizon CARE workspace for a fixed shape (no allocation per evaluation).
 pub struct FiniteHorizonCare {
     n: usize,
@@ -59,7 +79,7 @@ pub struct FiniteHorizonCare {
     t2: Vec<f64>,
     t3: Vec<f64>,
     piv: Vec<usize>,
-    ode: Ode,
+    ode: Dopri,
     k: DMatrix<f64>,
 }
 
@@ -80,7 +100,7 @@ impl FiniteHorizonCare {
             t2: z(),
             t3: z(),
             piv: vec![0; n],
-            ode: Ode::new(n),
+            ode: Dopri::new(n * n, DopriOptions::mixed_max(DRE_DEFAULT_RTOL, MAX_STEPS)),
             k: DMatrix::zeros(n, n),
         }
     }
@@ -197,14 +217,20 @@ impl FiniteHorizonCare {
         self.care.load_only(a, b, q, r, s)?;
         let (ar, qr) = self.care.folded();
         let g = self.care.g_slice();
-        self.ode.k.copy_from_slice(f.as_slice());
-        symmetrize(n, &mut self.ode.k);
-        let mut h = 0.0;
+        let k = self.k.as_mut_slice();
+        k.copy_from_slice(f.as_slice());
+        symmetrize(n, k);
+        let (t1, t2) = (&mut self.t1, &mut self.t2);
         self.ode
-            .integrate(0.0, tau, rtol, &mut h, &mut |_, k, dk, t1, t2| {
-                riccati_rhs(n, ar, g, qr, k, dk, t1, t2)
-            })?;
-        self.k.as_mut_slice().copy_from_slice(&self.ode.k);
+            .set_options(DopriOptions::mixed_max(rtol, MAX_STEPS));
+        self.ode.reset_step();
+        self.ode
+            .integrate(k, 0.0, tau, 0.0, |_, k, dk| {
+                riccati_rhs(n, ar, g, qr, k, dk, t1, t2);
+                Ok(())
+            })
+            .map_err(ode_error)?;
+        symmetrize(n, k);
         Ok(&self.k)
     }
 }
@@ -380,16 +406,16 @@ pub fn dre_c_time_varying(
     let mut g = vec![0.0; n * n];
     let mut rbt = DMatrix::zeros(m, n);
     let mut bad: Option<RiccatiError> = None;
-    let mut ode = Ode::new(n);
-    ode.k.copy_from_slice(f.as_slice());
-    symmetrize(n, &mut ode.k);
+    let mut ode = Dopri::new(n * n, DopriOptions::mixed_max(rtol, MAX_STEPS));
+    let mut kk = f.as_slice().to_vec();
+    symmetrize(n, &mut kk);
+    let (mut t1, mut t2) = (vec![0.0; n * n], vec![0.0; n * n]);
     let mut out: Vec<DMatrix<f64>> = vec![DMatrix::zeros(n, n); times.len()];
     let mut tau_prev = 0.0;
-    let mut h = 0.0;
     for (idx, &t) in times.iter().enumerate().rev() {
         let tau = tf - t;
-        {
-            let mut rhs = |tt: f64, k: &[f64], dk: &mut [f64], t1: &mut [f64], t2: &mut [f64]| {
+        let res = {
+            let rhs = |tt: f64, k: &[f64], dk: &mut [f64]| -> Result<(), Infallible> {
                 ab(tf - tt, &mut amat, &mut bmat);
                 if !(amat.iter().all(|v| v.is_finite()) && bmat.iter().all(|v| v.is_finite())) {
                     bad = Some(RiccatiError::NonFinite {
@@ -427,15 +453,19 @@ pub fn dre_c_time_varying(
                     &mut ar,
                     n,
                 );
-                riccati_rhs(n, &ar, &g, qr.as_slice(), k, dk, t1, t2);
+                riccati_rhs(n, &ar, &g, qr.as_slice(), k, dk, &mut t1, &mut t2);
+                Ok(())
             };
-            ode.integrate(tau_prev, tau, rtol, &mut h, &mut rhs)?;
-        }
+            ode.integrate(&mut kk, tau_prev, tau, 0.0, rhs)
+        };
+        // A non-finite A(t) or B(t) is named first (it is what made K non-finite).
         if let Some(e) = bad.take() {
             return Err(e);
         }
+        res.map_err(ode_error)?;
+        symmetrize(n, &mut kk);
         tau_prev = tau;
-        out[idx].as_mut_slice().copy_from_slice(&ode.k);
+        out[idx].as_mut_slice().copy_from_slice(&kk);
     }
     Ok(out)
 }
