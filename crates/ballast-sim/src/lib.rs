@@ -35,6 +35,7 @@ pub mod paper;
 pub mod plot;
 pub mod record;
 pub mod report;
+pub mod reuse;
 pub mod sample;
 pub mod scenario;
 pub mod setup;

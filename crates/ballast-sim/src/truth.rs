@@ -39,7 +39,7 @@ use crate::sim::Actuator;
 use crate::SimError;
 use ballast_control::arm::ArmPlant;
 use ballast_control::Plant;
-use ballast_dynamics::Model;
+use ballast_dynamics::{InertialSpec, JointSpec, JointType, LinkSpec, Model, ModelBuilder};
 use nalgebra::{DMatrix, DVector};
 use std::collections::BTreeMap;
 use toml::{Table, Value};
@@ -384,31 +384,23 @@ impl TruthSpec {
     }
 }
 
-fn fmt(x: f64) -> String {
-    format!("{x:e}")
-}
-
-/// The URDF text of the truth arm: `xml` with the link scales and the payload applied. `tip`
-/// is the default payload frame. Errors name the `truth.*` key (an unknown link or frame).
-pub fn truth_urdf(
+/// The truth arm's spec: the nominal URDF's `spec` with the link scales and the payload
+/// applied (a link `ballast_truth_payload` welded by a fixed joint to the payload frame, appended
+/// after the URDF's links and joints, as a URDF author would write it). `tip` is the default
+/// payload frame. Errors name the `truth.*` key (an unknown link or frame).
+pub fn truth_builder(
     file: &str,
-    xml_text: &str,
-    spec: &TruthSpec,
+    spec: &ModelBuilder,
+    truth: &TruthSpec,
     tip: &str,
-) -> Result<String, SimError> {
-    let mut root: xml::Element = xml_text
-        .parse()
-        .map_err(|e: xml::BuilderError| err(file, "payload", format!("URDF XML: {e}")))?;
-    let links: Vec<String> = root
-        .get_children("link", None)
-        .filter_map(|l| l.get_attribute("name", None).map(str::to_string))
-        .collect();
+) -> Result<ModelBuilder, SimError> {
+    let has_link = |name: &str| spec.links.iter().any(|l| l.name == name);
     for (key, sc) in [
-        ("link_mass_scale", &spec.link_mass_scale),
-        ("link_inertia_scale", &spec.link_inertia_scale),
+        ("link_mass_scale", &truth.link_mass_scale),
+        ("link_inertia_scale", &truth.link_inertia_scale),
     ] {
         if let Some(LinkScale::Links(m)) = sc {
-            if let Some(bad) = m.keys().find(|l| !links.contains(l)) {
+            if let Some(bad) = m.keys().find(|l| !has_link(l)) {
                 return Err(err(
                     file,
                     &format!("{key}.{bad}"),
@@ -417,59 +409,33 @@ pub fn truth_urdf(
             }
         }
     }
-    for c in root.children.iter_mut() {
-        let xml::Xml::ElementNode(l) = c else {
-            continue;
-        };
-        if l.name != "link" {
-            continue;
-        }
-        let name = l.get_attribute("name", None).unwrap_or("").to_string();
-        let ms = spec
+    let mut b = spec.clone();
+    for l in b.links.iter_mut() {
+        let ms = truth
             .link_mass_scale
             .as_ref()
-            .map_or(1.0, |s| s.factor(&name));
-        let is = spec
+            .map_or(1.0, |s| s.factor(&l.name));
+        let is = truth
             .link_inertia_scale
             .as_ref()
-            .map_or(1.0, |s| s.factor(&name));
-        for ic in l.children.iter_mut() {
-            let xml::Xml::ElementNode(inertial) = ic else {
-                continue;
-            };
-            if inertial.name != "inertial" {
-                continue;
-            }
-            for e in inertial.children.iter_mut() {
-                let xml::Xml::ElementNode(e) = e else {
-                    continue;
-                };
-                let (keys, s): (&[&str], f64) = match e.name.as_str() {
-                    "mass" => (&["value"], ms),
-                    "inertia" => (&["ixx", "ixy", "ixz", "iyy", "iyz", "izz"], is),
-                    _ => continue,
-                };
-                for k in keys {
-                    if let Some(v) = e.get_attribute(k, None) {
-                        if let Ok(x) = v.trim().parse::<f64>() {
-                            e.set_attribute(k.to_string(), None, fmt(x * s));
-                        }
-                    }
-                }
+            .map_or(1.0, |s| s.factor(&l.name));
+        if let Some(i) = l.inertial.as_mut() {
+            i.mass *= ms;
+            for v in i.inertia.iter_mut() {
+                *v *= is;
             }
         }
     }
-    if let Some(p) = &spec.payload {
+    if let Some(p) = &truth.payload {
         let frame = p.frame.clone().unwrap_or_else(|| tip.to_string());
-        let parent = if links.contains(&frame) {
+        let parent = if has_link(&frame) {
             frame.clone()
         } else {
             // A joint frame coincides with its child link's frame.
-            root.get_children("joint", None)
-                .find(|j| j.get_attribute("name", None) == Some(frame.as_str()))
-                .and_then(|j| j.get_child("child", None))
-                .and_then(|c| c.get_attribute("link", None))
-                .map(str::to_string)
+            spec.joints
+                .iter()
+                .find(|j| j.name == frame)
+                .map(|j| j.child.clone())
                 .ok_or_else(|| {
                     err(
                         file,
@@ -479,65 +445,26 @@ pub fn truth_urdf(
                 })?
         };
         let mut name = "ballast_truth_payload".to_string();
-        while links.contains(&name) {
+        while has_link(&name) {
             name.push('_');
         }
-        let attrs = |kv: &[(&str, String)]| -> Vec<(String, Option<String>, String)> {
-            kv.iter()
-                .map(|(k, v)| (k.to_string(), None, v.clone()))
-                .collect()
-        };
-        let mut link = xml::Element::new("link".into(), None, attrs(&[("name", name.clone())]));
-        let mut inertial = xml::Element::new("inertial".into(), None, Vec::new());
-        inertial.tag(xml::Element::new(
-            "origin".into(),
-            None,
-            attrs(&[
-                (
-                    "xyz",
-                    format!("{} {} {}", fmt(p.com[0]), fmt(p.com[1]), fmt(p.com[2])),
-                ),
-                ("rpy", "0 0 0".into()),
-            ]),
+        b.links.push(LinkSpec {
+            name: name.clone(),
+            inertial: Some(InertialSpec {
+                mass: p.mass,
+                xyz: p.com,
+                rpy: [0.0; 3],
+                inertia: p.inertia,
+            }),
+        });
+        b.joints.push(JointSpec::new(
+            &format!("{name}_joint"),
+            JointType::Fixed,
+            &parent,
+            &name,
         ));
-        inertial.tag(xml::Element::new(
-            "mass".into(),
-            None,
-            attrs(&[("value", fmt(p.mass))]),
-        ));
-        let i = p.inertia;
-        inertial.tag(xml::Element::new(
-            "inertia".into(),
-            None,
-            attrs(&[
-                ("ixx", fmt(i[0])),
-                ("ixy", fmt(i[1])),
-                ("ixz", fmt(i[2])),
-                ("iyy", fmt(i[3])),
-                ("iyz", fmt(i[4])),
-                ("izz", fmt(i[5])),
-            ]),
-        ));
-        link.tag(inertial);
-        let mut joint = xml::Element::new(
-            "joint".into(),
-            None,
-            attrs(&[("name", format!("{name}_joint")), ("type", "fixed".into())]),
-        );
-        joint.tag(xml::Element::new(
-            "parent".into(),
-            None,
-            attrs(&[("link", parent)]),
-        ));
-        joint.tag(xml::Element::new(
-            "child".into(),
-            None,
-            attrs(&[("link", name)]),
-        ));
-        root.tag(link);
-        root.tag(joint);
     }
-    Ok(format!("{root}"))
+    Ok(b)
 }
 
 /// Between the controller and the truth arm: the nominal saturation, then input gain, delay and
@@ -769,14 +696,14 @@ pub struct ArmTruth {
     pub gain: DVector<f64>,
 }
 
-/// Builds the truth arm of `spec` around the nominal `plant` (loaded from `urdf` with `opts`):
-/// the URDF with the payload and link scales applied (when any), the added friction, gain and
+/// Builds the truth arm of `spec` around the nominal `plant` (built from the parsed URDF
+/// `nominal` with `opts`): that spec with the payload and link scales applied (when any), the added friction, gain and
 /// delay. `period` is the control period in force (0: continuous), `step` the RK4 step.
 #[allow(clippy::too_many_arguments)]
 pub fn arm_truth(
     file: &str,
     spec: &TruthSpec,
-    urdf: &std::path::Path,
+    nominal: &ModelBuilder,
     opts: &ballast_dynamics::LoadOptions,
     plant: &ArmPlant,
     tip_name: &str,
@@ -786,12 +713,8 @@ pub fn arm_truth(
 ) -> Result<ArmTruth, SimError> {
     let nv = plant.nv();
     let truth_plant = if spec.changes_urdf() {
-        let text = std::fs::read_to_string(urdf).map_err(|e| SimError::Io {
-            path: urdf.to_path_buf(),
-            source: e,
-        })?;
-        let xml = truth_urdf(file, &text, spec, tip_name)?;
-        let loaded = Model::from_urdf_str(&xml, opts)
+        let loaded = truth_builder(file, nominal, spec, tip_name)?
+            .build(opts)
             .map_err(|e| err(file, "payload", format!("truth model: {e}")))?;
         if loaded.model.nv() != nv || loaded.model.joint_names() != plant.model().joint_names() {
             return Err(err(

@@ -7,6 +7,7 @@
 //! unless it was made by [`failed`].
 pub mod compare;
 pub mod dynamics;
+pub mod progress;
 pub mod repro;
 pub mod riccati;
 pub mod run;

@@ -1,17 +1,17 @@
 //! `ballast sweep SCENARIO.toml --param KEY=V1,V2,... [--jobs N]`
+use super::progress::Progress;
 use super::{failed, limits, refused};
 use ballast_sim::limits::Work;
 use ballast_sim::output::OutDir;
+use ballast_sim::reuse::Reuse;
 use ballast_sim::scenario::Scenario;
-use ballast_sim::setup::{build, run_scenario};
+use ballast_sim::setup::build;
 use ballast_sim::sweep;
-use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
-use std::io::IsTerminal;
 use std::path::PathBuf;
 use std::process::ExitCode;
-use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
-use std::time::{Duration, Instant};
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::time::Duration;
 
 /// Run a scenario over a parameter grid in parallel (rayon), with a progress bar on stderr and a
 /// CSV of the summaries.
@@ -57,6 +57,10 @@ pub struct Args {
     /// Extra fixed override (applied to every run).
     #[arg(long = "set", value_name = "KEY=VALUE")]
     pub set: Vec<String>,
+    /// Build every run from scratch (parse the URDF, build the model and the controller for
+    /// each run) instead of reusing them per worker thread; the rows are the same (for checks).
+    #[arg(long)]
+    pub no_reuse: bool,
     /// Run only the I-th of N deterministic slices of the runs (I from 0) and write
     /// <DIR>/sweep.part-I-of-N.csv; combine the parts with `ballast sweep-merge`.
     #[arg(long, value_name = "I/N")]
@@ -100,67 +104,6 @@ fn point(axes: &[(String, Vec<String>)], mut i: usize) -> Vec<String> {
         i /= vals.len();
     }
     kv
-}
-
-/// Progress on stderr: a bar on a terminal, else `<what>: K/N <unit>` every 10 %.
-struct Progress {
-    bar: Option<ProgressBar>,
-    done: AtomicUsize,
-    total: usize,
-    what: &'static str,
-    unit: &'static str,
-    quiet: bool,
-    /// Lines are printed only after this much time (quick phases stay silent, so that an
-    /// error is the first stderr line).
-    after: Option<Instant>,
-}
-
-impl Progress {
-    fn new(
-        total: usize,
-        what: &'static str,
-        unit: &'static str,
-        quiet: bool,
-        delay: Duration,
-    ) -> Self {
-        let bar = (!quiet && std::io::stderr().is_terminal()).then(|| {
-            let pb = ProgressBar::new(total as u64);
-            if let Ok(st) = ProgressStyle::with_template(&format!(
-                "{what}: {{bar:40}} {{pos}}/{{len}} {unit}, {{elapsed}} elapsed, eta {{eta}}"
-            )) {
-                pb.set_style(st);
-            }
-            pb
-        });
-        Progress {
-            bar,
-            done: AtomicUsize::new(0),
-            total,
-            what,
-            unit,
-            quiet,
-            after: (!delay.is_zero()).then(|| Instant::now() + delay),
-        }
-    }
-
-    fn inc(&self) {
-        let k = self.done.fetch_add(1, Ordering::Relaxed) + 1;
-        if let Some(pb) = &self.bar {
-            pb.inc(1);
-        } else if !self.quiet && self.after.is_none_or(|t| Instant::now() >= t) {
-            // every 10 %: when k crosses a multiple of total / 10
-            let tenth = |k: usize| k * 10 / self.total.max(1);
-            if tenth(k) != tenth(k - 1) || k == self.total {
-                eprintln!("{}: {k}/{} {}", self.what, self.total, self.unit);
-            }
-        }
-    }
-
-    fn finish(&self) {
-        if let Some(pb) = &self.bar {
-            pb.finish_and_clear();
-        }
-    }
 }
 
 /// Grid points whose runs meet `runs` (run r is point r / samples), each with its run count there.
@@ -372,6 +315,17 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     let t_runs = std::time::Instant::now();
     let (mut n_rows, mut n_failed, mut n_error) = (0usize, 0usize, 0usize);
     let block = jobs * 64;
+    // One cache per pool thread (crate `reuse`: the URDF parsed once, models and controllers
+    // kept; rows identical to fresh builds). A thread only ever locks its own.
+    let workers: Vec<std::sync::Mutex<Reuse>> = (0..jobs)
+        .map(|_| {
+            std::sync::Mutex::new(if args.no_reuse {
+                Reuse::fresh()
+            } else {
+                Reuse::new()
+            })
+        })
+        .collect();
     let mut start = runs.start;
     while start < runs.end {
         let end = (start + block).min(runs.end);
@@ -379,9 +333,13 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
             (start..end)
                 .into_par_iter()
                 .map(|r| {
+                    let worker = &workers[rayon::current_thread_index().unwrap_or(0) % jobs];
                     let res = Scenario::from_table(&table, &args.scenario, &run_overrides(r), &lim)
-                        .and_then(|s| run_scenario(&s))
-                        .map(|(_, _, s)| s)
+                        .and_then(|s| match worker.lock() {
+                            Ok(mut w) => w.run(&s),
+                            // a run that panicked poisoned it: build this one fresh
+                            Err(_) => Reuse::fresh().run(&s),
+                        })
                         .map_err(|e| e.to_string());
                     progress.inc();
                     let mut rec: Vec<String> = point(&axes, r / n_samples)

@@ -6,6 +6,7 @@
 
 use super::controller::build_controller;
 use super::pieces::{scen_err, PlantInfo, Setup};
+use crate::reuse::{ControllerKey, Reuse};
 use crate::scenario::{
     check_joint_limits, check_len, InputLimits, PlantSpec, Scenario, TargetSpec,
 };
@@ -13,12 +14,15 @@ use crate::sim::{Actuator, Saturation, SimSettings};
 use crate::warnings::arm_warnings;
 use crate::SimError;
 use ballast_control::arm::ArmPlant;
-use ballast_dynamics::{frame_placement, Data, IkOptions, LoadOptions, Model};
+use ballast_dynamics::{frame_placement, Data, IkOptions, LoadOptions};
 use nalgebra::{DVector, Vector3};
-use std::sync::Arc;
 
 /// Builds the run of an arm scenario (`s.plant` is a [`PlantSpec::Arm`]).
-pub(super) fn build(s: &Scenario, settings: SimSettings) -> Result<Setup, SimError> {
+pub(super) fn build(
+    s: &Scenario,
+    settings: SimSettings,
+    reuse: &mut Reuse,
+) -> Result<Setup, SimError> {
     let file = s.file.as_str();
     let PlantSpec::Arm {
         urdf,
@@ -42,7 +46,7 @@ pub(super) fn build(s: &Scenario, settings: SimSettings) -> Result<Setup, SimErr
         damping: damping.clone(),
         ..LoadOptions::default()
     };
-    let loaded = Model::from_urdf_file(urdf, &opts).map_err(|e| {
+    let (loaded, plant_key) = reuse.arm_model(urdf, &opts).map_err(|e| {
         use ballast_dynamics::DynamicsError as D;
         let key = match &e {
             D::UnknownLink { link } if Some(link) == tip.as_ref() => "plant.tip",
@@ -79,7 +83,7 @@ pub(super) fn build(s: &Scenario, settings: SimSettings) -> Result<Setup, SimErr
     }
     let mut warnings: Vec<String> = loaded.warnings.iter().map(|w| w.to_string()).collect();
     warnings.extend(s.warnings.iter().cloned());
-    let model = Arc::new(loaded.model);
+    let model = loaded.model.clone();
     let nv = model.nv();
     s.limits.check(
         "matrix_size",
@@ -201,14 +205,18 @@ pub(super) fn build(s: &Scenario, settings: SimSettings) -> Result<Setup, SimErr
         x_des[i] = q_des[i];
         x_des[nv + i] = qd_des[i];
     }
-    let controller = build_controller(
-        file,
-        &s.controller,
-        &mut plant,
-        &x_des,
-        s.sim.duration,
-        false,
-    )?;
+    let ckey = ControllerKey::new(&s.controller, &plant_key, &x_des, s.sim.duration, false);
+    let controller = reuse.controller(&ckey, || {
+        build_controller(
+            file,
+            &s.controller,
+            &mut plant,
+            &x_des,
+            s.sim.duration,
+            false,
+        )
+    })?;
+    reuse.lend(ckey);
     let mut names: Vec<String> = (0..nv).map(|i| format!("q{i}")).collect();
     names.extend((0..nv).map(|i| format!("qd{i}")));
     let _ = frame_placement(&model, &mut data, &s.initial_q, tip_id)?;
@@ -224,7 +232,7 @@ pub(super) fn build(s: &Scenario, settings: SimSettings) -> Result<Setup, SimErr
             let mut at = crate::truth::arm_truth(
                 file,
                 t,
-                urdf,
+                &loaded.spec,
                 &opts,
                 &plant,
                 &tip_name,

@@ -5,6 +5,7 @@
 //! ρ = max |eig(Φ − Γ L)| under the zero-order hold.
 
 use super::pieces::{scen_err, Setup};
+use crate::reuse::Reuse;
 use crate::scenario::{check_len, ControllerKind, ControllerSpec, MatrixSpec};
 use crate::SimError;
 use ballast_control::{
@@ -245,6 +246,26 @@ pub fn sampled_loop_spectral_radius(
     duration: f64,
     gravity_at_sample: bool,
 ) -> Option<f64> {
+    loop_radius(
+        file,
+        spec,
+        setup,
+        duration,
+        gravity_at_sample,
+        &mut Reuse::fresh(),
+    )
+}
+
+/// [`sampled_loop_spectral_radius`] with its probe controller from `reuse` (under the key of the
+/// setup's own controller, [`Reuse::lent`]) and given back.
+pub(crate) fn loop_radius(
+    file: &str,
+    spec: &ControllerSpec,
+    setup: &mut Setup,
+    duration: f64,
+    gravity_at_sample: bool,
+    reuse: &mut Reuse,
+) -> Option<f64> {
     let h = setup
         .controller
         .sample_time()
@@ -254,8 +275,13 @@ pub fn sampled_loop_spectral_radius(
     }
     let plant = setup.plant.as_mut();
     let (n, m) = (plant.state_dim(), plant.input_dim());
-    let mut probe =
-        build_controller(file, spec, plant, &setup.x_des, duration, gravity_at_sample).ok()?;
+    let key = reuse.lent().cloned();
+    let x_des = &setup.x_des;
+    let mut build = || build_controller(file, spec, plant, x_des, duration, gravity_at_sample);
+    let mut probe = match &key {
+        Some(k) => reuse.controller(k, build).ok()?,
+        None => build().ok()?,
+    };
     let (mut a, mut b, mut u) = (
         DMatrix::zeros(n, n),
         DMatrix::zeros(n, m),
@@ -276,6 +302,9 @@ pub fn sampled_loop_spectral_radius(
                 .iter()
                 .fold(0.0, |r, z| r.max(z.norm())),
         );
+    }
+    if let Some(k) = key {
+        reuse.give_back(k, probe);
     }
     Some(rho)
 }

@@ -15,6 +15,7 @@ pub(crate) mod pieces;
 mod vehicle;
 
 use crate::report::summarize;
+use crate::reuse::Reuse;
 use crate::scenario::{PlantSpec, Scenario};
 use crate::sim::SimOutcome;
 use crate::SimError;
@@ -33,18 +34,32 @@ pub use vehicle::hover_rpm;
 /// Builds the run described by a scenario (loads the URDF or vehicle file, solves the IK target,
 /// checks every size against the plant).
 pub fn build(s: &Scenario) -> Result<Setup, SimError> {
-    let mut setup = build_parts(s)?;
+    build_with(s, &mut Reuse::fresh())
+}
+
+/// [`build`] with a sweep worker's caches (`crate::reuse`): the URDF parsed and the model built
+/// once per worker, the controller reused (reset) when its key is unchanged. The same setup
+/// as [`build`]'s, bit for bit.
+pub fn build_with(s: &Scenario, reuse: &mut Reuse) -> Result<Setup, SimError> {
+    reuse.clear_lent();
+    let mut setup = build_parts(s, reuse)?;
     let vehicle = matches!(setup.info, PlantInfo::Vehicle { .. } | PlantInfo::Aerial(_));
-    setup.sampled_loop_spectral_radius =
-        sampled_loop_spectral_radius(&s.file, &s.controller, &mut setup, s.sim.duration, vehicle);
+    setup.sampled_loop_spectral_radius = controller::loop_radius(
+        &s.file,
+        &s.controller,
+        &mut setup,
+        s.sim.duration,
+        vehicle,
+        reuse,
+    );
     Ok(setup)
 }
 
-fn build_parts(s: &Scenario) -> Result<Setup, SimError> {
+fn build_parts(s: &Scenario, reuse: &mut Reuse) -> Result<Setup, SimError> {
     let settings = settings_of(s);
     match &s.plant {
-        PlantSpec::Arm { .. } => arm::build(s, settings),
-        PlantSpec::Vehicle { .. } => vehicle::build(s, settings),
+        PlantSpec::Arm { .. } => arm::build(s, settings, reuse),
+        PlantSpec::Vehicle { .. } => vehicle::build(s, settings, reuse),
     }
 }
 

@@ -7,6 +7,7 @@
 use super::controller::build_controller;
 use super::pieces::{scen_err, PlantInfo, Setup};
 use crate::actuator::RotorActuator;
+use crate::reuse::{ControllerKey, PlantKey, Reuse};
 use crate::scenario::{check_len, PlantSpec, Scenario, TargetSpec};
 use crate::sim::SimSettings;
 use crate::warnings::hover_warning;
@@ -17,7 +18,11 @@ use ballast_multirotor::{
 use nalgebra::DVector;
 
 /// Builds the run of a vehicle scenario (`s.plant` is a [`PlantSpec::Vehicle`]).
-pub(super) fn build(s: &Scenario, settings: SimSettings) -> Result<Setup, SimError> {
+pub(super) fn build(
+    s: &Scenario,
+    settings: SimSettings,
+    reuse: &mut Reuse,
+) -> Result<Setup, SimError> {
     let file = s.file.as_str();
     let PlantSpec::Vehicle {
         path,
@@ -137,14 +142,24 @@ pub(super) fn build(s: &Scenario, settings: SimSettings) -> Result<Setup, SimErr
         HoverModel::new(&params).map_err(|e| scen_err(file, "plant.vehicle", e.to_string()))?;
     let x0 = DVector::from_iterator(12, s.initial_q.iter().chain(&qd0).copied());
     let x_des = DVector::from_iterator(12, q_des.iter().chain(&qd_des).copied());
-    let controller = build_controller(
-        file,
+    let ckey = ControllerKey::new(
         &s.controller,
-        &mut plant,
+        &PlantKey::vehicle(&params),
         &x_des,
         s.sim.duration,
         true,
-    )?;
+    );
+    let controller = reuse.controller(&ckey, || {
+        build_controller(
+            file,
+            &s.controller,
+            &mut plant,
+            &x_des,
+            s.sim.duration,
+            true,
+        )
+    })?;
+    reuse.lend(ckey);
     let names = ballast_multirotor::model::STATE_NAMES
         .iter()
         .map(|s| s.to_string())
