@@ -90,6 +90,9 @@ impl Sdre {
         // (e.g. R positive definite here but not to its Cholesky tolerance), every step passes
         // them again and fails there as before
         let fixed_weights = care.set_weights(&cfg.q, &cfg.r, cfg.s.as_ref()).is_ok();
+        // the warm solve's eigenvalues are the pole diagnostic; without it, a Lyapunov
+        // certificate proves stability more cheaply
+        care.set_closed_loop_eigenvalues(core.opts.compute_poles);
         Ok(Sdre {
             care,
             fixed_weights,
@@ -220,8 +223,8 @@ impl Controller for Sdre {
         };
         self.core.apply_law(t, x, plant, u, true, false)?;
         if solved {
-            // the CARE solve already has the closed-loop eigenvalues (of A − B L, or on a
-            // certified warm step of the closed loop one Newton correction earlier)
+            // the CARE solve already has the closed-loop eigenvalues (of A − B L on a warm
+            // step, of the closed loop one rounding-level Newton correction earlier on a cold one)
             let (wr, wi) = self.care.closed_loop_eigenvalues();
             self.core.poles_from_eigenvalues(wr, wi, None);
         } else {

@@ -8,7 +8,9 @@
 //! conditioning of the CARE, which on these well-posed arms leaves agreement at 1e-13 – 1e-15
 //! (printed), so 1e-10 has a wide margin yet fails on any real divergence (a warm iterate stopped
 //! early, or a different solution). Warm share: at least 95 % of the steps (the acceptance of
-//! issue 13); the first step is always cold.
+//! issue 13); the first step is always cold. Each arm also without the pole diagnostic
+//! (`compute_poles = false`), where the warm solve keeps its anchor Schur form across steps and
+//! certifies stability by a Lyapunov function only.
 
 // joint values copied from the scenario files (4 decimals), not the π constants
 #![allow(clippy::approx_constant)]
@@ -37,6 +39,8 @@ struct Case {
     /// stiff: its scenario uses dopri5; RK4 needs 0.1 ms there).
     rk4_step: f64,
     duration: f64,
+    /// `CommonOptions::compute_poles` (off: the anchor is kept across steps)
+    poles: bool,
 }
 
 fn run(case: &Case) {
@@ -51,7 +55,9 @@ fn run(case: &Case) {
     let r = DMatrix::from_diagonal(&DVector::from_vec(case.r_weights.clone()));
     let mut x_des = DVector::zeros(n);
     x_des.rows_mut(0, nq).copy_from_slice(&case.q_des);
-    let mut ctrl = Sdre::new(SdreConfig::new(q.clone(), r.clone(), x_des), &mut plant).unwrap();
+    let mut cfg = SdreConfig::new(q.clone(), r.clone(), x_des);
+    cfg.common.compute_poles = case.poles;
+    let mut ctrl = Sdre::new(cfg, &mut plant).unwrap();
     let mut cold = Care::new(n, m);
     let (mut a, mut b) = (DMatrix::zeros(n, n), DMatrix::zeros(n, m));
     let mut x = DVector::zeros(n);
@@ -108,8 +114,8 @@ fn run(case: &Case) {
     }
     let total = steps + 1;
     println!(
-        "{}: {total} steps, warm {warm}, worst warm/cold difference {worst:.2e}",
-        case.name
+        "{} (poles {}): {total} steps, warm {warm}, worst warm/cold difference {worst:.2e}",
+        case.name, case.poles
     );
     assert_eq!(ctrl.riccati_warm_steps, warm, "{}", case.name);
     assert_eq!(ctrl.riccati_cold_steps, total - warm, "{}", case.name);
@@ -130,69 +136,81 @@ fn multi_scale(k: usize) -> (Vec<f64>, Vec<f64>) {
 fn panda_scenario_warm_matches_cold() {
     let mut qw = vec![100.0; 7];
     qw.extend(vec![1.0; 7]);
-    run(&Case {
-        name: "panda",
-        urdf: root().join("models/panda.urdf"),
-        lock: vec![
-            ("panda_finger_joint1".into(), 0.0),
-            ("panda_finger_joint2".into(), 0.0),
-        ],
-        q_weights: qw,
-        r_weights: vec![0.1; 7],
-        q0: vec![0.0, -0.7854, 0.0, -2.3562, 0.0, 1.5708, 0.7854],
-        q_des: vec![0.5, -0.4854, -0.4, -1.8562, 0.3, 1.1708, 1.2854],
-        hold: 1e-3,
-        rk4_step: 1e-3,
-        duration: 5.0,
-    });
+    for poles in [true, false] {
+        run(&Case {
+            name: "panda",
+            urdf: root().join("models/panda.urdf"),
+            lock: vec![
+                ("panda_finger_joint1".into(), 0.0),
+                ("panda_finger_joint2".into(), 0.0),
+            ],
+            q_weights: qw.clone(),
+            r_weights: vec![0.1; 7],
+            q0: vec![0.0, -0.7854, 0.0, -2.3562, 0.0, 1.5708, 0.7854],
+            q_des: vec![0.5, -0.4854, -0.4, -1.8562, 0.3, 1.1708, 1.2854],
+            hold: 1e-3,
+            rk4_step: 1e-3,
+            duration: 5.0,
+            poles,
+        });
+    }
 }
 
 #[test]
 fn ur10_multi_scale_warm_matches_cold() {
     let (q_weights, r_weights) = multi_scale(6);
-    run(&Case {
-        name: "ur10",
-        urdf: root().join("tests/data/dynamics-extra/ur10_robot.urdf"),
-        lock: vec![],
-        q_weights,
-        r_weights,
-        q0: vec![0.0, -1.5708, 1.5708, -1.5708, -1.5708, 0.0],
-        q_des: vec![0.6, -1.2, 1.2, -1.2, -1.0, 0.5],
-        hold: 1e-3,
-        rk4_step: 1e-3,
-        duration: 5.0,
-    });
+    for poles in [true, false] {
+        run(&Case {
+            name: "ur10",
+            urdf: root().join("tests/data/dynamics-extra/ur10_robot.urdf"),
+            lock: vec![],
+            q_weights: q_weights.clone(),
+            r_weights: r_weights.clone(),
+            q0: vec![0.0, -1.5708, 1.5708, -1.5708, -1.5708, 0.0],
+            q_des: vec![0.6, -1.2, 1.2, -1.2, -1.0, 0.5],
+            hold: 1e-3,
+            rk4_step: 1e-3,
+            duration: 5.0,
+            poles,
+        });
+    }
 }
 
 #[test]
 fn xarm7_multi_scale_warm_matches_cold() {
     let (q_weights, r_weights) = multi_scale(7);
-    run(&Case {
-        name: "xarm7",
-        urdf: root().join("tests/data/dynamics-extra/xarm7.urdf"),
-        lock: vec![],
-        q_weights,
-        r_weights,
-        q0: vec![0.0, 0.0, 0.0, 0.5, 0.0, 0.5, 0.0],
-        q_des: vec![0.5, -0.3, 0.4, 0.9, -0.3, 0.8, 0.5],
-        hold: 1e-3,
-        rk4_step: 1e-4,
-        duration: 5.0,
-    });
+    for poles in [true, false] {
+        run(&Case {
+            name: "xarm7",
+            urdf: root().join("tests/data/dynamics-extra/xarm7.urdf"),
+            lock: vec![],
+            q_weights: q_weights.clone(),
+            r_weights: r_weights.clone(),
+            q0: vec![0.0, 0.0, 0.0, 0.5, 0.0, 0.5, 0.0],
+            q_des: vec![0.5, -0.3, 0.4, 0.9, -0.3, 0.8, 0.5],
+            hold: 1e-3,
+            rk4_step: 1e-4,
+            duration: 5.0,
+            poles,
+        });
+    }
 }
 
 #[test]
 fn paper_arm_warm_matches_cold() {
-    run(&Case {
-        name: "paper arm",
-        urdf: root().join("models/paper_arm.urdf"),
-        lock: vec![],
-        q_weights: vec![1.0, 1.0, 1.0, 0.5, 0.5, 0.5],
-        r_weights: vec![0.1; 3],
-        q0: vec![-1.5708, 0.2419, 2.1235],
-        q_des: vec![0.6747, -0.9529, 0.4510],
-        hold: 5e-3,
-        rk4_step: 1e-3,
-        duration: 10.0,
-    });
+    for poles in [true, false] {
+        run(&Case {
+            name: "paper arm",
+            urdf: root().join("models/paper_arm.urdf"),
+            lock: vec![],
+            q_weights: vec![1.0, 1.0, 1.0, 0.5, 0.5, 0.5],
+            r_weights: vec![0.1; 3],
+            q0: vec![-1.5708, 0.2419, 2.1235],
+            q_des: vec![0.6747, -0.9529, 0.4510],
+            hold: 5e-3,
+            rk4_step: 1e-3,
+            duration: 10.0,
+            poles,
+        });
+    }
 }

@@ -1,6 +1,7 @@
 //! Controllability rank test of a pair `(A, B)` without allocation after setup.
 
-use nalgebra::{DMatrix, DVector};
+use crate::product::fro_fast;
+use nalgebra::DMatrix;
 
 /// Controllability rank test of a pair (A, B) without allocation.
 ///
@@ -13,8 +14,9 @@ use nalgebra::{DMatrix, DVector};
 #[derive(Clone, Debug)]
 pub struct ControllabilityTest {
     n: usize,
-    basis: DMatrix<f64>,
-    v: DVector<f64>,
+    /// orthonormal basis, column-major n x n (the first `rank` columns)
+    basis: Vec<f64>,
+    v: Vec<f64>,
     /// Relative rank tolerance (default 1e-10).
     pub tol: f64,
 }
@@ -24,8 +26,8 @@ impl ControllabilityTest {
     pub fn new(n: usize) -> Self {
         ControllabilityTest {
             n,
-            basis: DMatrix::zeros(n, n),
-            v: DVector::zeros(n),
+            basis: vec![0.0; n * n],
+            v: vec![0.0; n],
             tol: 1e-10,
         }
     }
@@ -36,14 +38,15 @@ impl ControllabilityTest {
         if a.nrows() != n || a.ncols() != n || b.nrows() != n || n == 0 {
             return 0;
         }
-        let anorm = a.norm();
-        let bnorm = b.norm();
+        let (a, bs) = (a.as_slice(), b.as_slice());
+        let anorm = fro_fast(a);
+        let bnorm = fro_fast(bs);
         if !(bnorm > 0.0) || !anorm.is_finite() || !bnorm.is_finite() {
             return 0;
         }
         let mut rank = 0;
         for j in 0..b.ncols() {
-            self.v.copy_from(&b.column(j));
+            self.v.copy_from_slice(&bs[j * n..j * n + n]);
             if self.accept(rank, self.tol * bnorm) {
                 rank += 1;
                 if rank == n {
@@ -56,7 +59,17 @@ impl ControllabilityTest {
         while start < rank && rank < n {
             let end = rank;
             for i in start..end {
-                self.v.gemv(1.0, a, &self.basis.column(i), 0.0);
+                // v = A basis_i
+                self.v.fill(0.0);
+                let col = &self.basis[i * n..i * n + n];
+                for (k, &c) in col.iter().enumerate() {
+                    if c != 0.0 {
+                        let ak = &a[k * n..k * n + n];
+                        for (vi, &aik) in self.v.iter_mut().zip(ak) {
+                            *vi += aik * c;
+                        }
+                    }
+                }
                 if self.accept(rank, thr) {
                     rank += 1;
                     if rank == n {
@@ -72,16 +85,22 @@ impl ControllabilityTest {
     /// Orthogonalize `v` against the first `rank` basis columns (twice); if its norm exceeds
     /// `thr`, store it normalized as column `rank` and return true.
     fn accept(&mut self, rank: usize, thr: f64) -> bool {
+        let n = self.n;
         for _ in 0..2 {
             for i in 0..rank {
-                let c = self.basis.column(i).dot(&self.v);
-                self.v.axpy(-c, &self.basis.column(i), 1.0);
+                let q = &self.basis[i * n..i * n + n];
+                let c: f64 = q.iter().zip(&self.v).map(|(x, y)| x * y).sum();
+                for (vi, &qi) in self.v.iter_mut().zip(q) {
+                    *vi -= c * qi;
+                }
             }
         }
-        let nv = self.v.norm();
+        let nv = fro_fast(&self.v);
         if nv > thr && nv.is_finite() {
-            self.v /= nv;
-            self.basis.column_mut(rank).copy_from(&self.v);
+            let inv = 1.0 / nv;
+            for (d, &vi) in self.basis[rank * n..rank * n + n].iter_mut().zip(&self.v) {
+                *d = vi * inv;
+            }
             true
         } else {
             false

@@ -48,7 +48,9 @@ pub use controllability::{is_controllable, ControllabilityTest};
 pub use dd::{dd_fma, dd_product, dd_refined_gain, two_sum};
 pub use lu::{lu_factor, lu_scratch, lu_solve, lu_solve_t};
 pub use ode::{Dopri, DopriError, DopriOptions};
-pub use product::{add_symmetric, fro, gemm, mm, mul, set_identity, symmetrize, transpose};
+pub use product::{
+    add_symmetric, fro, fro_fast, gemm, mm, mul, set_identity, symmetrize, transpose,
+};
 pub use scaling::{balance_scaling, scale_problem, solution_scaling, unscale_solution};
 pub use schur::{hessenberg, hessenberg_scratch, schur_hqr, Eigenvalues};
 
@@ -103,6 +105,34 @@ mod tests {
         let mut x = b.clone();
         lu_solve(n, lu.as_slice(), &piv, x.as_mut_slice(), 3);
         assert!((&a * &x - &b).norm() < 1e-12);
+    }
+
+    #[test]
+    fn fro_fast_path_and_extreme_scales() {
+        // the fast sum of squares and the scaled fallback agree to rounding; entries near the
+        // overflow and underflow thresholds (where the squares leave the range) are exact
+        let mut seed = 5;
+        for &len in &[1usize, 3, 4, 7, 196] {
+            let a = rnd(len, 1, &mut seed);
+            let f = fro_fast(a.as_slice());
+            assert!((f - a.norm()).abs() <= 4.0 * f64::EPSILON * f, "len={len}");
+            assert!(
+                (f - fro(a.as_slice())).abs() <= 4.0 * f64::EPSILON * f,
+                "len={len}"
+            );
+            for &scale in &[1e-300, 1e-160, 1e160, 1e300] {
+                let b = &a * scale;
+                let fb = fro_fast(b.as_slice());
+                assert!(
+                    (fb / scale - f).abs() <= 8.0 * f64::EPSILON * f,
+                    "len={len} {scale:e}"
+                );
+            }
+        }
+        assert_eq!(fro_fast(&[0.0; 5]), 0.0);
+        assert_eq!(fro_fast(&[3.0, 4.0]), 5.0);
+        assert!(fro_fast(&[1.0, f64::NAN]).is_nan());
+        assert_eq!(fro_fast(&[1.0, f64::INFINITY]), f64::INFINITY);
     }
 
     #[test]

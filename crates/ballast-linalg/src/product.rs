@@ -207,9 +207,38 @@ pub fn symmetrize(n: usize, a: &mut [f64]) {
     }
 }
 
-/// Frobenius norm.
+/// Frobenius norm by the scaled sum of squares (LAPACK's `dnrm2` idea: no overflow or
+/// underflow, a division per entry). [`fro_fast`] is the same norm at a few times the speed,
+/// rounded differently.
 pub fn fro(a: &[f64]) -> f64 {
-    // scaled sum of squares to avoid overflow
+    fro_scaled(a)
+}
+
+/// Frobenius norm: the plain sum of squares (four accumulators) when it is safely inside the
+/// floating-point range (`1e-200 < Σ v² < ∞`; squares that underflow then change the sum by
+/// less than `len · 1e-308`, relative `< 1e-100`), else the scaled sum of squares of [`fro`].
+/// For hot paths whose decisions do not hinge on the last bits of a norm.
+pub fn fro_fast(a: &[f64]) -> f64 {
+    let mut acc = [0.0f64; 4];
+    let mut chunks = a.chunks_exact(4);
+    for c in &mut chunks {
+        acc[0] += c[0] * c[0];
+        acc[1] += c[1] * c[1];
+        acc[2] += c[2] * c[2];
+        acc[3] += c[3] * c[3];
+    }
+    for (k, &v) in chunks.remainder().iter().enumerate() {
+        acc[k] += v * v;
+    }
+    let ssq = (acc[0] + acc[1]) + (acc[2] + acc[3]);
+    if ssq > 1e-200 && ssq.is_finite() {
+        return ssq.sqrt();
+    }
+    fro_scaled(a)
+}
+
+/// Frobenius norm by the scaled sum of squares (no overflow or underflow).
+fn fro_scaled(a: &[f64]) -> f64 {
     let mut scale = 0.0f64;
     let mut ssq = 1.0f64;
     for &v in a {

@@ -98,6 +98,9 @@ pub fn hessenberg(
 /// `T = Zᵀ H Z` (quasi upper triangular, 1x1 and 2x2 diagonal blocks; every subdiagonal entry
 /// outside a 2x2 block is exactly zero). `z` (if given) is updated `Z ← Z Z_qr` (pass the
 /// Hessenberg `Q` to get the Schur vectors of the original matrix). Eigenvalues go to `wr`, `wi`.
+/// Without `z` only the eigenvalues are wanted: each sweep updates the active diagonal window
+/// only (LAPACK's `wantt = false`), so `h` is left block-reduced, not a Schur form; the
+/// eigenvalues are those of the full form (the window never reads outside itself).
 /// Returns false if the iteration did not converge (30 n sweeps).
 pub fn schur_hqr(
     n: usize,
@@ -110,6 +113,7 @@ pub fn schur_hqr(
     if n == 0 {
         return true;
     }
+    let want_t = z.is_some();
     // clean below the subdiagonal
     for j in 0..n {
         for i in (j + 2)..n {
@@ -253,8 +257,9 @@ pub fn schur_hqr(
                 q /= p;
                 r /= p;
                 let last = k == nu - 1;
-                // row modification (all columns to the right)
-                for j in k..n {
+                // row modification (all columns to the right; the window's only without T)
+                let jend = if want_t { n } else { nu + 1 };
+                for j in k..jend {
                     let mut pp = h[idx(k, j)] + q * h[idx(k + 1, j)];
                     if !last {
                         pp += r * h[idx(k + 2, j)];
@@ -265,7 +270,8 @@ pub fn schur_hqr(
                 }
                 // column modification (all rows above)
                 let mmin = nu.min(k + 3);
-                for i in 0..=mmin {
+                let ibeg = if want_t { 0 } else { l };
+                for i in ibeg..=mmin {
                     let mut pp = xx * h[idx(i, k)] + yy * h[idx(i, k + 1)];
                     if !last {
                         pp += zz * h[idx(i, k + 2)];

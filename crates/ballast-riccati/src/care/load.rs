@@ -40,6 +40,7 @@ impl Care {
         self.rlu.copy_from_slice(&w.rlu);
         self.r_copy.copy_from_slice(&w.r_copy);
         self.pivr.copy_from_slice(&w.pivr);
+        self.r_diag = is_diagonal(self.m, &self.r_copy);
         self.load_system(a, b, 1.0);
         Ok(())
     }
@@ -70,6 +71,7 @@ impl Care {
         self.rlu.copy_from_slice(&self.rl);
         self.r_copy.copy_from_slice(&self.rl);
         lu_factor(m, &mut self.rlu, &mut self.pivr);
+        self.r_diag = is_diagonal(m, &self.r_copy);
         if !cholesky(m, &mut self.rl, 1e-14) {
             return Err(RiccatiError::InvalidR {
                 reason: "R is not (numerically) positive definite; the CARE needs R = Rᵀ ≻ 0"
@@ -102,10 +104,16 @@ impl Care {
             &mut self.g,
             &mut self.qr,
         );
-        let (na, ng, nq) = (fro(&self.ar), fro(&self.g), fro(&self.qr));
+        let (na, ng, nq) = (fro_fast(&self.ar), fro_fast(&self.g), fro_fast(&self.qr));
         self.hnorm = na + (ng * nq).sqrt();
         self.sol.iterations = 0;
     }
+}
+
+/// Whether the m x m `r` (column-major) is diagonal: then `R⁻¹` applies as divisions by its
+/// diagonal, exactly what the LU solve computes (no pivoting, zero multipliers).
+fn is_diagonal(m: usize, r: &[f64]) -> bool {
+    (0..m).all(|j| (0..m).all(|i| i == j || r[i + j * m] == 0.0))
 }
 
 impl Rescalable for Care {

@@ -33,8 +33,8 @@ use crate::sda::doubling;
 use crate::validate::{check_finite, check_riccati_inputs, check_shape, check_weights};
 use crate::RiccatiError;
 use ballast_linalg::{
-    add_symmetric, balance_scaling, cholesky, dd_fma, dd_product, dd_refined_gain, fro, gemm,
-    lu_factor, lu_solve, lu_solve_t, mm, set_identity, symmetrize, transpose,
+    add_symmetric, balance_scaling, cholesky, dd_fma, dd_product, dd_refined_gain, fro, fro_fast,
+    gemm, lu_factor, lu_solve, lu_solve_t, mm, set_identity, symmetrize, transpose,
 };
 use nalgebra::DMatrix;
 
@@ -52,6 +52,9 @@ const NEWTON_STOP: f64 = 8.0 * f64::EPSILON;
 /// Relative residual below which a stalled contraction counts as converged (the cold Newton
 /// rule: `ratio > 0.5` there); the warm iteration does not refactor its anchor below it.
 const WARM_FLOOR: f64 = 1e-13;
+/// The warm iteration refactors its anchor (a full Newton step) when a simplified step lowers
+/// the relative residual by less than this factor (and the residual is above [`WARM_FLOOR`]).
+const WARM_CONTRACTION: f64 = 0.01;
 /// Accuracy a warm result must certify when its closed loop has an eigenvalue within
 /// `1e-4 ‖Acl‖_F` of the imaginary axis (where the cold path would polish in double-double):
 /// the next simplified Newton correction `Acl₀ᵀδ + δAcl₀ = −Res(X)`, a forward-error estimate,
@@ -90,6 +93,8 @@ pub struct Care {
     rlu: Vec<f64>,
     r_copy: Vec<f64>,
     pivr: Vec<usize>,
+    /// R is diagonal (`r_copy`): the gain is `R⁻¹` applied by divisions
+    r_diag: bool,
     // folded
     ar: Vec<f64>,
     g: Vec<f64>,
@@ -122,6 +127,13 @@ pub struct Care {
     warm_taken: bool,
     /// the warm anchor has an eigenvalue within `1e-4 ‖Acl‖_F` of the axis
     anchor_near_axis: bool,
+    /// `ws` holds the Schur form of `acl0`, a closed loop of this problem's data factored by
+    /// an earlier successful warm solve: the next warm solve starts from it instead of
+    /// refactoring (see [`Care::solve_warm`])
+    anchor_kept: bool,
+    /// the warm path computes the eigenvalues of its final closed loop (the stability test and
+    /// [`Care::closed_loop_eigenvalues`]); off: certified by a Lyapunov function only
+    want_eigenvalues: bool,
     ws: SchurLyap,
     hnorm: f64,
     sol: CareSolution,
@@ -167,6 +179,7 @@ impl Care {
             rlu: z(m * m),
             r_copy: z(m * m),
             pivr: vec![0; m],
+            r_diag: false,
             ar: z(n * n),
             g: z(n * n),
             qr: z(n * n),
@@ -193,6 +206,8 @@ impl Care {
             anchored: false,
             warm_taken: false,
             anchor_near_axis: false,
+            anchor_kept: false,
+            want_eigenvalues: true,
             ws: SchurLyap::new(n),
             hnorm: 0.0,
             sol: CareSolution {
@@ -220,6 +235,7 @@ impl Care {
         let (n, m) = (self.n, self.m);
         check_weights(n, m, q, r, s)?;
         self.load_weights(q, r, s, 1.0)?;
+        self.anchor_kept = false;
         self.weights = Some(StoredWeights {
             q: q.clone(),
             r: r.clone(),
@@ -266,14 +282,22 @@ impl Care {
         out.map(|_| &self.sol)
     }
 
+    /// Whether the warm path computes the eigenvalues of its final closed loop (default on):
+    /// they are its stability test (the cold-solve margin) and what
+    /// [`Care::closed_loop_eigenvalues`] returns. Off (a caller that does not report poles):
+    /// the warm result is certified stable by a Lyapunov function of its anchor only (cheaper),
+    /// and the eigenvalues reported are the anchor's, possibly several solves old.
+    pub fn set_closed_loop_eigenvalues(&mut self, on: bool) {
+        self.want_eigenvalues = on;
+    }
+
     /// Eigenvalues (real parts, imaginary parts) of the closed loop behind the last successful
-    /// solve: of the final `A − B gain`, or, on a path certified by a Lyapunov function (see
-    /// [`Care::solve_warm`]), of the last factored closed loop `Acl₀` (the same matrix as
-    /// [`CareSolution::closed_loop_max_real_part`]): on a cold solve the last Newton step's,
-    /// one rounding-level correction earlier; on a warm solve usually that of the start `x0`,
-    /// so they differ from the final closed loop's by about `‖G‖ ‖X − x0‖` times their
-    /// condition numbers (tiny for an SDRE warm-started along a trajectory). Unspecified after
-    /// a failed solve.
+    /// solve: on a warm solve (with [`Care::set_closed_loop_eigenvalues`] on, the default) of
+    /// the final `A − B gain`; on a path certified by a Lyapunov function (cold solves, and
+    /// warm solves with the eigenvalues off) of the last factored closed loop `Acl₀` (the same
+    /// matrix as [`CareSolution::closed_loop_max_real_part`]): on a cold solve the last Newton
+    /// step's, one rounding-level correction earlier; on a warm solve without eigenvalues the
+    /// anchor's, possibly several solves old. Unspecified after a failed solve.
     pub fn closed_loop_eigenvalues(&self) -> (&[f64], &[f64]) {
         (&self.ws.wr, &self.ws.wi)
     }

@@ -9,6 +9,7 @@ impl Care {
     /// SDA initial solution + Newton refinement.
     pub(super) fn cold(&mut self) -> Result<(), RiccatiError> {
         self.anchored = false;
+        self.anchor_kept = false;
         self.sda()?;
         self.residual();
         self.newton()
@@ -121,19 +122,28 @@ impl Care {
         let x = self.sol.x.as_slice();
         // t1 = Aᵀ X
         mm(n, 1.0, &self.at, x, 0.0, &mut self.t1);
-        let nax = fro(&self.t1);
+        let nax = fro_fast(&self.t1);
         // xbs = X B + S
         self.xbs.copy_from_slice(&self.s);
         gemm(n, m, n, 1.0, x, n, &self.b, n, 1.0, &mut self.xbs, n);
         // gain = R⁻¹ xbsᵀ
         let gain = self.sol.gain.as_mut_slice();
-        transpose(n, m, &self.xbs, gain);
-        lu_solve(m, &self.rlu, &self.pivr, gain, n);
+        if self.r_diag {
+            // the LU solve of a diagonal R, without its zero multipliers (bit for bit the same)
+            for j in 0..n {
+                for k in 0..m {
+                    gain[k + j * m] = self.xbs[j + k * n] / self.r_copy[k + k * m];
+                }
+            }
+        } else {
+            transpose(n, m, &self.xbs, gain);
+            lu_solve(m, &self.rlu, &self.pivr, gain, n);
+        }
         // quad = xbs gain (t2)
         gemm(n, n, m, 1.0, &self.xbs, n, gain, m, 0.0, &mut self.t2, n);
         symmetrize(n, &mut self.t2);
-        let nquad = fro(&self.t2);
-        let nq = fro(&self.q);
+        let nquad = fro_fast(&self.t2);
+        let nq = fro_fast(&self.q);
         for j in 0..n {
             for i in 0..n {
                 self.res[i + j * n] = self.t1[i + j * n] + self.t1[j + i * n] - self.t2[i + j * n]
@@ -142,7 +152,11 @@ impl Care {
         }
         symmetrize(n, &mut self.res);
         let den = 2.0 * nax + nquad + nq;
-        let rel = if den > 0.0 { fro(&self.res) / den } else { 0.0 };
+        let rel = if den > 0.0 {
+            fro_fast(&self.res) / den
+        } else {
+            0.0
+        };
         // Acl = A − B gain
         self.acl.copy_from_slice(&self.a);
         gemm(n, n, m, -1.0, &self.b, n, gain, m, 1.0, &mut self.acl, n);

@@ -98,7 +98,7 @@ impl Care {
             return false;
         }
         self.acl0.copy_from_slice(&self.acl);
-        let near = 1e-4 * fro(&self.acl);
+        let near = 1e-4 * fro_fast(&self.acl);
         self.anchor_near_axis = self.ws.wr.iter().any(|re| !(re.abs() >= near));
         self.anchor_stable()
     }
@@ -128,8 +128,8 @@ impl Care {
         if !self.anchor_near_axis {
             return true;
         }
-        let nx = fro(self.sol.x.as_slice());
-        if self.sol.iterations > 0 && fro(&self.dx) <= WARM_ACCURACY * nx {
+        let nx = fro_fast(self.sol.x.as_slice());
+        if self.sol.iterations > 0 && fro_fast(&self.dx) <= WARM_ACCURACY * nx {
             // the last accepted correction already is that small: it bounds the error before
             // it, and the error after it is smaller still (the iteration contracts)
             return true;
@@ -144,7 +144,7 @@ impl Care {
         {
             return false;
         }
-        fro(&self.dx) <= WARM_ACCURACY * nx
+        fro_fast(&self.dx) <= WARM_ACCURACY * nx
     }
 
     /// The eigenvalues of the factored anchor `acl0` (in `ws`) pass the cold-solve margin and lie
@@ -152,7 +152,7 @@ impl Care {
     pub(super) fn anchor_eigenvalues_clear(&self) -> bool {
         let floor = f64::EPSILON * self.hnorm;
         let tol = 8.0 * f64::EPSILON.sqrt();
-        let near = 1e-4 * fro(&self.acl);
+        let near = 1e-4 * fro_fast(&self.acl);
         self.ws
             .wr
             .iter()
@@ -163,30 +163,50 @@ impl Care {
     /// Warm iteration from `sol.x` (residual evaluated). `None`: fall back to a cold solve;
     /// `Some(true)`: converged and certified stable (solution complete); `Some(false)`:
     /// converged, stability not certified.
+    ///
+    /// With the closed-loop eigenvalues off ([`Care::set_closed_loop_eigenvalues`]), the
+    /// anchor (the Schur form of `acl0` in `ws`) of the previous successful warm solve is kept
+    /// and only refactored when a simplified step contracts by less than [`WARM_CONTRACTION`]
+    /// or makes no progress: it is a preconditioner only (the iteration is driven by the true
+    /// residual, the result is certified on its own closed loop by a Lyapunov function, which
+    /// accepts any `P ≻ 0`), so a stale anchor costs iterations, never accuracy. With them on,
+    /// the anchor is refactored at the start `x0` (its eigenvalues are the ones reported).
     pub(super) fn warm_iterate(&mut self) -> Option<bool> {
         let n = self.n;
         let mut rel = self.sol.rel_residual;
-        if !rel.is_finite() || !self.warm_anchor() {
+        if !rel.is_finite() {
+            return None;
+        }
+        // whether the anchor is the closed loop of the current iterate; an earlier solve's
+        // anchor is reused only when no eigenvalues are wanted (the anchor's are reported)
+        let kept = std::mem::replace(&mut self.anchor_kept, false) && !self.want_eigenvalues;
+        let mut fresh = !kept;
+        if fresh && !self.warm_anchor() {
             return None;
         }
         self.sol.iterations = 0;
-        let mut fresh = true; // the anchor is the closed loop of the current iterate
         let mut converged = false;
-        for _ in 0..MAX_WARM {
+        let mut steps = 0;
+        while steps < MAX_WARM {
             if rel <= NEWTON_STOP {
                 converged = true;
                 break;
             }
-            for v in self.res.iter_mut() {
-                *v = -*v;
+            for (t, r) in self.t3.iter_mut().zip(&self.res) {
+                *t = -*r;
             }
             if self
                 .ws
-                .solve_continuous_sym(&self.res, &mut self.dx)
+                .solve_continuous_sym(&self.t3, &mut self.dx)
                 .is_err()
             {
-                return None;
+                if fresh || !self.warm_anchor() {
+                    return None;
+                }
+                fresh = true;
+                continue;
             }
+            steps += 1;
             self.xprev.copy_from_slice(self.sol.x.as_slice());
             add_symmetric(n, self.sol.x.as_mut_slice(), &self.dx);
             self.sol.iterations += 1;
@@ -216,7 +236,7 @@ impl Care {
                 break;
             }
             fresh = false;
-            if ratio > 0.01 && rel > WARM_FLOOR {
+            if ratio > WARM_CONTRACTION && rel > WARM_FLOOR {
                 // slow contraction of the simplified step: refactor (full Newton step)
                 if !self.warm_anchor() {
                     return None;
@@ -228,17 +248,20 @@ impl Care {
         if !converged
             || !(self.sol.rel_residual <= SUSPICIOUS_RESIDUAL)
             || !self.sol.x.iter().all(|v| v.is_finite())
-            || !self.warm_accurate()
         {
             return None;
         }
+        if !self.warm_accurate() {
+            return None;
+        }
+        self.anchor_kept = true;
         Some(self.warm_certify())
     }
 
     /// Lyapunov certificate that the final closed loop `acl` is stable with the cold margin,
     /// from the factored anchor `acl0` (see [`Care::solve_warm`]).
     pub(super) fn warm_certify(&mut self) -> bool {
-        let margin = 8.0 * f64::EPSILON.sqrt() * fro(&self.acl) + f64::EPSILON * self.hnorm;
+        let margin = 8.0 * f64::EPSILON.sqrt() * fro_fast(&self.acl) + f64::EPSILON * self.hnorm;
         if !self.shifted_lyapunov_certificate(margin) {
             return false;
         }
@@ -275,7 +298,7 @@ impl Care {
             return false;
         }
         symmetrize(n, &mut self.pcert);
-        let np = fro(&self.pcert);
+        let np = fro_fast(&self.pcert);
         self.t3.copy_from_slice(&self.pcert);
         if !np.is_finite() || !cholesky(n, &mut self.t3, 0.0) {
             return false;
@@ -289,10 +312,10 @@ impl Care {
     /// [`Care::shifted_lyapunov_certificate`].
     pub(super) fn lyapunov_decrease(&mut self, margin: f64) -> bool {
         let n = self.n;
-        let np = fro(&self.pcert);
+        let np = fro_fast(&self.pcert);
         // t3 = P Acl; W = −(t3 + t3ᵀ) − 2 margin P − rounding·I
         mm(n, 1.0, &self.pcert, &self.acl, 0.0, &mut self.t3);
-        let round = 4.0 * n as f64 * f64::EPSILON * fro(&self.acl) * np;
+        let round = 4.0 * n as f64 * f64::EPSILON * fro_fast(&self.acl) * np;
         for j in 0..n {
             for i in 0..n {
                 self.t2[i + j * n] = -(self.t3[i + j * n] + self.t3[j + i * n])

@@ -9,6 +9,9 @@ use ballast_linalg::{fro, hessenberg, mm, schur_hqr, transpose};
 pub(crate) struct SchurLyap {
     n: usize,
     pub(crate) t: Vec<f64>,
+    /// work array of [`SchurLyap::eigenvalues`], so that an eigenvalue computation leaves the
+    /// factorization (`t`, `u`) of the last [`SchurLyap::factor`] intact
+    te: Vec<f64>,
     u: Vec<f64>,
     ut: Vec<f64>,
     c: Vec<f64>,
@@ -29,6 +32,7 @@ impl SchurLyap {
         SchurLyap {
             n,
             t: vec![0.0; n * n],
+            te: vec![0.0; n * n],
             u: vec![0.0; n * n],
             ut: vec![0.0; n * n],
             c: vec![0.0; n * n],
@@ -77,12 +81,13 @@ impl SchurLyap {
         Ok(())
     }
 
-    /// Eigenvalues only (no Schur vectors) of `m`; results in `wr`, `wi`.
+    /// Eigenvalues only (no Schur vectors) of `m`; results in `wr`, `wi`. The factorization of
+    /// the last [`SchurLyap::factor`] stays usable by the solvers.
     pub(crate) fn eigenvalues(&mut self, m: &[f64]) -> Result<(), RiccatiError> {
         let n = self.n;
-        self.t.copy_from_slice(&m[..n * n]);
-        hessenberg(n, &mut self.t, None, &mut self.v, &mut self.w);
-        if !schur_hqr(n, &mut self.t, None, &mut self.wr, &mut self.wi) {
+        self.te.copy_from_slice(&m[..n * n]);
+        hessenberg(n, &mut self.te, None, &mut self.v, &mut self.w);
+        if !schur_hqr(n, &mut self.te, None, &mut self.wr, &mut self.wi) {
             return Err(RiccatiError::NoConvergence {
                 iterations: 30 * n.max(10),
                 reason: "eigenvalue QR iteration did not converge".into(),
