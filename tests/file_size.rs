@@ -3,7 +3,6 @@
 //! session, are listed in `OVER_LIMIT` with their line count when the rule was introduced:
 //! they may shrink (then lower or remove the entry) but never grow. **The list must shrink to
 //! empty**; do not add to it.
-use std::path::Path;
 
 /// The limit, lines per file.
 const MAX_LINES: usize = 600;
@@ -11,46 +10,23 @@ const MAX_LINES: usize = 600;
 /// `(path from the repository root, line count when listed)`: files to split, not to grow.
 const OVER_LIMIT: &[(&str, usize)] = &[
     ("crates/ballast-multirotor/src/aerial.rs", 851),
-    ("crates/ballast-multirotor/src/mixer.rs", 603),
     ("crates/ballast-sim/src/aerial.rs", 637),
     ("crates/ballast-sim/src/scenario.rs", 1445),
     ("crates/ballast-sim/src/sim.rs", 653),
     ("crates/ballast-sim/src/truth.rs", 900),
 ];
 
-fn rust_files(dir: &Path, out: &mut Vec<std::path::PathBuf>) {
-    let Ok(entries) = std::fs::read_dir(dir) else {
-        return;
-    };
-    for e in entries.flatten() {
-        let p = e.path();
-        if p.is_dir() {
-            rust_files(&p, out);
-        } else if p.extension().is_some_and(|x| x == "rs") {
-            out.push(p);
-        }
-    }
-}
-
 #[test]
 fn no_source_file_over_600_lines() {
     let root = ballast_integration_tests::repo_root();
-    let mut files = Vec::new();
-    for krate in std::fs::read_dir(root.join("crates")).unwrap().flatten() {
-        rust_files(&krate.path().join("src"), &mut files);
-    }
+    let files = ballast_integration_tests::crate_sources(&[]);
     assert!(files.len() > 50, "found only {} source files", files.len());
     let mut problems = Vec::new();
-    for f in &files {
-        let rel = f
-            .strip_prefix(&root)
-            .unwrap()
-            .to_string_lossy()
-            .replace('\\', "/");
+    for (rel, f) in &files {
         let lines = std::fs::read_to_string(f).unwrap().lines().count();
         let limit = OVER_LIMIT
             .iter()
-            .find(|(p, _)| *p == rel)
+            .find(|(p, _)| p == rel)
             .map_or(MAX_LINES, |&(_, n)| n);
         if lines > limit {
             problems.push(format!("{rel}: {lines} lines (limit {limit})"));

@@ -21,6 +21,7 @@
 
 use crate::geometry::{allocation_matrix, conditioning, AllocationConditioning};
 use crate::{MultirotorError, VehicleParams};
+use ballast_linalg::{chol_solve, cholesky};
 use nalgebra::{DMatrix, DVector, Vector6};
 
 /// How rotor-speed saturation is handled.
@@ -161,7 +162,9 @@ pub struct Mixer {
     c: DVector<f64>,
     z: DVector<f64>,
     rhs: DVector<f64>,
-    chol: DMatrix<f64>,
+    /// The free block H_FF (nf × nf, column-major with leading dimension nf) and then its
+    /// Cholesky factor.
+    chol: Vec<f64>,
     status: Vec<Bound>,
     free: Vec<usize>,
     report: AllocationReport,
@@ -300,7 +303,7 @@ impl Mixer {
             c: DVector::zeros(n),
             z: DVector::zeros(n),
             rhs: DVector::zeros(n),
-            chol: DMatrix::zeros(n, n),
+            chol: vec![0.0; n * n],
             status: vec![Bound::Free; n],
             free: Vec::with_capacity(n),
             report: AllocationReport::new(n),
@@ -490,12 +493,14 @@ impl Mixer {
                 }
                 self.rhs[a] = r;
                 for (b, &j) in self.free.iter().enumerate() {
-                    self.chol[(a, b)] = self.h[(i, j)];
+                    self.chol[a + b * nf] = self.h[(i, j)];
                 }
             }
-            if nf > 0 && !cholesky_solve(&mut self.chol, &mut self.rhs, nf) {
+            let hff = &mut self.chol[..nf * nf];
+            if nf > 0 && !cholesky(nf, hff, 0.0) {
                 break; // not positive definite: keep the feasible iterate, report non-convergence
             }
+            chol_solve(nf, hff, &mut self.rhs.as_mut_slice()[..nf], 1);
             let mut alpha = 1.0;
             let mut block: Option<(usize, Bound)> = None;
             for (a, &i) in self.free.iter().enumerate() {
@@ -568,42 +573,4 @@ impl Mixer {
         self.report.iterations = it;
         self.report.converged = converged;
     }
-}
-
-/// In-place Cholesky of the leading `k × k` block of `a` (lower triangle used), then solve
-/// A x = b in place in `b`. Returns false if the block is not positive definite.
-fn cholesky_solve(a: &mut DMatrix<f64>, b: &mut DVector<f64>, k: usize) -> bool {
-    for j in 0..k {
-        let mut d = a[(j, j)];
-        for p in 0..j {
-            d -= a[(j, p)] * a[(j, p)];
-        }
-        if !d.is_finite() || d <= 0.0 {
-            return false;
-        }
-        let d = d.sqrt();
-        a[(j, j)] = d;
-        for i in j + 1..k {
-            let mut s = a[(i, j)];
-            for p in 0..j {
-                s -= a[(i, p)] * a[(j, p)];
-            }
-            a[(i, j)] = s / d;
-        }
-    }
-    for i in 0..k {
-        let mut s = b[i];
-        for p in 0..i {
-            s -= a[(i, p)] * b[p];
-        }
-        b[i] = s / a[(i, i)];
-    }
-    for i in (0..k).rev() {
-        let mut s = b[i];
-        for p in i + 1..k {
-            s -= a[(p, i)] * b[p];
-        }
-        b[i] = s / a[(i, i)];
-    }
-    true
 }
