@@ -1,10 +1,15 @@
 //! URDF text to [`ModelBuilder`].
 //!
-//! Two passes: a streaming pre-scan with the XML parser that `urdf-rs` itself uses
-//! (RustyXML), which rejects malformed or too deeply nested XML and reports joint types and
-//! names with typed errors (urdf-rs would only give a generic deserialisation message), then
-//! `urdf_rs::read_from_string` for the data. The semantic checks (links, cycles, inertias,
-//! ...) happen in the builder.
+//! Our side reads the text once: one streaming pass of the XML parser that `urdf-rs` itself
+//! uses (RustyXML) checks every event — malformed or too deeply nested XML is rejected before
+//! any tree is built, joint types and names are reported with typed errors (urdf-rs would only
+//! give a generic deserialisation message) — and feeds the same events to the DOM builder.
+//! The pruned DOM is then handed to `urdf_rs::read_from_string` as text for the data, which
+//! parses it again (twice: its own link/joint sort, then serde-xml-rs); so a URDF is parsed
+//! three times in all, no longer four. Not done (issue 14 item 3): reading the data from our
+//! DOM and dropping urdf-rs, which means re-implementing its version rules (URDF 1.1
+//! `quat_xyzw`, 1.2 limits) and defaults. The semantic checks (links, cycles, inertias, ...)
+//! happen in the builder.
 //!
 //! Before urdf-rs sees the document, everything the dynamics does not use is removed:
 //! `<visual>` and `<collision>` of links (urdf-rs rejects geometry that urdfdom and
@@ -18,16 +23,25 @@ use crate::spec::{InertialSpec, JointSpec, JointType, LinkSpec, LoadOptions, Mim
 /// Deepest element nesting accepted (URDF needs 5; urdf-rs re-serialises recursively).
 const MAX_DEPTH: usize = 64;
 
-fn pre_scan(xml: &str) -> Result<(), DynamicsError> {
+/// One streaming pass of the XML parser over the text: the checks (well-formed, one `<robot>`
+/// root, nesting at most [`MAX_DEPTH`], every top-level `<joint>` named and of a known type,
+/// every top-level `<link>` named) on each event, and the same events fed to the DOM builder
+/// (stopped at the first builder error, which is reported only if the whole text passes the
+/// checks, so that the checks' typed errors come first as they always did). Returns the
+/// document with only `<link>` (without `<visual>`, `<collision>`) and `<joint>` elements under
+/// `<robot>` (its attributes kept).
+fn scan(xml: &str) -> Result<xml::Element, DynamicsError> {
     let mut p = xml::Parser::new();
     p.feed_str(xml);
+    let mut builder = xml::ElementBuilder::new();
+    let mut built: Option<Result<xml::Element, xml::BuilderError>> = None;
     let mut depth = 0usize;
     let mut saw_root = false;
     for ev in p {
         let ev = ev.map_err(|e| DynamicsError::MalformedXml {
             message: e.to_string(),
         })?;
-        match ev {
+        match &ev {
             xml::Event::ElementStart(tag) => {
                 if depth == 0 {
                     if saw_root {
@@ -90,6 +104,14 @@ fn pre_scan(xml: &str) -> Result<(), DynamicsError> {
             xml::Event::ElementEnd(_) => depth = depth.saturating_sub(1),
             _ => {}
         }
+        if !matches!(built, Some(Err(_))) {
+            if let Some(r) = builder.handle_event(Ok(ev)) {
+                // the root element (the checks refuse a second one) or a nesting error
+                if built.is_none() || r.is_err() {
+                    built = Some(r);
+                }
+            }
+        }
     }
     if !saw_root {
         return Err(DynamicsError::MalformedXml {
@@ -101,17 +123,11 @@ fn pre_scan(xml: &str) -> Result<(), DynamicsError> {
             message: "unexpected end of document".into(),
         });
     }
-    Ok(())
-}
-
-/// The document with only `<link>` (without `<visual>`, `<collision>`) and `<joint>`
-/// elements under `<robot>`; attributes of `<robot>` (name, version) are kept.
-fn strip(xml: &str) -> Result<String, DynamicsError> {
-    let mut root: xml::Element =
-        xml.parse()
-            .map_err(|e: xml::BuilderError| DynamicsError::MalformedXml {
-                message: e.to_string(),
-            })?;
+    let mut root = built
+        .unwrap_or(Err(xml::BuilderError::NoElement))
+        .map_err(|e| DynamicsError::MalformedXml {
+            message: e.to_string(),
+        })?;
     root.children.retain_mut(|c| match c {
         xml::Xml::ElementNode(e) if e.name == "link" => {
             e.children.retain(|c| {
@@ -122,13 +138,12 @@ fn strip(xml: &str) -> Result<String, DynamicsError> {
         xml::Xml::ElementNode(e) => e.name == "joint",
         _ => false,
     });
-    Ok(format!("{root}"))
+    Ok(root)
 }
 
 /// Parse URDF text into a builder (named after the robot).
 fn parse(xml: &str) -> Result<ModelBuilder, DynamicsError> {
-    pre_scan(xml)?;
-    let stripped = strip(xml)?;
+    let stripped = format!("{}", scan(xml)?);
     let robot = urdf_rs::read_from_string(&stripped).map_err(|e| DynamicsError::MalformedUrdf {
         what: "document".into(),
         message: e.to_string().replace('\n', " "),
