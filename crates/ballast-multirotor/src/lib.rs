@@ -52,6 +52,7 @@ pub mod geometry;
 pub mod kinematics;
 pub mod mixer;
 pub mod model;
+mod names;
 mod params;
 mod plant;
 

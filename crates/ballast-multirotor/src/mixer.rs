@@ -24,19 +24,13 @@ use crate::{MultirotorError, VehicleParams};
 use ballast_linalg::{chol_solve, cholesky};
 use nalgebra::{DMatrix, DVector, Vector6};
 
-/// How rotor-speed saturation is handled.
-///
-/// With the `serde` feature it deserializes from `"clip"` / `"desaturate"` (a scenario's
-/// `plant.allocation`).
+/// How rotor-speed saturation is handled (`serde` feature: named as in `crate::names`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-#[cfg_attr(feature = "serde", derive(serde::Deserialize))]
 pub enum AllocationStrategy {
     /// Component-wise clipping of the unconstrained solution (paper eq. 43).
     #[default]
-    #[cfg_attr(feature = "serde", serde(rename = "clip"))]
     Clip,
     /// Box-constrained weighted least squares on ω² (torque prioritized by its weights).
-    #[cfg_attr(feature = "serde", serde(rename = "desaturate"))]
     BoundedLeastSquares,
 }
 
