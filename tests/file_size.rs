@@ -11,7 +11,6 @@ const MAX_LINES: usize = 600;
 const OVER_LIMIT: &[(&str, usize)] = &[
     ("crates/ballast-multirotor/src/aerial.rs", 851),
     ("crates/ballast-sim/src/aerial.rs", 637),
-    ("crates/ballast-sim/src/scenario.rs", 1445),
     ("crates/ballast-sim/src/sim.rs", 653),
     ("crates/ballast-sim/src/truth.rs", 900),
 ];
