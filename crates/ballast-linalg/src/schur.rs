@@ -259,37 +259,29 @@ pub fn schur_hqr(
                 let last = k == nu - 1;
                 // row modification (all columns to the right; the window's only without T)
                 let jend = if want_t { n } else { nu + 1 };
-                for j in k..jend {
-                    let mut pp = h[idx(k, j)] + q * h[idx(k + 1, j)];
-                    if !last {
-                        pp += r * h[idx(k + 2, j)];
-                        h[idx(k + 2, j)] -= pp * zz;
+                let cols = h[k * n..jend * n].chunks_exact_mut(n);
+                if last {
+                    for col in cols {
+                        let c = &mut col[k..k + 2];
+                        let pp = c[0] + q * c[1];
+                        c[1] -= pp * yy;
+                        c[0] -= pp * xx;
                     }
-                    h[idx(k + 1, j)] -= pp * yy;
-                    h[idx(k, j)] -= pp * xx;
+                } else {
+                    for col in cols {
+                        let c = &mut col[k..k + 3];
+                        let pp = c[0] + q * c[1] + r * c[2];
+                        c[2] -= pp * zz;
+                        c[1] -= pp * yy;
+                        c[0] -= pp * xx;
+                    }
                 }
-                // column modification (all rows above)
+                // column modification (all rows above; the window's only without T)
                 let mmin = nu.min(k + 3);
                 let ibeg = if want_t { 0 } else { l };
-                for i in ibeg..=mmin {
-                    let mut pp = xx * h[idx(i, k)] + yy * h[idx(i, k + 1)];
-                    if !last {
-                        pp += zz * h[idx(i, k + 2)];
-                        h[idx(i, k + 2)] -= pp * r;
-                    }
-                    h[idx(i, k + 1)] -= pp * q;
-                    h[idx(i, k)] -= pp;
-                }
+                reflect_columns(h, n, k, ibeg, mmin + 1, last, [xx, yy, zz], [q, r]);
                 if let Some(z) = z.as_deref_mut() {
-                    for i in 0..n {
-                        let mut pp = xx * z[idx(i, k)] + yy * z[idx(i, k + 1)];
-                        if !last {
-                            pp += zz * z[idx(i, k + 2)];
-                            z[idx(i, k + 2)] -= pp * r;
-                        }
-                        z[idx(i, k + 1)] -= pp * q;
-                        z[idx(i, k)] -= pp;
-                    }
+                    reflect_columns(z, n, k, 0, n, last, [xx, yy, zz], [q, r]);
                 }
             }
             k += 1;
@@ -302,6 +294,42 @@ pub fn schur_hqr(
         }
     }
     true
+}
+
+/// Apply the Francis step's 3x3 (2x2 when `last`) reflector from the right to columns
+/// `k, k+1(, k+2)` of `a` (n x n), rows `i0..i1`:
+/// `p = x·a_k + y·a_{k+1} (+ z·a_{k+2})`, `a_k −= p`, `a_{k+1} −= p·q`, `a_{k+2} −= p·r`.
+/// The columns are split into disjoint slices so that the row loop vectorizes.
+#[allow(clippy::too_many_arguments)]
+#[inline]
+fn reflect_columns(
+    a: &mut [f64],
+    n: usize,
+    k: usize,
+    i0: usize,
+    i1: usize,
+    last: bool,
+    [xx, yy, zz]: [f64; 3],
+    [q, r]: [f64; 2],
+) {
+    let (c0, rest) = a[k * n..].split_at_mut(n);
+    let (c1, rest) = rest.split_at_mut(n);
+    let (c0, c1) = (&mut c0[i0..i1], &mut c1[i0..i1]);
+    if last {
+        for (a0, a1) in c0.iter_mut().zip(c1.iter_mut()) {
+            let pp = xx * *a0 + yy * *a1;
+            *a1 -= pp * q;
+            *a0 -= pp;
+        }
+    } else {
+        let c2 = &mut rest[i0..i1];
+        for ((a0, a1), a2) in c0.iter_mut().zip(c1.iter_mut()).zip(c2.iter_mut()) {
+            let pp = xx * *a0 + yy * *a1 + zz * *a2;
+            *a2 -= pp * r;
+            *a1 -= pp * q;
+            *a0 -= pp;
+        }
+    }
 }
 
 /// Eigenvalues of a real square matrix without allocation after [`Eigenvalues::new`].

@@ -340,29 +340,46 @@ fn quasi_lyap_sym(n: usize, t: &[f64], c: &mut [f64], tol: f64) -> Result<(), Ri
                 continue;
             }
             let dim = p * q;
-            let mut kmat = [[0.0f64; 4]; 4];
-            for cc in 0..q {
-                for rr in 0..p {
-                    let row = rr + cc * p;
-                    for c2 in 0..q {
-                        for r2 in 0..p {
-                            let colk = r2 + c2 * p;
-                            let tii = t[i0 + r2 + (i0 + rr) * n];
-                            let tjj = t[j0 + c2 + (j0 + cc) * n];
-                            kmat[row][colk] = (if cc == c2 { tii } else { 0.0 })
-                                + if rr == r2 { tjj } else { 0.0 };
+            let direct = if dim == 4 {
+                // two 2x2 blocks: T_IIᵀ Y + Y T_JJ = rhs directly (well-conditioned case)
+                let at = |r: usize, c: usize| t[i0 + c + (i0 + r) * n];
+                let bt = |r: usize, c: usize| t[j0 + r + (j0 + c) * n];
+                sylvester_2x2(
+                    [[at(0, 0), at(0, 1)], [at(1, 0), at(1, 1)]],
+                    [[bt(0, 0), bt(0, 1)], [bt(1, 0), bt(1, 1)]],
+                    [[rhs[0], rhs[2]], [rhs[1], rhs[3]]],
+                )
+                .map(|y| [y[0][0], y[1][0], y[0][1], y[1][1]])
+            } else {
+                None
+            };
+            let sol = match direct {
+                Some(y) => Some(y),
+                None => {
+                    let mut kmat = [[0.0f64; 4]; 4];
+                    for cc in 0..q {
+                        for rr in 0..p {
+                            let row = rr + cc * p;
+                            for c2 in 0..q {
+                                for r2 in 0..p {
+                                    let colk = r2 + c2 * p;
+                                    let tii = t[i0 + r2 + (i0 + rr) * n];
+                                    let tjj = t[j0 + c2 + (j0 + cc) * n];
+                                    kmat[row][colk] = (if cc == c2 { tii } else { 0.0 })
+                                        + if rr == r2 { tjj } else { 0.0 };
+                                }
+                            }
                         }
                     }
+                    small_solve(dim, &mut kmat, &mut rhs, tol)
                 }
-            }
-            let sol = small_solve(dim, &mut kmat, &mut rhs, tol).ok_or_else(|| {
-                RiccatiError::SingularOperator {
-                    operator: "lyapunov",
-                    reason: format!(
-                        "eigenvalues at blocks {i0} and {j0} give a (numerically) singular operator \
+            };
+            let sol = sol.ok_or_else(|| RiccatiError::SingularOperator {
+                operator: "lyapunov",
+                reason: format!(
+                    "eigenvalues at blocks {i0} and {j0} give a (numerically) singular operator \
                          (λi + λj ≈ 0)"
-                    ),
-                }
+                ),
             })?;
             for cc in 0..q {
                 for rr in 0..p {
@@ -376,6 +393,42 @@ fn quasi_lyap_sym(n: usize, t: &[f64], c: &mut [f64], tol: f64) -> Result<(), Ri
         i0 += p;
     }
     Ok(())
+}
+
+/// `A Y + Y B = R` for 2x2 `A`, `B`, `R` (`[row][col]`) without the 4x4 Kronecker system:
+/// with Cayley–Hamilton for `B` (`B² = tr(B) B − det(B) I`),
+/// `(A² + tr(B) A + det(B) I) Y = A R + R adj(B)`, `adj(B) = tr(B) I − B`, a 2x2 system
+/// `M Y = C` solved by the adjugate. `M = (A + μ₁I)(A + μ₂I)` (`μ` the eigenvalues of `B`)
+/// is singular exactly when the Kronecker operator is, but its condition number can be up to
+/// the square of it: `None` (use the pivoted Kronecker solve) unless `M` is well conditioned,
+/// `‖M‖_F² ≤ 1e3 |det M|` (then the solve loses at most about three digits more than
+/// rounding, and the Bartels–Stewart callers refine or iterate on residuals).
+fn sylvester_2x2(a: [[f64; 2]; 2], b: [[f64; 2]; 2], r: [[f64; 2]; 2]) -> Option<[[f64; 2]; 2]> {
+    let trb = b[0][0] + b[1][1];
+    let detb = b[0][0] * b[1][1] - b[0][1] * b[1][0];
+    let adjb = [[b[1][1], -b[0][1]], [-b[1][0], b[0][0]]];
+    let mut m = [[0.0f64; 2]; 2];
+    let mut c = [[0.0f64; 2]; 2];
+    for i in 0..2 {
+        for j in 0..2 {
+            m[i][j] = a[i][0] * a[0][j] + a[i][1] * a[1][j] + trb * a[i][j];
+            c[i][j] =
+                a[i][0] * r[0][j] + a[i][1] * r[1][j] + r[i][0] * adjb[0][j] + r[i][1] * adjb[1][j];
+        }
+        m[i][i] += detb;
+    }
+    let det = m[0][0] * m[1][1] - m[0][1] * m[1][0];
+    let nm2 = m[0][0] * m[0][0] + m[0][1] * m[0][1] + m[1][0] * m[1][0] + m[1][1] * m[1][1];
+    if !(nm2 <= 1e3 * det.abs()) || !nm2.is_finite() || !(nm2 > 0.0) {
+        return None;
+    }
+    let inv = 1.0 / det;
+    let mut y = [[0.0f64; 2]; 2];
+    for j in 0..2 {
+        y[0][j] = (m[1][1] * c[0][j] - m[0][1] * c[1][j]) * inv;
+        y[1][j] = (m[0][0] * c[1][j] - m[1][0] * c[0][j]) * inv;
+    }
+    Some(y)
 }
 
 /// Gaussian elimination with complete pivoting on a `dim x dim` system (dim ≤ 4).
@@ -426,4 +479,52 @@ fn small_solve(dim: usize, k: &mut [[f64; 4]; 4], b: &mut [f64; 4], tol: f64) ->
         x[colperm[s]] = y[s];
     }
     Some(x)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `A Y + Y B − R` for 2x2 matrices.
+    fn sylvester_residual(
+        a: [[f64; 2]; 2],
+        b: [[f64; 2]; 2],
+        r: [[f64; 2]; 2],
+        y: [[f64; 2]; 2],
+    ) -> f64 {
+        let mut worst = 0.0f64;
+        for i in 0..2 {
+            for j in 0..2 {
+                let v =
+                    a[i][0] * y[0][j] + a[i][1] * y[1][j] + y[i][0] * b[0][j] + y[i][1] * b[1][j]
+                        - r[i][j];
+                worst = worst.max(v.abs());
+            }
+        }
+        worst
+    }
+
+    #[test]
+    fn direct_2x2_sylvester_matches_its_equation_or_declines() {
+        // complex-pair blocks of very different scales (a multi-scale closed loop), similar
+        // scales, and a nearly singular pair (λ + μ ≈ 0), where it must decline
+        let cases = [
+            (
+                [[-1.0, 2.0], [-0.5, -1.0]],
+                [[-3000.0, 5000.0], [-4000.0, -3000.0]],
+            ),
+            ([[-2.0, 1.5], [-3.0, -2.0]], [[-1.5, 0.7], [-2.0, -1.5]]),
+        ];
+        let r = [[0.3, -1.2], [0.8, 2.5]];
+        for (a, b) in cases {
+            let y = sylvester_2x2(a, b, r).expect("well conditioned");
+            let scale = (a[0][0].abs() + b[0][0].abs())
+                * y.iter().flatten().fold(0.0f64, |m, v| m.max(v.abs()));
+            assert!(sylvester_residual(a, b, r, y) <= 1e-12 * scale);
+        }
+        // B = −Aᵀ-like spectrum: λ + μ = 0 for a pair, the Kronecker operator is singular
+        let a = [[-1.0, 2.0], [-0.5, -1.0]];
+        let b = [[1.0, 2.0], [-0.5, 1.0]];
+        assert!(sylvester_2x2(a, b, r).is_none());
+    }
 }
