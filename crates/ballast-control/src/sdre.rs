@@ -362,6 +362,14 @@ pub struct Sddre {
     route: SddreRoute,
     after: AfterHorizon,
     dre_residual: bool,
+    /// `fh` holds Q, R, S: the closed form warm-starts its CARE (`closed_form_warm`)
+    fixed_weights: bool,
+    /// Control updates whose CARE (closed-form route) came from the warm path, warm-started
+    /// from the previous update's solution (since construction or `reset`).
+    pub riccati_warm_steps: usize,
+    /// Control updates whose CARE came from a cold solve (the first update, fallbacks inside
+    /// the warm solve; since construction or `reset`).
+    pub riccati_cold_steps: usize,
     bk: DMatrix<f64>,
     kp: DMatrix<f64>,
     km: DMatrix<f64>,
@@ -396,9 +404,16 @@ impl Sddre {
         if !cholesky(r_chol.nrows(), r_chol.as_mut_slice(), 0.0) {
             return Err(invalid("R", "Cholesky factorization failed"));
         }
+        let mut fh = FiniteHorizonCare::new(n, m);
+        // as for the SDRE: if the riccati crate refuses the weights here, every update passes
+        // them again (cold) and fails there as before
+        let fixed_weights = fh.set_weights(&cfg.q, &cfg.r, cfg.s.as_ref()).is_ok();
         Ok(Sddre {
             core,
-            fh: FiniteHorizonCare::new(n, m),
+            fh,
+            fixed_weights,
+            riccati_warm_steps: 0,
+            riccati_cold_steps: 0,
             q: cfg.q,
             r: cfg.r,
             s: cfg.s,
@@ -437,6 +452,9 @@ impl Sddre {
     fn eval_k(&mut self, tau: f64, out: KOut) -> Result<(), ballast_riccati::RiccatiError> {
         let c = &mut self.core;
         let k = match self.route {
+            SddreRoute::ClosedForm if self.fixed_weights => {
+                self.fh.closed_form_warm(&c.a, &c.b, &self.f, tau)?
+            }
             SddreRoute::ClosedForm => {
                 self.fh
                     .closed_form(&c.a, &c.b, &self.q, &self.r, self.s.as_ref(), &self.f, tau)?
@@ -484,8 +502,18 @@ impl Sddre {
             self.kp /= tp - tm; // dK/dτ ≈ Ric(K) = AᵀK + KA − (KB + S)R⁻¹(BᵀK + Sᵀ) + Q
             residual = 0.0;
         }
+        self.core.diag.riccati_warm = None;
         self.eval_k(tau, KOut::Gain)
             .map_err(|e| riccati_err(t, x, e))?;
+        if self.route == SddreRoute::ClosedForm && self.fixed_weights {
+            let warm = self.fh.last_solve_warm();
+            self.core.diag.riccati_warm = Some(warm);
+            if warm {
+                self.riccati_warm_steps += 1;
+            } else {
+                self.riccati_cold_steps += 1;
+            }
+        }
         // L = R⁻¹(BᵀK + Sᵀ)
         let c = &mut self.core;
         mul(&mut self.bk, 1.0, &c.b, true, &c.diag.gain, 0.0);
@@ -548,6 +576,9 @@ impl Controller for Sddre {
     }
     fn reset(&mut self) {
         self.core.reset();
+        self.fh.reset_warm_start();
+        self.riccati_warm_steps = 0;
+        self.riccati_cold_steps = 0;
     }
     fn diagnostics(&self) -> &Diagnostics {
         &self.core.diag

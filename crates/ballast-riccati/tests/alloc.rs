@@ -141,6 +141,18 @@ fn fixed_shape_solves_do_not_allocate() {
             0,
             "closed form n={n}"
         );
+        fh.set_weights(&q, &r, Some(&s)).unwrap();
+        fh.closed_form_warm(&a, &b, &f, 1.5).unwrap();
+        let a2 = &a * 1.001;
+        assert_eq!(
+            count(|| {
+                // warm from the previous solution, at perturbed data
+                fh.closed_form_warm(&a2, &b, &f, 2.5).unwrap();
+                fh.closed_form_warm(&a, &b, &f, 2.0).unwrap();
+            }),
+            0,
+            "warm closed form n={n}"
+        );
         fh.integrate(&a, &b, &q, &r, Some(&s), &f, 0.5, 1e-8)
             .unwrap();
         assert_eq!(

@@ -71,7 +71,13 @@ pub struct FiniteHorizonCare {
     care: Care,
     lw: SchurLyap,
     ex: Expm,
-    kss: Vec<f64>,
+    /// The stabilizing CARE solution of the last successful preparation (the warm start of
+    /// the next [`FiniteHorizonCare::closed_form_warm`]).
+    kss: DMatrix<f64>,
+    /// `kss` holds a solution.
+    kss_valid: bool,
+    /// The last preparation's CARE came from the warm path.
+    last_warm: bool,
     p0: Vec<f64>,
     winf: Vec<f64>,
     acl_tau: DMatrix<f64>,
@@ -89,10 +95,18 @@ impl FiniteHorizonCare {
         let z = || vec![0.0; n * n];
         FiniteHorizonCare {
             n,
-            care: Care::new(n, m),
+            care: {
+                let mut care = Care::new(n, m);
+                // the closed loop's eigenvalues are not needed here: a warm solve certifies
+                // stability by a Lyapunov function (and keeps its anchor across updates)
+                care.set_closed_loop_eigenvalues(false);
+                care
+            },
             lw: SchurLyap::new(n),
             ex: Expm::new(n),
-            kss: z(),
+            kss: DMatrix::zeros(n, n),
+            kss_valid: false,
+            last_warm: false,
             p0: z(),
             winf: z(),
             acl_tau: DMatrix::zeros(n, n),
@@ -116,12 +130,20 @@ impl FiniteHorizonCare {
         s: Option<&DMatrix<f64>>,
         f: &DMatrix<f64>,
     ) -> Result<(), RiccatiError> {
-        let n = self.n;
-        check_terminal(n, f)?;
+        check_terminal(self.n, f)?;
+        self.kss_valid = false;
+        self.last_warm = false;
         let sol = self.care.solve(a, b, q, r, s)?;
-        self.kss.copy_from_slice(sol.x.as_slice());
+        self.kss.copy_from(&sol.x);
+        self.kss_valid = true;
+        self.prepare_rest(f)
+    }
+
+    /// Route (a) preparation after the CARE: `P0 = F − Kss` and `W∞`.
+    fn prepare_rest(&mut self, f: &DMatrix<f64>) -> Result<(), RiccatiError> {
+        let n = self.n;
         for i in 0..n * n {
-            self.p0[i] = f.as_slice()[i] - self.kss[i];
+            self.p0[i] = f.as_slice()[i] - self.kss.as_slice()[i];
         }
         symmetrize(n, &mut self.p0);
         // Acl W + W Aclᵀ + G = 0: Mᵀ X + X M = C with M = Aclᵀ, C = −G
@@ -170,7 +192,7 @@ impl FiniteHorizonCare {
         mm(n, 1.0, &self.t3, e, 0.0, &mut self.t2);
         transpose(n, n, e, &mut self.t1);
         let k = self.k.as_mut_slice();
-        k.copy_from_slice(&self.kss);
+        k.copy_from_slice(self.kss.as_slice());
         gemm(n, n, n, 1.0, &self.t1, n, &self.t2, n, 1.0, k, n);
         symmetrize(n, k);
         Ok(())
@@ -196,6 +218,63 @@ impl FiniteHorizonCare {
         Ok(&self.k)
     }
 
+    /// Fix the weights `Q`, `R`, `S` for [`FiniteHorizonCare::closed_form_warm`]: validated
+    /// and `R` factored once (`Care::set_weights`). Allocates (copies); call it at setup.
+    pub fn set_weights(
+        &mut self,
+        q: &DMatrix<f64>,
+        r: &DMatrix<f64>,
+        s: Option<&DMatrix<f64>>,
+    ) -> Result<(), RiccatiError> {
+        self.care.set_weights(q, r, s)
+    }
+
+    /// As [`FiniteHorizonCare::closed_form`] with the weights of
+    /// [`FiniteHorizonCare::set_weights`], the CARE warm-started from the previous successful
+    /// call's stabilizing solution (`Care::solve_warm_ab`; the first call, and any call after a
+    /// failure, solves cold). The warm CARE meets the cold solve's guarantee — relative
+    /// residual at most `CARE_RESIDUAL_THRESHOLD`, closed loop stable with the cold margin —
+    /// and falls back to the cold path itself when its iteration or certificate declines, so
+    /// the result agrees with [`FiniteHorizonCare::closed_form`] to the CARE's forward error.
+    /// Error [`RiccatiError::InvalidInput`] (matrix `"Q"`) if no weights were set.
+    pub fn closed_form_warm(
+        &mut self,
+        a: &DMatrix<f64>,
+        b: &DMatrix<f64>,
+        f: &DMatrix<f64>,
+        tau: f64,
+    ) -> Result<&DMatrix<f64>, RiccatiError> {
+        check_tau(tau)?;
+        check_terminal(self.n, f)?;
+        let warm = std::mem::replace(&mut self.kss_valid, false);
+        self.last_warm = false;
+        let sol = if warm {
+            self.care.solve_warm_ab(a, b, &self.kss)?
+        } else {
+            self.care.solve_ab(a, b)?
+        };
+        self.kss.copy_from(&sol.x);
+        self.kss_valid = true;
+        self.last_warm = warm && self.care.last_solve_warm();
+        self.prepare_rest(f)?;
+        self.eval(tau)?;
+        Ok(&self.k)
+    }
+
+    /// Forget the warm start: the next [`FiniteHorizonCare::closed_form_warm`] solves cold
+    /// (e.g. when a controller is reset for a new run).
+    pub fn reset_warm_start(&mut self) {
+        self.kss_valid = false;
+        self.last_warm = false;
+    }
+
+    /// Whether the last [`FiniteHorizonCare::closed_form_warm`] took its CARE solution from
+    /// the warm path (false after a cold solve, including the fallbacks inside the warm solve,
+    /// and after the other entry points).
+    pub fn last_solve_warm(&self) -> bool {
+        self.last_warm
+    }
+
     /// The same K by adaptive backward integration (route b, frozen A, B) to relative
     /// tolerance `rtol` (normwise).
     #[allow(clippy::too_many_arguments)]
@@ -214,6 +293,7 @@ impl FiniteHorizonCare {
         check_rtol(rtol)?;
         let n = self.n;
         check_terminal(n, f)?;
+        self.last_warm = false;
         self.care.load_only(a, b, q, r, s)?;
         let (ar, qr) = self.care.folded();
         let g = self.care.g_slice();
