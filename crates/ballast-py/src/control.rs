@@ -281,9 +281,18 @@ impl Controller {
             input_limits: InputLimits::None,
             kp: weight(kp, "kp")?,
             kd: weight(kd, "kd")?,
-            on_failure: on_failure.to_string(),
-            route: route.to_string(),
-            after_horizon: after_horizon.to_string(),
+            // the names were checked above
+            on_failure: if on_failure == "hold" {
+                ballast_control::FailurePolicy::HoldLastGain
+            } else {
+                ballast_control::FailurePolicy::Stop
+            },
+            route: ballast_control::SddreRoute::from_name(route).unwrap_or_default(),
+            after_horizon: if after_horizon == "hold" {
+                ballast_control::AfterHorizon::HoldTerminal
+            } else {
+                ballast_control::AfterHorizon::Receding
+            },
         };
         let ctrl = ballast_sim::setup::build_controller(
             "<python>",

@@ -15,14 +15,14 @@
 use crate::actuator::{rotor_extra_names, write_rotor_extras};
 use crate::plot::{line_chart, path_3d, LineFigure, Path3dFigure, Series};
 use crate::report::RotorSummary;
-use crate::scenario::{check_len, Scenario, TargetSpec};
+use crate::scenario::{check_len, Scenario, TargetSpec, VehicleDynamics};
 use crate::setup::controller::build_controller;
 use crate::setup::pieces::{scen_err, PlantInfo, Setup};
 use crate::sim::{Actuator, SimOutcome, SimSettings};
 use crate::SimError;
 use ballast_control::Plant;
 use ballast_dynamics::{frame_placement, Data, FrameId, Model};
-use ballast_multirotor::{rad_s_to_rpm, AerialManipulator, AllocationStrategy};
+use ballast_multirotor::{rad_s_to_rpm, AerialManipulator, AllocationStrategy, MixerForceInput};
 use nalgebra::{DVector, Vector3};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -178,21 +178,21 @@ impl Actuator for AerialActuator {
 pub fn build(
     s: &Scenario,
     path: &Path,
-    allocation: &str,
+    allocation: AllocationStrategy,
     rotor_limits_rpm: Option<(f64, f64)>,
-    mixer_force: &str,
-    dynamics: &str,
+    mixer_force: MixerForceInput,
+    dynamics: VehicleDynamics,
     settings: SimSettings,
 ) -> Result<Setup, SimError> {
     let file = s.file.as_str();
-    if mixer_force != "body" {
+    if mixer_force != MixerForceInput::Body {
         return Err(scen_err(
             file,
             "plant.mixer_force",
             "only \"body\" for a multibody vehicle (urdf = ...)",
         ));
     }
-    if dynamics != "rigid_body" {
+    if dynamics != VehicleDynamics::RigidBody {
         return Err(scen_err(
             file,
             "plant.dynamics",
@@ -206,11 +206,7 @@ pub fn build(
             "[truth] is not supported for a multibody vehicle (urdf = ...)",
         ));
     }
-    let strategy = if allocation == "desaturate" {
-        AllocationStrategy::BoundedLeastSquares
-    } else {
-        AllocationStrategy::Clip
-    };
+    let strategy = allocation;
     let mut vf = ballast_multirotor::MultibodyVehicleFile::from_toml_file(path)
         .map_err(|e| scen_err(file, "plant.vehicle", e.to_string()))?;
     if let Some((lo, hi)) = rotor_limits_rpm {

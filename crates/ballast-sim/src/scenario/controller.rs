@@ -248,13 +248,15 @@ pub struct ControllerSpec {
     pub kp: Option<MatrixSpec>,
     /// Derivative gains.
     pub kd: Option<MatrixSpec>,
-    /// `"hold"` (keep the last good gain) or `"stop"` when a Riccati solve fails. Default "stop".
-    pub on_failure: String,
-    /// SDDRE route: `"closed-form"` (default) or `"integration"`.
-    pub route: String,
-    /// After the horizon (`sddre`, `dsdre`): `"receding"` (default: the time-to-go is the full
-    /// horizon again) or `"hold"` (keep the terminal gain, K = F).
-    pub after_horizon: String,
+    /// `on_failure`: `"hold"` (keep the last good gain) or `"stop"` (default) when a Riccati
+    /// solve fails.
+    pub on_failure: FailurePolicy,
+    /// `route` of SDDRE: `"closed-form"` (default) or `"integration"` (at
+    /// [`SddreRoute::DEFAULT_INTEGRATION_RTOL`]).
+    pub route: SddreRoute,
+    /// `after_horizon` (`sddre`, `dsdre`): `"receding"` (the scenario's default: the
+    /// time-to-go is the full horizon again) or `"hold"` (keep the terminal gain, K = F).
+    pub after_horizon: AfterHorizon,
 }
 
 /// Schema of `[controller]`: every key, as written.
@@ -358,17 +360,8 @@ pub(super) fn build(file: &str, table: Section<RawController>) -> Result<Control
         input_limits: raw.input_limits.unwrap_or(InputLimits::Urdf),
         kp: raw.kp,
         kd: raw.kd,
-        on_failure: match raw.on_failure.map_or_else(FailurePolicy::default, |x| x.0) {
-            FailurePolicy::HoldLastGain => "hold".into(),
-            FailurePolicy::Stop => "stop".into(),
-        },
-        route: match raw.route.map_or_else(SddreRoute::default, |x| x.0) {
-            SddreRoute::ClosedForm => "closed-form".into(),
-            SddreRoute::Integration { .. } => "integration".into(),
-        },
-        after_horizon: match raw.after_horizon.map_or(AfterHorizon::Receding, |x| x.0) {
-            AfterHorizon::HoldTerminal => "hold".into(),
-            AfterHorizon::Receding => "receding".into(),
-        },
+        on_failure: raw.on_failure.map_or_else(FailurePolicy::default, |x| x.0),
+        route: raw.route.map_or_else(SddreRoute::default, |x| x.0),
+        after_horizon: raw.after_horizon.map_or(AfterHorizon::Receding, |x| x.0),
     })
 }

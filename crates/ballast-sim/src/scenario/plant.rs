@@ -41,18 +41,18 @@ pub enum PlantSpec {
         /// Vehicle file (resolved relative to the scenario file).
         path: PathBuf,
         /// Rotor allocation: `"clip"` (the paper's eq. 43) or `"desaturate"`.
-        allocation: String,
+        allocation: AllocationStrategy,
         /// Rotor-speed limits: `None` = the vehicle file's band; `Some((lo, hi))` in rpm
         /// (`rotor_limits_rpm = "none"` gives `(0, ∞)`).
         rotor_limits_rpm: Option<(f64, f64)>,
         /// `plant.mixer_force`: `"body"` (default, F_B) or `"world_unrotated"` (the world force
         /// R F_B fed to the mixer unrotated: the paper's Fig. 12 reading,
         /// `ballast_multirotor::MixerForceInput`).
-        mixer_force: String,
+        mixer_force: MixerForceInput,
         /// `plant.dynamics`: `"rigid_body"` (default: the full Newton–Euler model flown by the
         /// rotor speeds) or `"hover"` (the hover/SDC model of eq. 38 flown by the commanded u,
         /// held over the control period; the rotor speeds are only reported).
-        dynamics: String,
+        dynamics: VehicleDynamics,
     },
 }
 

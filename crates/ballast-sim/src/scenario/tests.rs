@@ -138,7 +138,7 @@ fn vehicle_mixer_force_and_dynamics_are_checked() {
     assert!(matches!(
         &s.plant,
         PlantSpec::Vehicle { mixer_force, dynamics, .. }
-            if mixer_force == "body" && dynamics == "rigid_body"
+            if *mixer_force == ballast_multirotor::MixerForceInput::Body && *dynamics == VehicleDynamics::RigidBody
     ));
     let ok = veh.replace(
         "[plant]",
@@ -147,7 +147,7 @@ fn vehicle_mixer_force_and_dynamics_are_checked() {
     assert!(matches!(
         &parse(&ok).unwrap().plant,
         PlantSpec::Vehicle { mixer_force, dynamics, .. }
-            if mixer_force == "world_unrotated" && dynamics == "hover"
+            if *mixer_force == ballast_multirotor::MixerForceInput::WorldUnrotated && *dynamics == VehicleDynamics::Hover
     ));
     let bad = veh.replace("[plant]", "[plant]\nmixer_force = \"world\"");
     assert_eq!(err_key(&bad), "plant.mixer_force");
@@ -170,4 +170,65 @@ fn overrides_apply_and_are_checked() {
     assert_eq!(s.controller.kind, ControllerKind::Lqr);
     let e = Scenario::parse_str(ISSUE_EXAMPLE, "t", Path::new("."), &["sim.bogus=1".into()]);
     assert!(matches!(e, Err(SimError::Scenario { key, .. }) if key == "sim.bogus"));
+}
+
+/// The keys of a docs table: the backticked names of each row's first cell, up to the first
+/// space or `=` (`kp`, `kd` / `payload = { … }`), between `heading` and the next heading.
+fn doc_keys(doc: &str, heading: &str) -> Vec<String> {
+    let mut keys = Vec::new();
+    let mut inside = false;
+    for line in doc.lines() {
+        if line.starts_with('#') {
+            inside = line.trim() == heading;
+            continue;
+        }
+        if !inside || !line.starts_with("| `") {
+            continue;
+        }
+        let cell = line.split('|').nth(1).unwrap_or_default();
+        for name in cell.split('`').skip(1).step_by(2) {
+            let k = name.split([' ', '=']).next().unwrap_or_default();
+            keys.push(k.to_string());
+        }
+    }
+    keys.sort();
+    keys
+}
+
+/// docs/scenarios.md (and, for `[truth]`, docs/robustness.md) list exactly the keys of the
+/// schema, table by table: the schema is the one source of the key tables.
+#[test]
+fn docs_key_tables_are_the_schema() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../docs");
+    let scen = std::fs::read_to_string(root.join("scenarios.md")).unwrap();
+    let rob = std::fs::read_to_string(root.join("robustness.md")).unwrap();
+    let mut checked = 0;
+    for (table, keys) in schema_keys() {
+        let mut want: Vec<String> = keys.iter().map(|k| k.to_string()).collect();
+        want.sort();
+        let got = match table {
+            "" => {
+                // the top level: one section per key
+                let mut got: Vec<String> = want
+                    .iter()
+                    .filter(|k| {
+                        let h = if k.as_str() == "name" {
+                            "## `name` (optional)".to_string()
+                        } else {
+                            format!("## `[{k}]`")
+                        };
+                        scen.lines().any(|l| l.starts_with(&h))
+                    })
+                    .cloned()
+                    .collect();
+                got.sort();
+                got
+            }
+            "truth" => doc_keys(&rob, "## Keys"),
+            t => doc_keys(&scen, &format!("## `[{t}]`")),
+        };
+        assert_eq!(got, want, "docs key table of [{table}] vs the schema");
+        checked += want.len();
+    }
+    assert!(checked > 50, "only {checked} keys checked");
 }

@@ -71,29 +71,15 @@ impl<'de> Deserialize<'de> for RotorLimits {
 /// The checked [`PlantSpec::Vehicle`] of `raw` (its `vehicle` given), the file path against
 /// `base`.
 pub(super) fn build(file: &str, base: &Path, raw: RawPlant) -> Result<PlantSpec, SimError> {
-    let allocation = match get(file, "allocation", raw.allocation)?
-        .map_or_else(AllocationStrategy::default, |x| x.0)
-    {
-        AllocationStrategy::Clip => "clip",
-        AllocationStrategy::BoundedLeastSquares => "desaturate",
-    };
-    let rotor_limits_rpm = get(file, "rotor_limits_rpm", raw.rotor_limits_rpm)?.and_then(|r| r.0);
-    let mixer_force = match get(file, "mixer_force", raw.mixer_force)?
-        .map_or_else(MixerForceInput::default, |x| x.0)
-    {
-        MixerForceInput::Body => "body",
-        MixerForceInput::WorldUnrotated => "world_unrotated",
-    };
-    let dynamics =
-        match get(file, "dynamics", raw.dynamics)?.map_or_else(VehicleDynamics::default, |x| x.0) {
-            VehicleDynamics::RigidBody => "rigid_body",
-            VehicleDynamics::Hover => "hover",
-        };
+    let allocation = get(file, "allocation", raw.allocation)?;
+    let rotor_limits_rpm = get(file, "rotor_limits_rpm", raw.rotor_limits_rpm)?;
+    let mixer_force = get(file, "mixer_force", raw.mixer_force)?;
+    let dynamics = get(file, "dynamics", raw.dynamics)?;
     Ok(PlantSpec::Vehicle {
         path: base.join(raw.vehicle.map(|v| v.0).unwrap_or_default()),
-        allocation: allocation.into(),
-        rotor_limits_rpm,
-        mixer_force: mixer_force.into(),
-        dynamics: dynamics.into(),
+        allocation: allocation.map_or_else(AllocationStrategy::default, |x| x.0),
+        rotor_limits_rpm: rotor_limits_rpm.and_then(|r| r.0),
+        mixer_force: mixer_force.map_or_else(MixerForceInput::default, |x| x.0),
+        dynamics: dynamics.map_or_else(VehicleDynamics::default, |x| x.0),
     })
 }

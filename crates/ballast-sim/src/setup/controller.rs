@@ -9,10 +9,9 @@ use crate::reuse::Reuse;
 use crate::scenario::{check_len, ControllerKind, ControllerSpec, MatrixSpec};
 use crate::SimError;
 use ballast_control::{
-    AfterHorizon, CommonOptions, ComputedTorque, Controller, DiscreteSdre, DiscreteSdreConfig,
-    Dlqr, DlqrConfig, FailurePolicy, GravityEvaluation, HorizonSpec, Lqr, LqrConfig, PdConfig,
-    PdGravity, Plant, Saturation as CtlSaturation, Sddre, SddreConfig, SddreRoute, Sdre,
-    SdreConfig,
+    CommonOptions, ComputedTorque, Controller, DiscreteSdre, DiscreteSdreConfig, Dlqr, DlqrConfig,
+    GravityEvaluation, HorizonSpec, Lqr, LqrConfig, PdConfig, PdGravity, Plant,
+    Saturation as CtlSaturation, Sddre, SddreConfig, Sdre, SdreConfig,
 };
 use nalgebra::{DMatrix, DVector};
 
@@ -96,21 +95,13 @@ pub fn build_controller(
     let f = mat(file, "controller.F", spec.f.as_ref(), n)?;
     let common = CommonOptions {
         saturation: CtlSaturation::None,
-        failure_policy: if spec.on_failure == "hold" {
-            FailurePolicy::HoldLastGain
-        } else {
-            FailurePolicy::Stop
-        },
+        failure_policy: spec.on_failure,
         ..CommonOptions::default()
     };
     let gc = spec.gravity_compensation;
     let need = |v: Option<DMatrix<f64>>, k: &str| v.ok_or_else(|| scen_err(file, k, "missing"));
     let horizon = spec.horizon.unwrap_or(duration);
-    let after = if spec.after_horizon == "hold" {
-        AfterHorizon::HoldTerminal
-    } else {
-        AfterHorizon::Receding
-    };
+    let after = spec.after_horizon;
     let c: Box<dyn Controller + Send> = match spec.kind {
         ControllerKind::Lqr => {
             let mut cfg = LqrConfig::new(
@@ -157,9 +148,7 @@ pub fn build_controller(
             cfg.gravity_compensation = gc;
             cfg.common = common;
             cfg.after_horizon = after;
-            if spec.route == "integration" {
-                cfg.route = SddreRoute::Integration { rtol: 1e-9 };
-            }
+            cfg.route = spec.route;
             Box::new(Sddre::new(cfg, plant).map_err(|e| ctl_err(file, "controller", e))?)
         }
         ControllerKind::Dsdre => {

@@ -8,12 +8,12 @@ use super::controller::build_controller;
 use super::pieces::{scen_err, PlantInfo, Setup};
 use crate::actuator::RotorActuator;
 use crate::reuse::{ControllerKey, PlantKey, Reuse};
-use crate::scenario::{check_len, PlantSpec, Scenario, TargetSpec};
+use crate::scenario::{check_len, PlantSpec, Scenario, TargetSpec, VehicleDynamics};
 use crate::sim::SimSettings;
 use crate::warnings::hover_warning;
 use crate::SimError;
 use ballast_multirotor::{
-    rad_s_to_rpm, ActuatedVehicle, AllocationStrategy, HoverModel, MixerForceInput, VehicleParams,
+    rad_s_to_rpm, ActuatedVehicle, AllocationStrategy, HoverModel, VehicleParams,
 };
 use nalgebra::DVector;
 
@@ -40,10 +40,10 @@ pub(super) fn build(
         return crate::aerial::build(
             s,
             path,
-            allocation,
+            *allocation,
             *rotor_limits_rpm,
-            mixer_force,
-            dynamics,
+            *mixer_force,
+            *dynamics,
             settings,
         );
     }
@@ -94,16 +94,7 @@ pub(super) fn build(
             ));
         }
     }
-    let strategy = if allocation == "desaturate" {
-        AllocationStrategy::BoundedLeastSquares
-    } else {
-        AllocationStrategy::Clip
-    };
-    let force_input = if mixer_force == "world_unrotated" {
-        MixerForceInput::WorldUnrotated
-    } else {
-        MixerForceInput::Body
-    };
+    let (strategy, force_input) = (*allocation, *mixer_force);
     let vehicle = ActuatedVehicle::new(&params, strategy)
         .map_err(|e| scen_err(file, "plant.vehicle", e.to_string()))?
         .with_force_input(force_input);
@@ -170,7 +161,7 @@ pub(super) fn build(
         controller,
         actuator: Box::new({
             let a = RotorActuator::new(vehicle);
-            let a = if dynamics == "hover" {
+            let a = if *dynamics == VehicleDynamics::Hover {
                 a.hover_truth()
             } else {
                 a
