@@ -4,6 +4,7 @@
 //! `ballast run`; runs release the GIL, sweeps run in parallel on a rayon pool.
 use std::path::{Path, PathBuf};
 
+use ballast_sim::reuse::Reuse;
 use ballast_sim::scenario::Scenario;
 use ballast_sim::setup::{run_scenario, RunSummary};
 use ballast_sim::sweep;
@@ -118,13 +119,27 @@ pub fn _sweep(
         .num_threads(jobs)
         .build()
         .map_err(|e| invalid("InvalidOption", format!("InvalidOption: jobs: {e}")))?;
+    // one cache per pool thread, as `ballast sweep`'s workers (`ballast_sim::reuse`: the URDF
+    // parsed once, models and controllers kept, rows identical to fresh builds)
+    let n = pool.current_num_threads().max(1);
+    let workers: Vec<std::sync::Mutex<Reuse>> = (0..n)
+        .map(|_| std::sync::Mutex::new(Reuse::new()))
+        .collect();
     Ok(py.detach(|| {
         pool.install(|| {
             points
                 .par_iter()
-                .map(|p| match src.load(p).and_then(|s| run_scenario(&s)) {
-                    Ok((_, _, sum)) => (Some(summary_json(&sum)), None),
-                    Err(e) => (None, Some(e.to_string())),
+                .map(|p| {
+                    let worker = &workers[rayon::current_thread_index().unwrap_or(0) % n];
+                    let res = src.load(p).and_then(|s| match worker.lock() {
+                        Ok(mut w) => w.run(&s),
+                        // a run that panicked poisoned it: build this one fresh
+                        Err(_) => Reuse::fresh().run(&s),
+                    });
+                    match res {
+                        Ok(sum) => (Some(summary_json(&sum)), None),
+                        Err(e) => (None, Some(e.to_string())),
+                    }
                 })
                 .collect()
         })
