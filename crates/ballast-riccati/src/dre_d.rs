@@ -61,16 +61,20 @@ impl DiscreteRiccatiSweep {
         s: Option<&DMatrix<f64>>,
         f: &DMatrix<f64>,
     ) -> Result<(), RiccatiError> {
-        self.sweep_from(0, ab, q, r, s, f)
+        self.sweep_from(0, false, ab, q, r, s, f)
     }
 
     /// The sweep for k = N−1 down to `first` only (`first ≤ N`): `K_first..K_N` and
     /// `L_first..L_{N−1}` are written (the same values, bit for bit, as a full sweep's: the
     /// recursion runs backward from `K_N = F`), the entries below `first` are left as they were.
-    /// Cost `N − first` steps: the discrete SDRE at sample `first` needs only these.
+    /// Cost `N − first` steps: the discrete SDRE at sample `first` needs only these. With
+    /// `constant`, `ab` is called once (the same `(A, B)` at every step): its copy, finiteness
+    /// check and transposes are not repeated per step (same values, bit for bit).
+    #[allow(clippy::too_many_arguments)]
     fn sweep_from(
         &mut self,
         first: usize,
+        constant: bool,
         mut ab: impl FnMut(usize, &mut DMatrix<f64>, &mut DMatrix<f64>),
         q: &DMatrix<f64>,
         r: &DMatrix<f64>,
@@ -101,19 +105,21 @@ impl DiscreteRiccatiSweep {
         self.k[steps].copy_from(f);
         symmetrize(n, self.k[steps].as_mut_slice());
         for k in (first..steps).rev() {
-            ab(k, &mut self.a, &mut self.b);
-            if !(self.a.iter().all(|v| v.is_finite()) && self.b.iter().all(|v| v.is_finite())) {
-                return Err(RiccatiError::NonFinite {
-                    matrix: "A_k or B_k",
-                });
+            if !constant || k + 1 == steps {
+                ab(k, &mut self.a, &mut self.b);
+                if !(self.a.iter().all(|v| v.is_finite()) && self.b.iter().all(|v| v.is_finite())) {
+                    return Err(RiccatiError::NonFinite {
+                        matrix: "A_k or B_k",
+                    });
+                }
+                transpose(n, m, self.b.as_slice(), &mut self.bt);
+                transpose(n, n, self.a.as_slice(), &mut self.at);
             }
             let (lo, hi) = self.k.split_at_mut(k + 1);
             let kn = hi[0].as_slice();
             let kk = lo[k].as_mut_slice();
             let a = self.a.as_slice();
             let b = self.b.as_slice();
-            transpose(n, m, b, &mut self.bt);
-            transpose(n, n, a, &mut self.at);
             // kb = K B, ka = K A
             gemm(n, m, n, 1.0, kn, n, b, n, 0.0, &mut self.kb, n);
             gemm(n, n, n, 1.0, kn, n, a, n, 0.0, &mut self.ka, n);
@@ -200,6 +206,7 @@ impl DiscreteRiccatiSweep {
         check_finite("B", b)?;
         self.sweep_from(
             first,
+            true,
             |_, ak, bk| {
                 ak.copy_from(a);
                 bk.copy_from(b);

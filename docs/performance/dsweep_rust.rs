@@ -1,0 +1,31 @@
+//! Rust side of docs/performance/dsweep_numpy.py: `DiscreteRiccatiSweep::sweep_constant` (48
+//! steps, 12 states, 6 inputs) and `Zoh::discretize` + sweep, mean of 2000 calls per round. A
+//! timing harness, not a test (kept out of the test suite); run it with
+//! `cp docs/performance/dsweep_rust.rs crates/ballast-riccati/tests/ &&
+//!  cargo test --release -p ballast-riccati --test dsweep_rust --no-run` and then the printed
+//! executable under `taskset -c 1 <exe> --nocapture`.
+use ballast_riccati::{DiscreteRiccatiSweep, Zoh};
+use nalgebra::DMatrix;
+use std::time::Instant;
+#[test]
+fn sweep_timing() {
+    let (n, m) = (12, 6);
+    let mut a = DMatrix::zeros(n, n);
+    for i in 0..6 { a[(i, i + 6)] = 1.0; }
+    let mut b = DMatrix::zeros(n, m);
+    for i in 0..6 { b[(i + 6, i)] = 1.0; }
+    let q = DMatrix::identity(n, n); let r = DMatrix::identity(m, m); let f = &q * 10.0;
+    let mut z = Zoh::new(n, m);
+    let (ad, bd) = { let (x, y) = z.discretize(&a, &b, 10.0 / 48.0).unwrap(); (x.clone(), y.clone()) };
+    let mut sw = DiscreteRiccatiSweep::new(n, m, 48);
+    for round in 0..5 {
+        let reps = 2000;
+        let t0 = Instant::now();
+        for _ in 0..reps { sw.sweep_constant(&ad, &bd, &q, &r, None, &f).unwrap(); }
+        let ts = t0.elapsed().as_secs_f64() / reps as f64 * 1e6;
+        let t0 = Instant::now();
+        for _ in 0..reps { let _ = z.discretize(&a, &b, 10.0 / 48.0).unwrap(); sw.sweep_constant(&ad, &bd, &q, &r, None, &f).unwrap(); }
+        let tz = t0.elapsed().as_secs_f64() / reps as f64 * 1e6;
+        println!("round {round}: full 48-step sweep {ts:.1} us; ZOH + sweep {tz:.1} us");
+    }
+}
