@@ -1,9 +1,9 @@
 //! Scenario files (TOML). Every key is documented in `docs/scenarios.md`.
 //!
 //! One typed schema, read once: the text is bounded and parsed into a TOML table
-//! ([`text::parse_toml`]), `KEY=VALUE` overrides edit that table ([`apply_override`]: `ballast
+//! (`text::parse_toml`), `KEY=VALUE` overrides edit that table ([`apply_override`]: `ballast
 //! run --set`, `sweep --param`, `--sample`, `--replay`), and `serde` reads it into the schema
-//! ([`RawScenario`](schema) and its tables, `#[serde(deny_unknown_fields)]`), so an override is
+//! (`schema::RawScenario` and its tables, `#[serde(deny_unknown_fields)]`), so an override is
 //! checked exactly like the file. Each table's `build` then checks what types cannot (one of
 //! `urdf` / `vehicle`, positive times, `Q` and `R` present) and fills the defaults. Sizes are
 //! checked against the loaded plant by [`MatrixSpec::to_matrix`] and [`check_len`] (the joint
