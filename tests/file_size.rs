@@ -8,12 +8,7 @@
 const MAX_LINES: usize = 600;
 
 /// `(path from the repository root, line count when listed)`: files to split, not to grow.
-const OVER_LIMIT: &[(&str, usize)] = &[
-    ("crates/ballast-multirotor/src/aerial.rs", 851),
-    ("crates/ballast-sim/src/aerial.rs", 637),
-    ("crates/ballast-sim/src/sim.rs", 653),
-    ("crates/ballast-sim/src/truth.rs", 900),
-];
+const OVER_LIMIT: &[(&str, usize)] = &[("crates/ballast-multirotor/src/aerial.rs", 851)];
 
 #[test]
 fn no_source_file_over_600_lines() {

@@ -1,17 +1,142 @@
-//! Actuators of a multirotor run: between the controller's u = [F_B; τ_η] and the integrated
-//! truth. [`RotorActuator`] allocates u once per control update (mixer with saturation, eq. 43),
-//! holds the rotor speeds ω (zero-order hold) and flies the rigid body under M_X ω² (or, with
-//! `plant.dynamics = "hover"`, the hover/SDC model of eq. 38 under the held u).
+//! The actuators: between the controller's output u and the integrated truth. The
+//! [`Actuator`] contract: `latch(t, x, u)` holds a command (returns the channels at a bound),
+//! `dynamics(x)` integrates under the held command, `applied()` is the input actually acting
+//! (after saturation, allocation, delay). Implementations here:
+//! - [`Saturation`]: u clamped to [lo, hi] per input, applied to the controller's own plant
+//!   (arms);
+//! - [`RotorActuator`] (multirotor): u = [F_B; τ_η] allocated once per control update (mixer
+//!   with saturation, eq. 43), the rotor speeds ω held (zero-order hold), the rigid body flown
+//!   under M_X ω² (or, with `plant.dynamics = "hover"`, the hover/SDC model of eq. 38 under the
+//!   held u);
+//! - [`AerialActuator`] (multibody vehicle): the wrench part allocated like the rotor actuator,
+//!   the joint torques clipped at the URDF effort limits and held, the articulated-body dynamics
+//!   flown under M_X ω² and the held joint torques.
 //!
-//! Record columns of a rotor actuator: `rotor1_rpm` … `rotorN_rpm` (rpm, 1-based), then
+//! Record columns of the rotor actuators: `rotor1_rpm` … `rotorN_rpm` (rpm, 1-based), then
 //! `negative_omega_sq` (rotors whose latest unconstrained allocation asked for ω² < 0).
+//! The arm truth's actuator (gain, delay, friction) is `crate::truth`'s.
 
-use crate::sim::Actuator;
 use crate::SimError;
 use ballast_control::Plant;
 use ballast_multirotor::model::State;
-use ballast_multirotor::{rad_s_to_rpm, ActuatedVehicle};
-use nalgebra::{DVector, Vector3, Vector6};
+use ballast_multirotor::{rad_s_to_rpm, ActuatedVehicle, AerialManipulator};
+use nalgebra::{DMatrix, DVector, Vector3, Vector6};
+
+/// Between the controller's output `u` and the plant: input saturation, a mixer, anything held
+/// over a control period. `latch` is called when the controller output changes; `dynamics` then
+/// integrates with the latched command.
+pub trait Actuator {
+    /// Latch the command for controller output `u` at `(t, x)`; returns how many actuator channels
+    /// are at a bound (0: none saturated).
+    fn latch(&mut self, t: f64, x: &DVector<f64>, u: &DVector<f64>) -> Result<usize, SimError>;
+    /// `ẋ = f(x, latched command)`.
+    fn dynamics(
+        &mut self,
+        plant: &mut dyn Plant,
+        x: &DVector<f64>,
+        xdot: &mut DVector<f64>,
+    ) -> Result<(), SimError>;
+    /// The applied input in controller coordinates after saturation/allocation (for recording).
+    fn applied(&self) -> &DVector<f64>;
+    /// True when the actuator holds its own command over a control period (e.g. rotor speeds),
+    /// so the controller's `held_output` (continuous g(q(t)) after the hold) is not consulted.
+    fn holds_commands(&self) -> bool {
+        false
+    }
+    /// The stiff part of ∂ẋ/∂x with the latched command held (for the implicit integrator):
+    /// writes it into `jac` and returns Ok(true), or Ok(false) when there is none (the
+    /// simulation then differences [`Actuator::dynamics`]). Default: Ok(false).
+    fn jacobian(
+        &mut self,
+        _plant: &mut dyn Plant,
+        _x: &DVector<f64>,
+        _jac: &mut DMatrix<f64>,
+    ) -> Result<bool, SimError> {
+        Ok(false)
+    }
+    /// Downcasting hook for summaries.
+    fn as_any(&self) -> Option<&dyn std::any::Any> {
+        None
+    }
+    /// Names of extra recorded channels (e.g. rotor speeds in rpm).
+    fn extra_names(&self) -> Vec<String> {
+        Vec::new()
+    }
+    /// Values of the extra channels for the latched command (`out.len() == extra_names().len()`).
+    fn extras(&self, _out: &mut [f64]) {}
+}
+
+/// Clamps the controller output to per-input bounds and applies it to `Plant::dynamics` (arms and
+/// any plant without a mixer).
+#[derive(Debug, Clone)]
+pub struct Saturation {
+    lo: DVector<f64>,
+    hi: DVector<f64>,
+    u: DVector<f64>,
+}
+
+impl Saturation {
+    /// Bounds `lo ≤ u ≤ hi` (use ±∞ for none).
+    pub fn new(lo: DVector<f64>, hi: DVector<f64>) -> Self {
+        let u = DVector::zeros(lo.len());
+        Saturation { lo, hi, u }
+    }
+
+    /// No bounds for `m` inputs.
+    pub fn unbounded(m: usize) -> Self {
+        Self::new(
+            DVector::from_element(m, f64::NEG_INFINITY),
+            DVector::from_element(m, f64::INFINITY),
+        )
+    }
+}
+
+impl Actuator for Saturation {
+    fn latch(&mut self, _t: f64, _x: &DVector<f64>, u: &DVector<f64>) -> Result<usize, SimError> {
+        let mut n = 0;
+        for i in 0..u.len() {
+            let v = u[i].clamp(self.lo[i], self.hi[i]);
+            // At a bound counts as saturated (also when the controller clipped already).
+            if v >= self.hi[i] || v <= self.lo[i] {
+                n += 1;
+            }
+            self.u[i] = v;
+        }
+        Ok(n)
+    }
+
+    fn dynamics(
+        &mut self,
+        plant: &mut dyn Plant,
+        x: &DVector<f64>,
+        xdot: &mut DVector<f64>,
+    ) -> Result<(), SimError> {
+        plant
+            .dynamics(x, &self.u, xdot)
+            .map_err(|e| SimError::Control {
+                time: f64::NAN,
+                source: e,
+            })
+    }
+
+    fn applied(&self) -> &DVector<f64> {
+        &self.u
+    }
+
+    fn jacobian(
+        &mut self,
+        plant: &mut dyn Plant,
+        x: &DVector<f64>,
+        jac: &mut DMatrix<f64>,
+    ) -> Result<bool, SimError> {
+        plant
+            .stiff_jacobian(x, &self.u, jac)
+            .map_err(|e| SimError::Control {
+                time: f64::NAN,
+                source: e,
+            })
+    }
+}
 
 /// Rotor-speed actuator of a multirotor: at each control update the controller's u = [F_B; τ_η]
 /// is allocated once (mixer with saturation) and the rotor speeds are held until the next update
@@ -169,6 +294,129 @@ impl Actuator for RotorActuator {
         r.map_err(mr_err)?;
         xdot.copy_from_slice(self.xd.as_slice());
         Ok(())
+    }
+
+    fn applied(&self) -> &DVector<f64> {
+        &self.applied
+    }
+
+    fn holds_commands(&self) -> bool {
+        true
+    }
+
+    fn extra_names(&self) -> Vec<String> {
+        rotor_extra_names(self.rpm.len())
+    }
+
+    fn extras(&self, out: &mut [f64]) {
+        write_rotor_extras(&self.rpm, self.neg, out);
+    }
+
+    fn as_any(&self) -> Option<&dyn std::any::Any> {
+        Some(self)
+    }
+}
+
+/// Rotor speeds and joint torques held over a control period (module docs).
+pub struct AerialActuator {
+    plant: AerialManipulator,
+    omega_sq: Vec<f64>,
+    tau_j: Vec<f64>,
+    rpm: Vec<f64>,
+    applied: DVector<f64>,
+    neg: usize,
+    /// First time a negative unconstrained ω² was asked for, s.
+    pub first_negative_time: Option<f64>,
+    /// Rotors (1-based) with negative ω² at that first time.
+    pub first_negative_rotors: Vec<usize>,
+    /// Control updates with at least one negative ω².
+    pub negative_steps: usize,
+    /// Control updates with at least one joint torque at its effort limit.
+    pub joint_saturated_steps: usize,
+    /// Smallest / largest commanded rotor speed after saturation over all updates, rpm.
+    pub rpm_range: (f64, f64),
+}
+
+impl AerialActuator {
+    /// Wrap the truth plant.
+    pub fn new(plant: AerialManipulator) -> Self {
+        let n = plant.mixer().rotor_count();
+        let nj = plant.joint_count();
+        AerialActuator {
+            omega_sq: vec![0.0; n],
+            tau_j: vec![0.0; nj],
+            rpm: vec![0.0; n],
+            applied: DVector::zeros(6 + nj),
+            neg: 0,
+            first_negative_time: None,
+            first_negative_rotors: Vec::new(),
+            negative_steps: 0,
+            joint_saturated_steps: 0,
+            rpm_range: (f64::INFINITY, f64::NEG_INFINITY),
+            plant,
+        }
+    }
+
+    /// Rotor speeds of the latched command, rpm.
+    pub fn rpm(&self) -> &[f64] {
+        &self.rpm
+    }
+}
+
+fn ctl(e: ballast_control::ControlError) -> SimError {
+    SimError::Multirotor(e.to_string())
+}
+
+impl Actuator for AerialActuator {
+    fn latch(&mut self, t: f64, x: &DVector<f64>, u: &DVector<f64>) -> Result<usize, SimError> {
+        let rep = self.plant.allocate(x, u).map_err(ctl)?;
+        for i in 0..self.omega_sq.len() {
+            self.omega_sq[i] = rep.omega_sq[i];
+            self.rpm[i] = rad_s_to_rpm(rep.omega[i]);
+            self.rpm_range.0 = self.rpm_range.0.min(self.rpm[i]);
+            self.rpm_range.1 = self.rpm_range.1.max(self.rpm[i]);
+        }
+        self.neg = rep.negative_count;
+        if rep.negative_count > 0 {
+            self.negative_steps += 1;
+            if self.first_negative_time.is_none() {
+                self.first_negative_time = Some(t);
+                self.first_negative_rotors = rep.negative_rotors().map(|i| i + 1).collect();
+            }
+        }
+        let a = rep.achieved;
+        let mut sat = rep.saturated_count;
+        // Applied input in controller coordinates: F_B as achieved, τ_η = Wᵀ τ_B, clipped τ_j.
+        let w = ballast_multirotor::kinematics::w_matrix(x[3], x[4]);
+        let tau = w.transpose() * Vector3::new(a[3], a[4], a[5]);
+        for k in 0..3 {
+            self.applied[k] = a[k];
+            self.applied[3 + k] = tau[k];
+        }
+        let (lo, hi) = self.plant.joint_effort_limits();
+        let mut jsat = 0;
+        for j in 0..self.tau_j.len() {
+            let c = u[6 + j].clamp(lo[j], hi[j]);
+            jsat += usize::from(c != u[6 + j]);
+            self.tau_j[j] = c;
+            self.applied[6 + j] = c;
+        }
+        if jsat > 0 {
+            self.joint_saturated_steps += 1;
+        }
+        sat += jsat;
+        Ok(sat)
+    }
+
+    fn dynamics(
+        &mut self,
+        _plant: &mut dyn Plant,
+        x: &DVector<f64>,
+        xdot: &mut DVector<f64>,
+    ) -> Result<(), SimError> {
+        self.plant
+            .dynamics_with_rotor_speeds(x, &self.omega_sq, &self.tau_j, xdot)
+            .map_err(ctl)
     }
 
     fn applied(&self) -> &DVector<f64> {

@@ -25,7 +25,6 @@
 //! ```
 
 pub mod actuator;
-pub mod aerial;
 mod error;
 pub mod input;
 pub mod limits;

@@ -24,6 +24,7 @@ use ballast_dynamics::{frame_placement, gravity, Data, JointType, Model};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 
+mod aerial;
 mod summary;
 pub use summary::{summarize, tip_position, RotorSummary, RunSummary};
 
@@ -379,9 +380,7 @@ pub fn write_run(
             files.extend(path_3d(&stem("trajectory"), &fig)?);
         }
         PlantInfo::Aerial(info) => {
-            files.extend(crate::aerial::figures(
-                dir, prefix, title, setup, info, out,
-            )?);
+            files.extend(aerial::figures(dir, prefix, title, setup, info, out)?);
         }
         PlantInfo::Vehicle { params, .. } => {
             let (x, y, z) = (col(out, "x"), col(out, "y"), col(out, "z"));

@@ -2,8 +2,9 @@
 //! peak and final inputs, saturation and Riccati counts, rotor facts, failure, predicted and
 //! sampled-loop diagnostics, warnings.
 
+use crate::actuator::AerialActuator;
 use crate::actuator::RotorActuator;
-use crate::setup::pieces::{PlantInfo, Setup};
+use crate::setup::pieces::{AerialInfo, PlantInfo, Setup};
 use crate::sim::SimOutcome;
 use crate::warnings::{pole_hold_warning, saturation_warning};
 use crate::SimError;
@@ -50,7 +51,7 @@ pub struct RunSummary {
     /// |ξ1(t_end) − ξ1,des|, mm (vehicles).
     pub position_error_mm: Option<f64>,
     /// Multibody vehicles: max over t of ‖p(t) − p_des‖ after the arm starts moving, mm
-    /// (`crate::aerial`); null otherwise.
+    /// (see the aerial case of [`summarize`]); null otherwise.
     pub body_peak_deviation_mm: Option<f64>,
     /// max over the run of |u_i| (applied, after saturation), per input.
     pub peak_input: Vec<f64>,
@@ -135,7 +136,7 @@ pub fn summarize(setup: &Setup, out: &SimOutcome, wall_s: f64) -> RunSummary {
             }
         }
         PlantInfo::Aerial(info) => {
-            (pos_mm, body_peak, rotors) = crate::aerial::summary(setup, info, out);
+            (pos_mm, body_peak, rotors) = aerial_summary(setup, info, out);
         }
         PlantInfo::Vehicle { hover_rpm, .. } => {
             if finite {
@@ -199,4 +200,57 @@ pub fn summarize(setup: &Setup, out: &SimOutcome, wall_s: f64) -> RunSummary {
             .chain(saturation_warning(out))
             .collect(),
     }
+}
+
+/// Aerial manipulators: position error at the end (mm), `body_peak_deviation_mm` (max over the
+/// recorded t ≥ t_move of ‖p(t) − p_des‖, t_move the first recorded instant with an arm joint
+/// rate |q̇_j| > 1e-9 rad/s), and the rotor facts of a run.
+fn aerial_summary(
+    setup: &Setup,
+    info: &AerialInfo,
+    out: &SimOutcome,
+) -> (Option<f64>, Option<f64>, Option<RotorSummary>) {
+    let x = &out.final_x;
+    let pd = [setup.x_des[0], setup.x_des[1], setup.x_des[2]];
+    let dist = |p: [f64; 3]| {
+        ((p[0] - pd[0]).powi(2) + (p[1] - pd[1]).powi(2) + (p[2] - pd[2]).powi(2)).sqrt() * 1e3
+    };
+    let finite = x.iter().all(|v| v.is_finite());
+    let pos = finite.then(|| dist([x[0], x[1], x[2]]));
+    let rec = &out.record;
+    let cols: Vec<Option<usize>> = ["x", "y", "z"].iter().map(|n| rec.index(n)).collect();
+    let qd: Vec<usize> = (0..info.joints)
+        .filter_map(|j| rec.index(&format!("qd{j}")))
+        .collect();
+    let mut peak: Option<f64> = None;
+    let mut moving = false;
+    if let [Some(cx), Some(cy), Some(cz)] = cols[..] {
+        for i in 0..rec.rows() {
+            let row = rec.row(i);
+            moving = moving || qd.iter().any(|&c| row[c].abs() > 1e-9);
+            if moving {
+                let d = dist([row[cx], row[cy], row[cz]]);
+                if d.is_finite() {
+                    peak = Some(peak.map_or(d, |p: f64| p.max(d)));
+                }
+            }
+        }
+    }
+    let rotors = setup
+        .actuator
+        .as_any()
+        .and_then(|a| a.downcast_ref::<AerialActuator>())
+        .map(|a| {
+            let ok = a.rpm_range.0.is_finite();
+            RotorSummary {
+                rotor_rpm_min: ok.then_some(a.rpm_range.0),
+                rotor_rpm_max: ok.then_some(a.rpm_range.1),
+                hover_rpm: info.hover_rpm,
+                final_rotor_rpm: a.rpm().to_vec(),
+                first_negative_omega_sq_s: a.first_negative_time,
+                first_negative_rotors: a.first_negative_rotors.clone(),
+                negative_omega_sq_steps: a.negative_steps,
+            }
+        });
+    (pos, peak, rotors)
 }

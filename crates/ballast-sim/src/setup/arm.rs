@@ -6,11 +6,12 @@
 
 use super::controller::build_controller;
 use super::pieces::{scen_err, PlantInfo, Setup};
+use crate::actuator::{Actuator, Saturation};
 use crate::reuse::{ControllerKey, Reuse};
 use crate::scenario::{
     check_joint_limits, check_len, InputLimits, PlantSpec, Scenario, TargetSpec,
 };
-use crate::sim::{Actuator, Saturation, SimSettings};
+use crate::sim::SimSettings;
 use crate::warnings::arm_warnings;
 use crate::SimError;
 use ballast_control::arm::ArmPlant;

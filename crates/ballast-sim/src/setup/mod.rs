@@ -6,9 +6,10 @@
 //! controllers are `ballast_control`'s; this module maps scenario keys onto their configs.
 //!
 //! Files: `pieces` (the [`Setup`] and [`PlantInfo`]), `arm` and `vehicle` (one plant kind
-//! each; multibody vehicles in `crate::aerial`), `controller` (the `[controller]` table →
+//! each; `aerial` (multibody vehicles), `controller` (the `[controller]` table →
 //! a controller, and the sampled-loop spectral radius). The summary is `crate::report`'s.
 
+mod aerial;
 mod arm;
 pub(crate) mod controller;
 pub(crate) mod pieces;

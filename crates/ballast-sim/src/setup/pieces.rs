@@ -11,6 +11,23 @@ use ballast_multirotor::VehicleParams;
 use nalgebra::DVector;
 use std::sync::Arc;
 
+/// What the summary and the figures need of an aerial manipulator.
+pub struct AerialInfo {
+    /// The floating-base model.
+    pub model: Arc<Model>,
+    /// Rotor centres in the base frame, m.
+    pub rotor_positions: Vec<[f64; 3]>,
+    /// Per-rotor band, rpm.
+    pub rotor_band_rpm: Vec<(f64, f64)>,
+    /// Speed of every rotor at hover with the arm at the target (unconstrained allocation of
+    /// g(x_des)), rpm (mean over rotors).
+    pub hover_rpm: f64,
+    /// Frame drawn as the arm's end (the model's default tip), if it has one.
+    pub tip: Option<FrameId>,
+    /// Number of arm joints.
+    pub joints: usize,
+}
+
 /// What kind of plant a run has, with what the summary needs.
 pub enum PlantInfo {
     /// An arm.
@@ -31,8 +48,8 @@ pub enum PlantInfo {
         /// Level-hover rotor speed, rpm (unconstrained allocation of [0, 0, m g, 0, 0, 0]).
         hover_rpm: f64,
     },
-    /// A multibody vehicle (airframe + arm on a floating base, `crate::aerial`).
-    Aerial(Box<crate::aerial::AerialInfo>),
+    /// A multibody vehicle (airframe + arm on a floating base; built by `setup::aerial`).
+    Aerial(Box<AerialInfo>),
 }
 
 /// Everything a run needs.

@@ -1,5 +1,5 @@
 //! A multirotor from `[plant] vehicle = …` (a vehicle TOML; a multibody vehicle file goes to
-//! `crate::aerial`): x = [x, y, z, φ, θ, ψ, u, v, w, p, q, r] (world position m, ZYX Euler angles
+//! `setup::aerial`): x = [x, y, z, φ, θ, ψ, u, v, w, p, q, r] (world position m, ZYX Euler angles
 //! rad, body-frame velocities m/s and rates rad/s), u = [F_B; τ_η]; the mixer (allocation
 //! strategy, force input, rotor band) and the full-actuation check rank M_X = 6; the hover/SDC
 //! model of eq. 38 as the controller's plant; the `[truth]` vehicle when asked.
@@ -36,8 +36,8 @@ pub(super) fn build(
     };
     crate::input::check_file(path, s.limits.input_bytes)
         .map_err(|e| scen_err(file, "plant.vehicle", e.to_string()))?;
-    if crate::aerial::is_aerial_file(path) {
-        return crate::aerial::build(
+    if super::aerial::is_aerial_file(path) {
+        return super::aerial::build(
             s,
             path,
             *allocation,
