@@ -47,6 +47,7 @@
 //! ```
 
 pub mod aerial;
+pub mod allocation;
 mod error;
 pub mod geometry;
 pub mod kinematics;
