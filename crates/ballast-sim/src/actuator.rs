@@ -21,6 +21,7 @@ use ballast_control::Plant;
 use ballast_multirotor::model::State;
 use ballast_multirotor::{rad_s_to_rpm, ActuatedVehicle, AerialManipulator};
 use nalgebra::{DMatrix, DVector, Vector3, Vector6};
+use serde::Serialize;
 
 /// Between the controller's output `u` and the plant: input saturation, a mixer, anything held
 /// over a control period. `latch` is called when the controller output changes; `dynamics` then
@@ -54,8 +55,9 @@ pub trait Actuator {
     ) -> Result<bool, SimError> {
         Ok(false)
     }
-    /// Downcasting hook for summaries.
-    fn as_any(&self) -> Option<&dyn std::any::Any> {
+    /// The rotor facts of the run so far, for the summary: rotor actuators only (`None`
+    /// otherwise). `hover_rpm`: the level-hover speed of the plant's parameters, rpm.
+    fn rotor_summary(&self, _hover_rpm: f64) -> Option<RotorSummary> {
         None
     }
     /// Names of extra recorded channels (e.g. rotor speeds in rpm).
@@ -64,6 +66,25 @@ pub trait Actuator {
     }
     /// Values of the extra channels for the latched command (`out.len() == extra_names().len()`).
     fn extras(&self, _out: &mut [f64]) {}
+}
+
+/// Rotor facts of a multirotor run.
+#[derive(Debug, Clone, Serialize)]
+pub struct RotorSummary {
+    /// Smallest commanded rotor speed after saturation, over all rotors and control steps, rpm.
+    pub rotor_rpm_min: Option<f64>,
+    /// Largest, rpm.
+    pub rotor_rpm_max: Option<f64>,
+    /// Level-hover speed from the parameters, rpm.
+    pub hover_rpm: f64,
+    /// The six speeds at the end, rpm.
+    pub final_rotor_rpm: Vec<f64>,
+    /// Time of the first control step that asked for a negative ω², s.
+    pub first_negative_omega_sq_s: Option<f64>,
+    /// Rotors (1-based) with negative ω² at that time.
+    pub first_negative_rotors: Vec<usize>,
+    /// Control steps with a negative ω² somewhere.
+    pub negative_omega_sq_steps: usize,
 }
 
 /// Clamps the controller output to per-input bounds and applies it to `Plant::dynamics` (arms and
@@ -312,8 +333,17 @@ impl Actuator for RotorActuator {
         write_rotor_extras(&self.rpm, self.neg, out);
     }
 
-    fn as_any(&self) -> Option<&dyn std::any::Any> {
-        Some(self)
+    fn rotor_summary(&self, hover_rpm: f64) -> Option<RotorSummary> {
+        let ok = self.rpm_range.0.is_finite();
+        Some(RotorSummary {
+            rotor_rpm_min: ok.then_some(self.rpm_range.0),
+            rotor_rpm_max: ok.then_some(self.rpm_range.1),
+            hover_rpm,
+            final_rotor_rpm: self.rpm.clone(),
+            first_negative_omega_sq_s: self.first_negative_time,
+            first_negative_rotors: self.first_negative_rotors.clone(),
+            negative_omega_sq_steps: self.negative_steps,
+        })
     }
 }
 
@@ -435,7 +465,16 @@ impl Actuator for AerialActuator {
         write_rotor_extras(&self.rpm, self.neg, out);
     }
 
-    fn as_any(&self) -> Option<&dyn std::any::Any> {
-        Some(self)
+    fn rotor_summary(&self, hover_rpm: f64) -> Option<RotorSummary> {
+        let ok = self.rpm_range.0.is_finite();
+        Some(RotorSummary {
+            rotor_rpm_min: ok.then_some(self.rpm_range.0),
+            rotor_rpm_max: ok.then_some(self.rpm_range.1),
+            hover_rpm,
+            final_rotor_rpm: self.rpm.clone(),
+            first_negative_omega_sq_s: self.first_negative_time,
+            first_negative_rotors: self.first_negative_rotors.clone(),
+            negative_omega_sq_steps: self.negative_steps,
+        })
     }
 }

@@ -26,7 +26,8 @@ use std::path::{Path, PathBuf};
 
 mod aerial;
 mod summary;
-pub use summary::{summarize, tip_position, RotorSummary, RunSummary};
+pub use crate::actuator::RotorSummary;
+pub use summary::{summarize, tip_position, RunSummary};
 
 /// The controller and gravity setting as a figure title reads it: `SDRE + GC`,
 /// `PD, no GC`, `computed torque + GC`.

@@ -2,8 +2,7 @@
 //! peak and final inputs, saturation and Riccati counts, rotor facts, failure, predicted and
 //! sampled-loop diagnostics, warnings.
 
-use crate::actuator::AerialActuator;
-use crate::actuator::RotorActuator;
+use crate::actuator::RotorSummary;
 use crate::setup::pieces::{AerialInfo, PlantInfo, Setup};
 use crate::sim::SimOutcome;
 use crate::warnings::{pole_hold_warning, saturation_warning};
@@ -11,25 +10,6 @@ use crate::SimError;
 use ballast_dynamics::{frame_placement, Data, FrameId, Model};
 use nalgebra::Vector3;
 use serde::Serialize;
-
-/// Rotor facts of a multirotor run.
-#[derive(Debug, Clone, Serialize)]
-pub struct RotorSummary {
-    /// Smallest commanded rotor speed after saturation, over all rotors and control steps, rpm.
-    pub rotor_rpm_min: Option<f64>,
-    /// Largest, rpm.
-    pub rotor_rpm_max: Option<f64>,
-    /// Level-hover speed from the parameters, rpm.
-    pub hover_rpm: f64,
-    /// The six speeds at the end, rpm.
-    pub final_rotor_rpm: Vec<f64>,
-    /// Time of the first control step that asked for a negative ω², s.
-    pub first_negative_omega_sq_s: Option<f64>,
-    /// Rotors (1-based) with negative ω² at that time.
-    pub first_negative_rotors: Vec<usize>,
-    /// Control steps with a negative ω² somewhere.
-    pub negative_omega_sq_steps: usize,
-}
 
 /// Summary of one run (`ballast run --json`).
 #[derive(Debug, Clone, Serialize)]
@@ -144,22 +124,7 @@ pub fn summarize(setup: &Setup, out: &SimOutcome, wall_s: f64) -> RunSummary {
                     ((0..3).map(|i| (x[i] - setup.x_des[i]).powi(2)).sum::<f64>()).sqrt() * 1e3,
                 );
             }
-            let act = setup
-                .actuator
-                .as_any()
-                .and_then(|a| a.downcast_ref::<RotorActuator>());
-            if let Some(a) = act {
-                let ok = a.rpm_range.0.is_finite();
-                rotors = Some(RotorSummary {
-                    rotor_rpm_min: ok.then_some(a.rpm_range.0),
-                    rotor_rpm_max: ok.then_some(a.rpm_range.1),
-                    hover_rpm: *hover_rpm,
-                    final_rotor_rpm: a.rpm().to_vec(),
-                    first_negative_omega_sq_s: a.first_negative_time,
-                    first_negative_rotors: a.first_negative_rotors.clone(),
-                    negative_omega_sq_steps: a.negative_steps,
-                });
-            }
+            rotors = setup.actuator.rotor_summary(*hover_rpm);
         }
     }
     RunSummary {
@@ -236,21 +201,6 @@ fn aerial_summary(
             }
         }
     }
-    let rotors = setup
-        .actuator
-        .as_any()
-        .and_then(|a| a.downcast_ref::<AerialActuator>())
-        .map(|a| {
-            let ok = a.rpm_range.0.is_finite();
-            RotorSummary {
-                rotor_rpm_min: ok.then_some(a.rpm_range.0),
-                rotor_rpm_max: ok.then_some(a.rpm_range.1),
-                hover_rpm: info.hover_rpm,
-                final_rotor_rpm: a.rpm().to_vec(),
-                first_negative_omega_sq_s: a.first_negative_time,
-                first_negative_rotors: a.first_negative_rotors.clone(),
-                negative_omega_sq_steps: a.negative_steps,
-            }
-        });
+    let rotors = setup.actuator.rotor_summary(info.hover_rpm);
     (pos, peak, rotors)
 }
