@@ -246,16 +246,12 @@ pub(crate) fn write_rotor_extras(rpm: &[f64], negative_omega_sq: usize, out: &mu
     out[rpm.len()] = negative_omega_sq as f64;
 }
 
-fn mr_err(e: ballast_multirotor::MultirotorError) -> SimError {
-    SimError::Multirotor(e.to_string())
-}
-
 impl Actuator for RotorActuator {
     fn latch(&mut self, t: f64, x: &DVector<f64>, u: &DVector<f64>) -> Result<usize, SimError> {
         self.xs.copy_from_slice(x.as_slice());
         let u6 = Vector6::from_column_slice(u.as_slice());
         self.u_held = u6;
-        let rep = self.vehicle.allocate(&self.xs, &u6).map_err(mr_err)?;
+        let rep = self.vehicle.allocate(&self.xs, &u6)?;
         for i in 0..self.omega_sq.len() {
             self.omega_sq[i] = rep.omega_sq[i];
             self.rpm[i] = rad_s_to_rpm(rep.omega[i]);
@@ -312,7 +308,7 @@ impl Actuator for RotorActuator {
                 t.dynamics_with_rotor_speeds(&self.xs, &self.omega_sq_eff, &mut self.xd)
             }
         };
-        r.map_err(mr_err)?;
+        r?;
         xdot.copy_from_slice(self.xd.as_slice());
         Ok(())
     }
@@ -394,7 +390,7 @@ impl AerialActuator {
 }
 
 fn ctl(e: ballast_control::ControlError) -> SimError {
-    SimError::Multirotor(e.to_string())
+    SimError::Multirotor(Box::new(e))
 }
 
 impl Actuator for AerialActuator {

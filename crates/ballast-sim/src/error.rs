@@ -52,9 +52,11 @@ pub enum SimError {
     /// The plant model failed to load or evaluate.
     #[error("Dynamics: {0}")]
     Dynamics(#[from] ballast_dynamics::DynamicsError),
-    /// The vehicle model or its allocation failed.
+    /// The vehicle model or its allocation failed: the lower crate's error, kept with its type
+    /// (a `ballast_multirotor::MultirotorError`, or the `ballast_control::ControlError` of the
+    /// aerial manipulator's plant; downcast the source to inspect it).
     #[error("Multirotor: {0}")]
-    Multirotor(String),
+    Multirotor(#[source] Box<dyn std::error::Error + Send + Sync>),
     /// A scenario file is malformed: the key at fault and why.
     #[error("Scenario: {file}: `{key}`: {reason}")]
     Scenario {
@@ -165,5 +167,11 @@ impl SimError {
             | SimError::Control { time, .. } => Some(*time),
             _ => None,
         }
+    }
+}
+
+impl From<ballast_multirotor::MultirotorError> for SimError {
+    fn from(e: ballast_multirotor::MultirotorError) -> Self {
+        SimError::Multirotor(Box::new(e))
     }
 }
