@@ -45,6 +45,9 @@ impl Model {
 const PARALLEL_BATCH: usize = 256;
 /// Samples per rayon task of a parallel batch (each task reuses one workspace per thread).
 const TASK_SAMPLES: usize = 64;
+/// Samples per rayon task of a batched `rnea` (the vector kernel is ~4x cheaper per sample, so
+/// larger tasks keep the scheduling share small; 10 000 samples are still 20 tasks).
+const RNEA_TASK_SAMPLES: usize = 512;
 
 /// Per-sample kernel: inputs (rows), output slice.
 type Kernel<'a> = dyn Fn(&dynamics::Model, &mut Data, &[&[f64]], &mut [f64]) -> Result<(), DynamicsError>
@@ -343,7 +346,7 @@ impl Model {
         let (q, v, a) = (rows(q, "q", nq)?, rows(v, "v", nv)?, rows(a, "a", nv)?);
         let args = [("q", &q, nq), ("v", &v, nv), ("a", &a, nv)];
         if let Some(n) = same_batch(&args)? {
-            // batches: the vectorised kernel (four samples in lockstep), TASK_SAMPLES rows per
+            // batches: the vectorised kernel (four samples in lockstep), RNEA_TASK_SAMPLES rows per
             // rayon task, one workspace per thread
             let (qs, vs, as_) = (q.data(), v.data(), a.data());
             let m = &self.model;
@@ -351,7 +354,7 @@ impl Model {
                 py.detach(|| {
                     let task = |ws: &mut dynamics::RneaBatch, (c, o): (usize, &mut [f64])| {
                         let rows = o.len() / nv.max(1);
-                        let (r0, r1) = (c * TASK_SAMPLES, c * TASK_SAMPLES + rows);
+                        let (r0, r1) = (c * RNEA_TASK_SAMPLES, c * RNEA_TASK_SAMPLES + rows);
                         dynamics::rnea_batch(
                             m,
                             ws,
@@ -364,12 +367,12 @@ impl Model {
                     if nv == 0 {
                         Ok(())
                     } else if n >= PARALLEL_BATCH {
-                        out.par_chunks_mut(TASK_SAMPLES * nv)
+                        out.par_chunks_mut(RNEA_TASK_SAMPLES * nv)
                             .enumerate()
                             .try_for_each_init(|| dynamics::RneaBatch::new(m), task)
                     } else {
                         let mut ws = dynamics::RneaBatch::new(m);
-                        out.chunks_mut(TASK_SAMPLES * nv)
+                        out.chunks_mut(RNEA_TASK_SAMPLES * nv)
                             .enumerate()
                             .try_for_each(|co| task(&mut ws, co))
                     }

@@ -254,10 +254,15 @@ pub fn rnea_batch(
         return Ok(());
     }
     let name = |i: usize| m.joint_names[i].clone();
-    for k in 0..n {
-        check_len_finite(&q[k * nq..(k + 1) * nq], nq, "q", name)?;
-        check_len_finite(&qd[k * nv..(k + 1) * nv], nv, "qd", name)?;
-        check_len_finite(&qdd[k * nv..(k + 1) * nv], nv, "qdd", name)?;
+    // one branch-free pass over each argument; the rows are searched only when it fails, for
+    // the error naming the first bad row's argument and joint
+    let finite = |x: &[f64]| x.iter().fold(true, |ok, v| ok & v.is_finite());
+    if !(finite(q) && finite(qd) && finite(qdd)) {
+        for k in 0..n {
+            check_len_finite(&q[k * nq..(k + 1) * nq], nq, "q", name)?;
+            check_len_finite(&qd[k * nv..(k + 1) * nv], nv, "qd", name)?;
+            check_len_finite(&qdd[k * nv..(k + 1) * nv], nv, "qdd", name)?;
+        }
     }
     dispatch(m, &mut ws.bodies, q, qd, qdd, tau, n);
     Ok(())
