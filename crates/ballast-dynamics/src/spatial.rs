@@ -96,20 +96,36 @@ pub(crate) fn rpy_matrix(rpy: [f64; 3]) -> M3 {
 /// exact products for |x| < 2^20 π/2) and the fdlibm kernel polynomials on [−π/4, π/4]
 /// (error below one ulp there, as libm's); |x| ≥ 1e5 or non-finite falls back to libm.
 /// About twice as fast as glibc's `sincos`, which was 11–17 % of a CRBA.
-// the constants as fdlibm publishes them
-#[allow(clippy::excessive_precision)]
 #[inline(always)]
 pub(crate) fn sin_cos(x: f64) -> (f64, f64) {
     if !(x.abs() < 1e5) {
         return x.sin_cos();
     }
+    let (s, c, quadrant) = sin_cos_reduced(x);
+    match quadrant {
+        0 => (s, c),
+        1 => (c, -s),
+        2 => (-s, -c),
+        _ => (-c, s),
+    }
+}
+
+/// The kernel of [`sin_cos`] for |x| < 1e5: `(sin y, cos y, k mod 4)` with `x = k π/2 + y`,
+/// |y| ≤ π/4 (so `sin x, cos x` are `(s, c)`, `(c, −s)`, `(−s, −c)`, `(−c, s)` for k mod 4 =
+/// 0..3). Also evaluated lane by lane by the batched RNEA.
+// the constants as fdlibm publishes them
+#[allow(clippy::excessive_precision)]
+#[inline(always)]
+pub(crate) fn sin_cos_reduced(x: f64) -> (f64, f64, u64) {
     const PIO2_1: f64 = 1.570_796_326_734_125_614_17e+00; // first 33 bits of π/2
     const PIO2_2: f64 = 6.077_100_506_303_965_976_60e-11; // next 33 bits
     const PIO2_2T: f64 = 2.022_266_248_795_950_631_54e-21; // π/2 − PIO2_1 − PIO2_2
     const TWO_OVER_PI: f64 = std::f64::consts::FRAC_2_PI;
-    // nearest integer by the 1.5·2^52 trick (`round` is a libm call without SSE4.1)
+    // nearest integer by the 1.5·2^52 trick (`round` is a libm call without SSE4.1); the low
+    // bits of the shifted sum are that integer mod 4 (1.5·2^52 is a multiple of 4)
     const SHIFT: f64 = 6_755_399_441_055_744.0;
-    let k = (x * TWO_OVER_PI + SHIFT) - SHIFT;
+    let shifted = x * TWO_OVER_PI + SHIFT;
+    let k = shifted - SHIFT;
     let y = ((x - k * PIO2_1) - k * PIO2_2) - k * PIO2_2T;
     let z = y * y;
     // fdlibm __kernel_sin / __kernel_cos (tail term 0)
@@ -131,12 +147,7 @@ pub(crate) fn sin_cos(x: f64) -> (f64, f64) {
     let hz = 0.5 * z;
     let w = 1.0 - hz;
     let c = w + (((1.0 - w) - hz) + z * cr);
-    match (k as i64) & 3 {
-        0 => (s, c),
-        1 => (c, -s),
-        2 => (-s, -c),
-        _ => (-c, s),
-    }
+    (s, c, shifted.to_bits() & 3)
 }
 
 /// Rotation by angle `q` about the unit axis `a` (Rodrigues).

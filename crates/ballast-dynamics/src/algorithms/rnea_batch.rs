@@ -15,7 +15,7 @@ use crate::data::Data;
 use crate::error::DynamicsError;
 use crate::joint::Kind;
 use crate::model::Model;
-use crate::spatial::{sin_cos, M3, V3};
+use crate::spatial::{sin_cos, sin_cos_reduced, M3, V3};
 
 use super::{check_len_finite, rnea};
 
@@ -107,55 +107,26 @@ fn mul_c(c: &M3, v: &V3L) -> V3L {
     }))
 }
 
-/// Lane-wise [`sin_cos`] without branches on the quadrant (lanes beyond its reduction range
-/// fall back to the scalar function).
-#[allow(clippy::excessive_precision)]
+/// Lane-wise [`sin_cos`] (its kernel [`sin_cos_reduced`] per lane) without branches on the
+/// quadrant (lanes beyond its reduction range fall back to the scalar function).
 #[inline(always)]
 fn sin_cos_l(x: &L) -> (L, L) {
     if !x.iter().all(|x| x.abs() < 1e5) {
         let sc: [(f64, f64); W] = std::array::from_fn(|k| sin_cos(x[k]));
         return (lane(|k| sc[k].0), lane(|k| sc[k].1));
     }
-    // the same constants and operations as `sin_cos` (fdlibm kernels)
-    const PIO2_1: f64 = 1.570_796_326_734_125_614_17e+00;
-    const PIO2_2: f64 = 6.077_100_506_303_965_976_60e-11;
-    const PIO2_2T: f64 = 2.022_266_248_795_950_631_54e-21;
-    const TWO_OVER_PI: f64 = std::f64::consts::FRAC_2_PI;
-    const SHIFT: f64 = 6_755_399_441_055_744.0;
-    const S1: f64 = -1.666_666_666_666_663_243_48e-01;
-    const S2: f64 = 8.333_333_333_322_489_461_24e-03;
-    const S3: f64 = -1.984_126_982_985_794_931_34e-04;
-    const S4: f64 = 2.755_731_370_707_006_767_89e-06;
-    const S5: f64 = -2.505_076_025_340_686_341_95e-08;
-    const S6: f64 = 1.589_690_995_211_550_102_21e-10;
-    const C1: f64 = 4.166_666_666_666_660_190_37e-02;
-    const C2: f64 = -1.388_888_888_887_410_957_49e-03;
-    const C3: f64 = 2.480_158_728_947_672_941_78e-05;
-    const C4: f64 = -2.755_731_435_139_066_330_35e-07;
-    const C5: f64 = 2.087_572_321_298_174_827_90e-09;
-    const C6: f64 = -1.135_964_755_778_819_482_65e-11;
     let mut s = [0.0; W];
     let mut c = [0.0; W];
     for j in 0..W {
-        let shifted = x[j] * TWO_OVER_PI + SHIFT;
-        // the quadrant: the low bits of the shifted sum are the nearest integer (mod 4)
-        let quadrant = shifted.to_bits() & 3;
-        let k = shifted - SHIFT;
-        let y = ((x[j] - k * PIO2_1) - k * PIO2_2) - k * PIO2_2T;
-        let z = y * y;
-        let sr = S2 + z * (S3 + z * (S4 + z * (S5 + z * S6)));
-        let sy = y + y * z * (S1 + z * sr);
-        let cr = z * (C1 + z * (C2 + z * (C3 + z * (C4 + z * (C5 + z * C6)))));
-        let hz = 0.5 * z;
-        let w = 1.0 - hz;
-        let cy = w + (((1.0 - w) - hz) + z * cr);
+        let (sy, cy, quadrant) = sin_cos_reduced(x[j]);
         // (s, c), (c, −s), (−s, −c), (−c, s) for quadrants 0..3, by selects
-        let odd = quadrant & 1 == 1;
-        let (a, b) = if odd { (cy, sy) } else { (sy, cy) };
-        let neg_s = quadrant & 2 != 0;
-        let neg_c = (quadrant + 1) & 2 != 0;
-        s[j] = if neg_s { -a } else { a };
-        c[j] = if neg_c { -b } else { b };
+        let (a, b) = if quadrant & 1 == 1 {
+            (cy, sy)
+        } else {
+            (sy, cy)
+        };
+        s[j] = if quadrant & 2 != 0 { -a } else { a };
+        c[j] = if (quadrant + 1) & 2 != 0 { -b } else { b };
     }
     (s, c)
 }
