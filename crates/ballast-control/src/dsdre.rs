@@ -244,6 +244,12 @@ impl DiscreteSdre {
         self.h
     }
 
+    /// Recursion steps of eq. 33 swept at the last sample: `N − k` at sample k (the remaining
+    /// steps only), `N` in the receding mode after the horizon.
+    pub fn last_sweep_steps(&self) -> usize {
+        self.sweep.last_sweep_steps()
+    }
+
     /// Index k (0-based, paper k + 1) of the gain applied at time t; after the last move: N − 1
     /// (hold terminal) or 0 (receding).
     pub fn step_index(&self, t: f64) -> usize {

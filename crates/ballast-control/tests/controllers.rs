@@ -8,7 +8,7 @@ use ballast_control::{
     LinearPlant, Lqr, LqrConfig, PdConfig, PdGravity, Pendulum, Plant, PointMass, Saturation,
     Sddre, SddreConfig, Sdre, SdreConfig,
 };
-use common::simulate;
+use common::{riccati_recursion, simulate};
 use nalgebra::{dmatrix, dvector, DMatrix, DVector};
 
 /// CARE of the damped double integrator A = [[0, 1], [0, −α]], B = [0; β], Q = diag(q1, q2),
@@ -164,24 +164,6 @@ fn gravity_compensated_sdre_on_point_mass_is_lqr_plus_mg() {
 /// recursion of eq. 33 written out with explicit inverses.
 fn zoh_double_integrator(ts: f64) -> (DMatrix<f64>, DMatrix<f64>) {
     (dmatrix![1.0, ts; 0.0, 1.0], dmatrix![0.5 * ts * ts; ts])
-}
-
-fn riccati_recursion(
-    a: &DMatrix<f64>,
-    b: &DMatrix<f64>,
-    q: &DMatrix<f64>,
-    r: &DMatrix<f64>,
-    f: &DMatrix<f64>,
-    steps: usize,
-) -> (DMatrix<f64>, DMatrix<f64>) {
-    let mut k = f.clone();
-    let mut l = DMatrix::zeros(b.ncols(), a.nrows());
-    for _ in 0..steps {
-        let x = b.transpose() * &k * b + r;
-        l = x.try_inverse().unwrap() * (b.transpose() * &k * a);
-        k = a.transpose() * &k * a + q - (a.transpose() * &k * b) * &l;
-    }
-    (k, l)
 }
 
 #[test]

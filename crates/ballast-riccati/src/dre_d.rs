@@ -5,6 +5,11 @@
 //! `K_k = AᵀKA + Q − (AᵀKB + S) L_k` (eq. 33), with constant or per-step `(A_k, B_k)`.
 //! `BᵀK_{k+1}B + R` must be nonsingular at every step (LU with partial pivoting; else
 //! [`RiccatiError::InvalidR`]).
+//!
+//! Per step, with `K` symmetric (symmetrized after every step): `KB`, `KA`, `BᵀKB + R`,
+//! `AᵀKB + S` and from its transpose `BᵀKA + Sᵀ` (equal for symmetric K: one product fewer than
+//! the textbook order; the gains differ from it by rounding only, ~1e-15 relative on the shared
+//! reference sets), then `AᵀKA` and the rank-m update.
 use crate::validate::{check_finite, check_shape, check_symmetric};
 use crate::RiccatiError;
 use ballast_linalg::{gemm, lu_factor, lu_solve, symmetrize, transpose};
@@ -25,6 +30,8 @@ pub struct DiscreteRiccatiSweep {
     at: Vec<f64>,
     akb: Vec<f64>,
     piv: Vec<usize>,
+    /// recursion steps performed by the last sweep
+    last_steps: usize,
 }
 
 impl DiscreteRiccatiSweep {
@@ -44,12 +51,20 @@ impl DiscreteRiccatiSweep {
             at: vec![0.0; n * n],
             akb: vec![0.0; n * m],
             piv: vec![0; m],
+            last_steps: 0,
         }
     }
 
     /// Number of steps N.
     pub fn steps(&self) -> usize {
         self.l.len()
+    }
+
+    /// Recursion steps (eq. 33 evaluations) performed by the last sweep: `N − first` for a
+    /// completed sweep from `first`, fewer if it stopped on an error (the cost the discrete SDRE
+    /// pays per sample).
+    pub fn last_sweep_steps(&self) -> usize {
+        self.last_steps
     }
 
     /// Sweep with per-step `(A_k, B_k)` written by `ab(k, A_k, B_k)` (k = N−1 down to 0).
@@ -104,7 +119,9 @@ impl DiscreteRiccatiSweep {
         }
         self.k[steps].copy_from(f);
         symmetrize(n, self.k[steps].as_mut_slice());
+        self.last_steps = 0;
         for k in (first..steps).rev() {
+            self.last_steps += 1;
             if !constant || k + 1 == steps {
                 ab(k, &mut self.a, &mut self.b);
                 if !(self.a.iter().all(|v| v.is_finite()) && self.b.iter().all(|v| v.is_finite())) {
@@ -127,22 +144,8 @@ impl DiscreteRiccatiSweep {
             self.w.copy_from_slice(r.as_slice());
             gemm(m, m, n, 1.0, &self.bt, m, &self.kb, n, 1.0, &mut self.w, m);
             symmetrize(m, &mut self.w);
-            // L = w⁻¹ (Bᵀ K A + Sᵀ)
-            let l = self.l[k].as_mut_slice();
-            match s {
-                Some(s) => transpose(n, m, s.as_slice(), l),
-                None => l.fill(0.0),
-            }
-            gemm(m, n, n, 1.0, &self.bt, m, &self.ka, n, 1.0, l, m);
-            if !(lu_factor(m, &mut self.w, &mut self.piv) > 1e-15) {
-                return Err(RiccatiError::InvalidR {
-                    reason: format!("BᵀK_{{k+1}}B + R is singular at step k = {k}"),
-                });
-            }
-            lu_solve(m, &self.w, &self.piv, l, n);
-            // K_k = Aᵀ K A + Q − (Aᵀ K B + S) L
-            kk.copy_from_slice(q.as_slice());
-            gemm(n, n, n, 1.0, &self.at, n, &self.ka, n, 1.0, kk, n);
+            // akb = Aᵀ K B + S (n rows: the product's fast shape); for the symmetric K it is
+            // (Bᵀ K A + Sᵀ)ᵀ, so L's right-hand side is its transpose (no Bᵀ(KA) product)
             match s {
                 Some(s) => self.akb.copy_from_slice(s.as_slice()),
                 None => self.akb.fill(0.0),
@@ -160,6 +163,18 @@ impl DiscreteRiccatiSweep {
                 &mut self.akb,
                 n,
             );
+            // L = w⁻¹ (Bᵀ K A + Sᵀ)
+            let l = self.l[k].as_mut_slice();
+            transpose(n, m, &self.akb, l);
+            if !(lu_factor(m, &mut self.w, &mut self.piv) > 1e-15) {
+                return Err(RiccatiError::InvalidR {
+                    reason: format!("BᵀK_{{k+1}}B + R is singular at step k = {k}"),
+                });
+            }
+            lu_solve(m, &self.w, &self.piv, l, n);
+            // K_k = Aᵀ K A + Q − (Aᵀ K B + S) L
+            kk.copy_from_slice(q.as_slice());
+            gemm(n, n, n, 1.0, &self.at, n, &self.ka, n, 1.0, kk, n);
             gemm(n, n, m, -1.0, &self.akb, n, l, m, 1.0, kk, n);
             symmetrize(n, kk);
             if !kk.iter().all(|v| v.is_finite()) {

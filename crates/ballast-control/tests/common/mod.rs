@@ -2,7 +2,7 @@
 #![allow(dead_code)]
 
 use ballast_control::{ControlError, Controller, Diagnostics, Plant};
-use nalgebra::DVector;
+use nalgebra::{DMatrix, DVector};
 
 /// One record per integration step (taken at the start of the step).
 #[derive(Clone, Debug)]
@@ -160,4 +160,25 @@ pub fn vdot_stats(samples: &[Sample]) -> VdotStats {
         share_positive: pos as f64 / (samples.len().saturating_sub(1)).max(1) as f64,
         max_relative_increase: max_rel,
     }
+}
+
+/// K and L after `steps` steps of the discrete Riccati recursion (eq. 33) from `F`, written out
+/// with nalgebra (explicit inverse of BᵀKB + R, products in the paper's order): the reference
+/// of the discrete controllers' tests.
+pub fn riccati_recursion(
+    a: &DMatrix<f64>,
+    b: &DMatrix<f64>,
+    q: &DMatrix<f64>,
+    r: &DMatrix<f64>,
+    f: &DMatrix<f64>,
+    steps: usize,
+) -> (DMatrix<f64>, DMatrix<f64>) {
+    let mut k = f.clone();
+    let mut l = DMatrix::zeros(b.ncols(), a.nrows());
+    for _ in 0..steps {
+        let x = b.transpose() * &k * b + r;
+        l = x.try_inverse().unwrap() * (b.transpose() * &k * a);
+        k = a.transpose() * &k * a + q - (a.transpose() * &k * b) * &l;
+    }
+    (k, l)
 }
