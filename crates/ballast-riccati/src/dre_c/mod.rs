@@ -152,7 +152,8 @@ impl FiniteHorizonCare {
         for (d, g) in self.t2.iter_mut().zip(self.care.g_slice()) {
             *d = -g;
         }
-        self.lw.solve_continuous(&self.t2, &mut self.winf)?;
+        // C symmetric: the symmetric kernel (upper block triangle only, about half the work)
+        self.lw.solve_continuous_sym(&self.t2, &mut self.winf)?;
         symmetrize(n, &mut self.winf);
         Ok(())
     }
