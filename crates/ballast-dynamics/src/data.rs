@@ -62,8 +62,16 @@ pub struct Data {
     pub(crate) minv: DMatrix<f64>,
     /// Cholesky factor `L` of M (lower triangle; `mass_matrix_*`, coupled ABA).
     pub(crate) chol: DMatrix<f64>,
-    /// nv × nv scratch of `mass_matrix_inverse`.
+    /// nv × nv scratch of `mass_matrix_inverse` (coupled mimic joints: dense path).
     pub(crate) scratch: DMatrix<f64>,
+    /// Recursive `M⁻¹`, backward pass: the articulated bias forces `F[:, k]` (world frame)
+    /// for a unit torque at coordinate `k` (nv columns, one 6 × nv matrix).
+    pub(crate) minv_f: Vec<Force>,
+    /// Recursive `M⁻¹`, forward pass: the accelerations `A_i[:, k]` (world frame) of each body
+    /// with children and of the floating base (last), for a unit torque at `k`
+    /// ((bodies + 1) × nv, body-major).
+    pub(crate) minv_a: Vec<Motion>,
+
     /// Output of `frame_jacobian`: 6 × nv, rows `[linear; angular]`, LOCAL_WORLD_ALIGNED.
     pub(crate) jac: DMatrix<f64>,
     /// Output of `mass_matrix_solve`: x with M x = b (nv).
@@ -153,6 +161,8 @@ impl Data {
             minv: DMatrix::zeros(nv, nv),
             chol: DMatrix::zeros(nv, nv),
             scratch: DMatrix::zeros(nv, nv),
+            minv_f: vec![Force::ZERO; nv],
+            minv_a: vec![Motion::ZERO; (n + 1) * nv],
             jac: DMatrix::zeros(6, nv),
             tmp: DVector::zeros(nv),
             full,

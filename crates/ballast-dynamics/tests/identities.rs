@@ -443,6 +443,24 @@ fn singular_mass_matrix_is_a_typed_error() {
         assert_eq!(e.variant_name(), "SingularMassMatrix");
         assert!(e.to_string().contains("'ghost'"), "{e}");
     }
+    // the paper arm on a free-flyer: a massless root link and joint 1 about the base's z axis
+    // through the base origin duplicate one base coordinate (M singular at every q)
+    let opts = LoadOptions {
+        floating_base: true,
+        ..Default::default()
+    };
+    let m = Model::from_urdf_file(
+        ballast_testkit::repo_root().join("models/paper_arm.urdf"),
+        &opts,
+    )
+    .unwrap()
+    .model;
+    let mut d = Data::new(&m);
+    let mut q = m.neutral_configuration();
+    q[8] = 0.4;
+    let e = mass_matrix_inverse(&m, &mut d, q.as_slice()).unwrap_err();
+    assert_eq!(e.variant_name(), "SingularMassMatrix");
+    assert!(e.to_string().contains("'root_joint'"), "{e}");
 }
 
 /// `integrate` / `difference` round trips on floating models, and the quaternion checks.

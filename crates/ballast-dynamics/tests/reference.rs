@@ -14,6 +14,10 @@
 //!   mass): there `aba` must fail with `SingularMassMatrix`. A top-level `expected_error`
 //!   (`{variant, link}`) marks a URDF that Pinocchio loads but our validation rejects.
 //!
+//! * `tests/data/dynamics-minv/<dir>/<file>` (Pinocchio's `computeMinverse`, written by
+//!   `generate.py` there): `M⁻¹` of every sample of `<dir>/<file>`, compared with
+//!   `mass_matrix_inverse` at the same tolerance (quantity `Minv`; a missing file fails).
+//!
 //! The README states that double-precision implementations with another operation order
 //! agree to ~1e-13; 1e-9 leaves room for that and catches every modelling difference (axis,
 //! rpy order, inertia frame, merged link, joint order), which shows up at 1e-6 or above.
@@ -186,6 +190,14 @@ fn run_file(dir: &str, file: &str) -> Worst {
         }
     }
     let mut d = Data::new(&model);
+    let minv_path = data_dir("dynamics-minv").join(dir).join(file);
+    let minv_ref: Value = match std::fs::read_to_string(&minv_path) {
+        Ok(t) => serde_json::from_str(&t).unwrap(),
+        Err(e) => {
+            w.fail(format!("{}: {e}", minv_path.display()));
+            Value::Null
+        }
+    };
     for (k, s) in ref_["samples"].as_array().unwrap().iter().enumerate() {
         let q = vecf(&s["q"]);
         let qd = vecf(&s["qd"]);
@@ -224,6 +236,17 @@ fn run_file(dir: &str, file: &str) -> Worst {
             &rows(coriolis_matrix(&model, &mut d, &q, &qd).unwrap()),
             &matf(&s["C"]).concat(),
         );
+        if let Some(x) = minv_ref["samples"].get(k) {
+            match (&s["qdd_fd"], mass_matrix_inverse(&model, &mut d, &q)) {
+                (Value::Null, Err(DynamicsError::SingularMassMatrix { .. })) => {}
+                (_, Ok(got)) => {
+                    w.check("Minv", &tag("Minv"), &rows(got), &matf(&x["Minv"]).concat())
+                }
+                (_, Err(e)) => w.fail(format!("{}: {e}", tag("Minv"))),
+            }
+        } else if !minv_ref.is_null() {
+            w.fail(format!("{}: no Minv reference", tag("Minv")));
+        }
         match (&s["qdd_fd"], aba(&model, &mut d, &q, &qd, &tr)) {
             (Value::Null, Err(DynamicsError::SingularMassMatrix { .. })) => {}
             (Value::Null, r) => w.fail(format!(
@@ -355,6 +378,36 @@ fn extra_robots() {
 #[test]
 fn floating_robots() {
     run_dir("dynamics-floating", 12);
+}
+
+/// `M⁻¹` of the paper arm against Pinocchio's `computeMinverse`
+/// (`tests/data/dynamics-minv/paper_arm.json`, own samples; tolerance as above).
+#[test]
+fn paper_arm_minv() {
+    let file = "paper_arm.json";
+    let r: Value = serde_json::from_str(
+        &std::fs::read_to_string(data_dir("dynamics-minv").join(file)).unwrap(),
+    )
+    .unwrap();
+    let urdf = ballast_testkit::repo_root().join("models/paper_arm.urdf");
+    let m = Model::from_urdf_file(urdf, &LoadOptions::default())
+        .unwrap()
+        .model;
+    let mut d = Data::new(&m);
+    let mut w = Worst::default();
+    let samples = r["samples"].as_array().unwrap();
+    assert_eq!(samples.len(), 8);
+    for (k, s) in samples.iter().enumerate() {
+        let got = mass_matrix_inverse(&m, &mut d, &vecf(&s["q"])).unwrap();
+        w.check(
+            "Minv",
+            &format!("{file}#{k}"),
+            &rows(got),
+            &matf(&s["Minv"]).concat(),
+        );
+    }
+    eprintln!("{file}: worst relative error {:e}", w.worst());
+    assert!(w.failures.is_empty(), "{}", w.failures.join("\n"));
 }
 
 fn run_dir(dir: &str, min_files: usize) {

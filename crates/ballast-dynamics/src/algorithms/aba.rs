@@ -8,7 +8,7 @@ use nalgebra::DVector;
 
 use super::crba::{crba_any, factor_mass_matrix, solve_factored};
 use super::rnea::rnea_inner;
-use super::{check, check_q, gather, take_full, Root};
+use super::{articulated_pivot, check, check_q, gather, take_full, Root};
 use crate::data::Data;
 use crate::error::DynamicsError;
 use crate::joint::{body_placement, subspace};
@@ -80,15 +80,7 @@ fn aba_inner(
     for i in (0..n).rev() {
         let b = &m.bodies[i];
         let s = subspace(b.kind, &b.axis);
-        let u = d.ia[i].mul_motion(&s);
-        let dd = s.dot(&u);
-        if !(dd > m.pivot_tol) {
-            return Err(DynamicsError::SingularMassMatrix {
-                joint: m.joint_names[i].clone(),
-                pivot: dd,
-            });
-        }
-        let dinv = 1.0 / dd;
+        let (u, dinv) = articulated_pivot(m, i, &d.ia[i], &s)?;
         let uu = tau[o + i] - s.dot(&d.pa[i]);
         d.u[i] = u;
         d.dinv[i] = dinv;

@@ -1,7 +1,8 @@
 //! Joint-space mass matrix by the composite-rigid-body algorithm (Featherstone 2008, §6.2), in
 //! world coordinates: `I^c_i = I_i + Σ_children I^c_j`, `M_ij = S_iᵀ I^c_j S_j` for `i` an
 //! ancestor of (or equal to) `j`, both triangles written (M is full and exactly symmetric).
-//! `M⁻¹` and `M⁻¹ b` come from the Cholesky factor `M = L Lᵀ` (`ballast-linalg`).
+//! `M⁻¹ b` comes from the Cholesky factor `M = L Lᵀ` (`ballast-linalg`); `M⁻¹` itself from
+//! the recursion of `minv.rs` (Cholesky only with coupled mimic joints).
 use nalgebra::{DMatrix, DVector};
 
 use super::{check, check_q, contract_matrix, take_full, world_quantities};
@@ -87,47 +88,6 @@ fn crba_inner(m: &Model, d: &mut Data, q: &[f64]) {
             }
         }
     }
-}
-
-/// `M(q)⁻¹` by CRBA and a Cholesky factorisation `M = L Lᵀ` (`ballast-linalg`; no
-/// allocation). `SingularMassMatrix` names the joint whose pivot vanished.
-pub fn mass_matrix_inverse<'d>(
-    m: &Model,
-    d: &'d mut Data,
-    q: &[f64],
-) -> Result<&'d DMatrix<f64>, DynamicsError> {
-    let (_, qj) = check_q(m, d, q)?;
-    crba_any(m, d, qj)?;
-    factor_mass_matrix(m, d)?;
-    let n = m.nv();
-    // M⁻¹ = Yᵀ Y with Y = L⁻¹: forward substitution (column-oriented, vectorisable), then
-    // one blocked product; the back substitution by dot products is latency-bound and was
-    // 3× slower at nv = 38
-    d.minv.fill_with_identity();
-    ballast_linalg::chol_lsolve(n, d.chol.as_slice(), d.minv.as_mut_slice(), n);
-    ballast_linalg::transpose(n, n, d.minv.as_slice(), d.scratch.as_mut_slice());
-    ballast_linalg::gemm(
-        n,
-        n,
-        n,
-        1.0,
-        d.scratch.as_slice(),
-        n.max(1),
-        d.minv.as_slice(),
-        n.max(1),
-        0.0,
-        d.chol.as_mut_slice(),
-        n.max(1),
-    );
-    // exactly symmetric: the lower triangle mirrored
-    for j in 0..n {
-        for i in j..n {
-            let v = d.chol[(i, j)];
-            d.minv[(i, j)] = v;
-            d.minv[(j, i)] = v;
-        }
-    }
-    Ok(&d.minv)
 }
 
 /// `d.chol` = the Cholesky factor of `d.m` (lower triangle); a pivot at or below

@@ -9,7 +9,8 @@
 //! |---|---|
 //! | `rnea.rs` | `τ = rnea(q, q̇, q̈)`, `g(q) = rnea(q, 0, 0)`, `C q̇ + g = rnea(q, q̇, 0)` |
 //! | `rnea_batch.rs` | `rnea` of many samples, four in lockstep (vector lanes) |
-//! | `crba.rs` | `M(q)` (composite rigid bodies), `M⁻¹`, `M⁻¹ b` (Cholesky) |
+//! | `crba.rs` | `M(q)` (composite rigid bodies), `M⁻¹ b` (Cholesky) |
+//! | `minv.rs` | `M(q)⁻¹` (articulated-body recursion on unit torques, O(nv · depth)) |
 //! | `coriolis.rs` | `C(q, q̇)` with `Ṁ − 2C` skew-symmetric |
 //! | `aba.rs` | `q̈ = M⁻¹ (τ − C q̇ − g)` (articulated bodies) |
 //! | `frames.rs` | forward kinematics, frame placements, frame Jacobians |
@@ -24,19 +25,21 @@ use crate::data::{Data, Full};
 use crate::error::DynamicsError;
 use crate::joint::{body_placement, subspace, Coupling, Kind};
 use crate::model::Model;
-use crate::spatial::{Force, Inertia, Motion, Pose, V3};
+use crate::spatial::{ArtInertia, Force, Inertia, Motion, Pose, V3};
 
 mod aba;
 mod coriolis;
 mod crba;
 mod frames;
+mod minv;
 mod rnea;
 mod rnea_batch;
 
 pub use aba::aba;
 pub use coriolis::coriolis_matrix;
-pub use crba::{crba, mass_matrix_inverse, mass_matrix_solve};
+pub use crba::{crba, mass_matrix_solve};
 pub use frames::{forward_kinematics, frame_jacobian, frame_placement, Placement};
+pub use minv::mass_matrix_inverse;
 pub use rnea::{gravity, nonlinear_effects, rnea};
 pub use rnea_batch::{rnea_batch, RneaBatch};
 
@@ -200,6 +203,27 @@ pub(super) fn contract_matrix(c: &Coupling, o: usize, full: &DMatrix<f64>, out: 
             out[(ci, cj)] += mi * mj * full[(i, j)];
         }
     }
+}
+
+/// The articulated-body pivot of body `i`: `U = I^A S`, `D⁻¹ = 1 / Sᵀ U` (ABA and the
+/// recursive `M⁻¹`); `D` at or below the model's tolerance is `SingularMassMatrix` naming
+/// the joint.
+#[inline(always)]
+pub(super) fn articulated_pivot(
+    m: &Model,
+    i: usize,
+    ia: &ArtInertia,
+    s: &Motion,
+) -> Result<(Force, f64), DynamicsError> {
+    let u = ia.mul_motion(s);
+    let dd = s.dot(&u);
+    if !(dd > m.pivot_tol) {
+        return Err(DynamicsError::SingularMassMatrix {
+            joint: m.joint_names[i].clone(),
+            pivot: dd,
+        });
+    }
+    Ok((u, 1.0 / dd))
 }
 
 /// Velocity and acceleration of the body the tree hangs from, in its own frame: the world
