@@ -2,6 +2,10 @@
 //! The achieved relative error against the reference (and relative residual) is printed next
 //! to each benchmark id. Run single-threaded, e.g. `taskset -c 1 cargo bench -p ballast-riccati`.
 //! `care_warm`: one warm-started step of an SDRE-like sequence (n = 6, 14).
+//! `dare_warm`: the same for the DARE, interleaved per size with the cold solve of the same step
+//! (n = 6, 12, 14, 24, 50, 100). `dare_large` (not in the default set): one cold DARE of the
+//! generated n = 500, 1000 problems of `peers.py dare_large`, timed with `Instant`
+//! (`RIC_LARGE_REPS` repetitions, default 1; min printed).
 //! `RIC_BENCH=care,dare` restricts the groups.
 use ballast_riccati::*;
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
@@ -155,6 +159,12 @@ fn benches(c: &mut Criterion) {
         }
         g.finish();
     }
+    if enabled("dare_warm") {
+        dare_warm(c);
+    }
+    if std::env::var("RIC_BENCH").is_ok_and(|v| v.split(',').any(|g| g == "dare_large")) {
+        dare_large();
+    }
     if enabled("lyap") || enabled("expm") || enabled("dre") {
         for (n, file) in CARE {
             let d = load(file);
@@ -223,6 +233,130 @@ fn benches(c: &mut Criterion) {
                 }
             }
         }
+    }
+}
+
+/// `dare_warm` group: per size, `cold/n` is `Dare::solve` of `A_k = A + k·δ·P` (`δ = 1e-3‖A‖/n`,
+/// `P_ij = sin(0.37(3i + 7j))`, k = 1..32, the `care_warm` sequence), `warm/n` is
+/// `Dare::solve_warm` of the same `A_k` from the cold solution of `A_{k−1}` (anchor refactored
+/// per solve), `warm_kept/n` the same with `set_closed_loop_eigenvalues(false)` (anchor kept
+/// across solves); each timed iteration is one step, the three run back to back per size.
+fn dare_warm(c: &mut Criterion) {
+    let mut g = c.benchmark_group("dare_warm");
+    for (n, file) in DARE {
+        let d = load(file);
+        let (a, b, q, r, s) = (
+            mat(&d["A"]),
+            mat(&d["B"]),
+            mat(&d["Q"]),
+            mat(&d["R"]),
+            mat(&d["S"]),
+        );
+        let p = DMatrix::from_fn(n, n, |i, j| ((3 * i + 7 * j) as f64 * 0.37).sin());
+        let step = 1e-3 * a.norm() / n as f64;
+        const K: usize = 32;
+        let mut cold = Dare::new(n, b.ncols());
+        let seq: Vec<DMatrix<f64>> = (0..=K).map(|k| &a + &p * (step * k as f64)).collect();
+        let xs: Vec<DMatrix<f64>> = seq
+            .iter()
+            .map(|ak| cold.solve(ak, &b, &q, &r, Some(&s)).unwrap().x.clone())
+            .collect();
+        let mut warm = Dare::new(n, b.ncols());
+        let mut kept = Dare::new(n, b.ncols());
+        kept.set_closed_loop_eigenvalues(false);
+        for (label, solver) in [("warm", &mut warm), ("warm_kept", &mut kept)] {
+            let (mut worst, mut iters, mut taken) = (0.0f64, 0, 0);
+            for k in 1..=K {
+                let w = solver
+                    .solve_warm(&seq[k], &b, &q, &r, Some(&s), &xs[k - 1])
+                    .unwrap();
+                worst = worst.max(rel(&w.x, &xs[k]));
+                iters = iters.max(w.iterations);
+                taken += usize::from(solver.last_solve_warm());
+            }
+            println!(
+                "dare_{label} n={n} m={}: max rel diff to cold {worst:.2e}, max iterations \
+                 {iters}, warm path {taken}/{K}",
+                b.ncols()
+            );
+        }
+        let mut k = 0;
+        g.bench_with_input(BenchmarkId::new("cold", n), &n, |bch, _| {
+            bch.iter(|| {
+                k = k % K + 1;
+                black_box(
+                    cold.solve(&seq[k], &b, &q, &r, Some(&s))
+                        .unwrap()
+                        .rel_residual,
+                )
+            })
+        });
+        for (label, solver) in [("warm", &mut warm), ("warm_kept", &mut kept)] {
+            let mut k = 0;
+            g.bench_with_input(BenchmarkId::new(label, n), &n, |bch, _| {
+                bch.iter(|| {
+                    k = k % K + 1;
+                    let w = solver.solve_warm(&seq[k], &b, &q, &r, Some(&s), &xs[k - 1]);
+                    black_box(w.unwrap().rel_residual)
+                })
+            });
+        }
+    }
+    g.finish();
+}
+
+/// `n` numbers in [-1, 1) from a 64-bit LCG (the generator of `peers.py`'s `lcg_uniform`).
+fn lcg_fill(out: &mut [f64], seed: &mut u64) {
+    for v in out.iter_mut() {
+        *seed = seed
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        *v = ((*seed >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0;
+    }
+}
+
+/// The generated large DARE of `peers.py` (`large_dare`): `A = 1.8/√n U`, `B` uniform, `Q = I`,
+/// `R = I`.
+fn large_dare(n: usize, m: usize) -> (DMatrix<f64>, DMatrix<f64>) {
+    let mut seed = 1000 + n as u64;
+    let mut a = DMatrix::zeros(n, n);
+    lcg_fill(a.as_mut_slice(), &mut seed);
+    a *= 1.8 / (n as f64).sqrt();
+    let mut b = DMatrix::zeros(n, m);
+    lcg_fill(b.as_mut_slice(), &mut seed);
+    (a, b)
+}
+
+/// `dare_large`: cold `Dare::solve` at n = 500 and 1000 (m = 10), min over `RIC_LARGE_REPS`.
+fn dare_large() {
+    let reps: usize = std::env::var("RIC_LARGE_REPS")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(1);
+    let sizes: Vec<usize> = std::env::var("RIC_LARGE_N")
+        .ok()
+        .map(|v| v.split(',').filter_map(|x| x.parse().ok()).collect())
+        .unwrap_or_else(|| vec![500, 1000]);
+    for n in sizes {
+        let m = 10;
+        let (a, b) = large_dare(n, m);
+        let (q, r) = (DMatrix::identity(n, n), DMatrix::identity(m, m));
+        let mut d = Dare::new(n, m);
+        let mut best = f64::INFINITY;
+        for _ in 0..reps.max(1) {
+            let t0 = std::time::Instant::now();
+            let sol = d.solve(&a, &b, &q, &r, None).unwrap();
+            let t = t0.elapsed().as_secs_f64();
+            best = best.min(t);
+            println!(
+                "dare_large n={n} m={m}: {:.1} ms, rel_residual {:.2e}, iterations {}, rho {:.6}",
+                t * 1e3,
+                sol.rel_residual,
+                sol.iterations,
+                sol.closed_loop_spectral_radius
+            );
+        }
+        println!("dare_large n={n} m={m}: min {:.1} ms", best * 1e3);
     }
 }
 

@@ -92,6 +92,23 @@ fn fixed_shape_solves_do_not_allocate() {
             0,
             "dare n={n}"
         );
+        // warm DARE: from the previous solution at perturbed data, with the anchor refactored
+        // per solve (default) and kept across solves
+        let xd = d.solve(&ad, &b, &q, &r, Some(&s)).unwrap().x.clone();
+        let ad2 = &ad * 1.001;
+        d.solve_warm(&ad2, &b, &q, &r, Some(&s), &xd).unwrap();
+        assert_eq!(
+            count(|| {
+                d.solve_warm(&ad2, &b, &q, &r, Some(&s), &xd).unwrap();
+                d.set_closed_loop_eigenvalues(false);
+                d.solve_warm(&ad, &b, &q, &r, Some(&s), &xd).unwrap();
+                d.solve_warm(&ad2, &b, &q, &r, Some(&s), &xd).unwrap();
+                d.set_closed_loop_eigenvalues(true);
+            }),
+            0,
+            "dare warm n={n}"
+        );
+        assert!(d.last_solve_warm(), "dare warm n={n}: warm path not taken");
 
         let mut l = Lyap::new(n);
         let stable = &a - DMatrix::identity(n, n) * 3.0;

@@ -14,8 +14,12 @@
 //! (DAREX 1.1, 1.2), the equivalent DARE for `Y = X − cI` is solved instead: its data are
 //! `R̃ = R + c BᵀB ≻ 0`, `S̃ = S + c AᵀB`, `Q̃ = Q + c AᵀA − cI` (same closed loop, same gain),
 //! so `R` is never inverted. Newton (Hewer 1971) steps `Aclᵀ Δ Acl − Δ = −Res(X)` with a
-//! Bartels–Stewart Stein solver polish the result on the original data.
+//! Bartels–Stewart Stein solver polish the result on the original data; the closed loop is
+//! then certified stable by a Stein function of the last Newton step's closed loop (or its
+//! eigenvalues decide). The warm path ([`Dare::solve_warm`]) skips the doubling and reuses one
+//! Schur form of the closed loop across its Newton steps (and, optionally, across solves).
 mod newton;
+mod warm;
 
 use crate::fold::fold_cross_term;
 use crate::lyap::SchurLyap;
@@ -26,7 +30,7 @@ use crate::validate::check_riccati_inputs;
 use crate::RiccatiError;
 use ballast_linalg::{
     add_symmetric, balance_scaling, cholesky, dd_fma, dd_product, dd_refined_gain, fro, gemm,
-    lu_factor, lu_solve, mm, symmetrize, transpose, two_sum,
+    lu_factor, lu_solve, mm, set_identity, symmetrize, transpose, two_sum,
 };
 use nalgebra::DMatrix;
 
@@ -104,6 +108,19 @@ pub struct Dare {
     res_den: f64,
     ws: SchurLyap,
     sol: DareSolution,
+    /// a verified `P ≻ 0` of an earlier Stein certificate ([`Dare::stein_certificate`])
+    pcert: Vec<f64>,
+    pcert_valid: bool,
+    /// `ws` holds the Schur form (and `ws.wr`, `ws.wi` its eigenvalues) of a closed loop of
+    /// the loaded data, factored by the last Newton step (cold) or anchor (warm)
+    anchored: bool,
+    /// `ws` holds the anchor of the last successful warm solve (reused by the next one when
+    /// the eigenvalues are off, see [`Dare::set_closed_loop_eigenvalues`])
+    anchor_kept: bool,
+    /// whether the last `solve_warm` returned the warm iterate
+    warm_taken: bool,
+    /// the warm path refactors its anchor at `x0` on every solve
+    want_eigenvalues: bool,
 }
 
 impl Dare {
@@ -163,6 +180,12 @@ impl Dare {
                 iterations: 0,
                 closed_loop_spectral_radius: 0.0,
             },
+            pcert: z(n * n),
+            pcert_valid: false,
+            anchored: false,
+            anchor_kept: false,
+            warm_taken: false,
+            want_eigenvalues: true,
         }
     }
 
@@ -175,6 +198,7 @@ impl Dare {
         r: &DMatrix<f64>,
         s: Option<&DMatrix<f64>>,
     ) -> Result<&DareSolution, RiccatiError> {
+        self.warm_taken = false;
         self.load(a, b, q, r, s)?;
         self.cold_checked(a, b, q, r, s)?;
         Ok(&self.sol)
@@ -205,37 +229,6 @@ impl Dare {
         } else {
             Err(err)
         }
-    }
-
-    /// As [`Dare::solve`], starting Newton (Hewer) from `x0`; cold fallback when `x0` does not
-    /// stabilize the closed loop or Newton fails. Same residual guarantee as a cold solve.
-    pub fn solve_warm(
-        &mut self,
-        a: &DMatrix<f64>,
-        b: &DMatrix<f64>,
-        q: &DMatrix<f64>,
-        r: &DMatrix<f64>,
-        s: Option<&DMatrix<f64>>,
-        x0: &DMatrix<f64>,
-    ) -> Result<&DareSolution, RiccatiError> {
-        self.load(a, b, q, r, s)?;
-        let n = self.n;
-        if x0.nrows() == n && x0.ncols() == n && x0.iter().all(|v| v.is_finite()) {
-            self.sol.x.copy_from(x0);
-            symmetrize(n, self.sol.x.as_mut_slice());
-            self.residual();
-            let stable = self.wm_rcond > 1e-14
-                && self.ws.eigenvalues(&self.acl).is_ok()
-                && self.ws.spectral_radius() < 1.0 - margin();
-            if stable {
-                self.sol.iterations = 0;
-                if self.newton().is_ok() && self.finish().is_ok() {
-                    return Ok(&self.sol);
-                }
-            }
-        }
-        self.cold_checked(a, b, q, r, s)?;
-        Ok(&self.sol)
     }
 
     fn load(

@@ -8,6 +8,8 @@ use super::*;
 impl Dare {
     pub(super) fn cold(&mut self) -> Result<(), RiccatiError> {
         let n = self.n;
+        self.anchored = false;
+        self.anchor_kept = false;
         let ng = fro(&self.g);
         let nq = fro(&self.qr);
         if nq == 0.0 {
@@ -130,7 +132,9 @@ impl Dare {
             for v in self.res.iter_mut() {
                 *v = -*v;
             }
+            self.anchored = false;
             self.ws.factor(&self.acl)?;
+            self.anchored = true;
             if self.ws.solve_discrete(&self.res, &mut self.dx).is_err() {
                 return Err(RiccatiError::NoStabilizingSolution {
                     reason: "closed-loop Stein operator is singular (eigenvalues on the unit \
@@ -173,6 +177,17 @@ impl Dare {
             });
         }
         self.polish();
+        // Certified without a further eigenvalue computation when the last factored closed loop
+        // (a Newton step's, one correction earlier; its eigenvalues come with its Schur form) is
+        // stable with the margin and its Stein function proves the final closed loop stable with
+        // it ([`Dare::stein_certificate`]); otherwise the eigenvalues decide.
+        if std::mem::replace(&mut self.anchored, false) {
+            let rho0 = self.ws.spectral_radius();
+            if rho0 < 1.0 - self.stability_margin() && self.stein_certificate() {
+                self.sol.closed_loop_spectral_radius = rho0;
+                return self.residual_check();
+            }
+        }
         self.ws.eigenvalues(&self.acl)?;
         let mut rho = self.ws.spectral_radius();
         if !(rho < 1.0 - margin()) && rho > 1.0 + margin() && self.reflect_unstable() {
@@ -191,6 +206,11 @@ impl Dare {
                 ),
             });
         }
+        self.residual_check()
+    }
+
+    /// [`RiccatiError::ResidualTooLarge`] above [`Dare::residual_threshold`].
+    fn residual_check(&self) -> Result<(), RiccatiError> {
         let threshold = self.residual_threshold();
         if !(self.sol.rel_residual <= threshold) {
             return Err(RiccatiError::ResidualTooLarge {
@@ -253,9 +273,12 @@ impl Dare {
             for v in self.res.iter_mut() {
                 *v = -*v;
             }
-            if self.ws.factor(&self.acl).is_err()
-                || self.ws.solve_discrete(&self.res, &mut self.dx).is_err()
-            {
+            self.anchored = false;
+            if self.ws.factor(&self.acl).is_err() {
+                break;
+            }
+            self.anchored = true;
+            if self.ws.solve_discrete(&self.res, &mut self.dx).is_err() {
                 break;
             }
             let ndx = fro(&self.dx);

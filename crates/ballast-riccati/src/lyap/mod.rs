@@ -3,10 +3,12 @@
 //! Method: Bartels–Stewart (Bartels & Stewart 1972; Kitagawa 1977 / Barraud 1977 for the Stein
 //! form): a real Schur form `M = U T Uᵀ` (own Householder–Hessenberg + Francis QR), the
 //! quasi-triangular equation solved block by block (1x1 and 2x2 diagonal blocks), and the
-//! back transformation `X = U Y Uᵀ`. A solution is unique iff `λi + λj ≠ 0` (continuous) or
-//! `λi λj ≠ 1` (discrete) for all eigenvalues of `A`; otherwise the operator is singular and
+//! back transformation `X = U Y Uᵀ` (the Stein equation, always with a symmetric right-hand
+//! side here, by a symmetric right-looking kernel, module `stein`). A solution is unique iff
+//! `λi + λj ≠ 0` (continuous) or `λi λj ≠ 1` (discrete) for all eigenvalues of `A`; otherwise the operator is singular and
 //! [`RiccatiError::SingularOperator`] is returned.
 mod schur;
+mod stein;
 
 use crate::validate::{check_finite, check_shape, check_symmetric};
 use crate::RiccatiError;

@@ -2,6 +2,7 @@
 //! symmetric `C`) and `Mᵀ X M − X = C`, solved block by block on the quasi-triangular `T`
 //! (1x1 and 2x2 diagonal blocks; Kronecker systems of size ≤ 4 with complete pivoting), then
 //! `X = U Y Uᵀ`. A (numerically) singular operator (`λi + λj ≈ 0`, `λi λj ≈ 1`) is an error.
+use super::stein::{quasi_stein_sym, stein_scratch};
 use crate::RiccatiError;
 use ballast_linalg::{fro, hessenberg, mm, schur_hqr, transpose};
 
@@ -37,7 +38,7 @@ impl SchurLyap {
             ut: vec![0.0; n * n],
             c: vec![0.0; n * n],
             tmp: vec![0.0; n * n],
-            wrow: vec![0.0; n * n],
+            wrow: vec![0.0; (n * n).max(stein_scratch(n))],
             v: vec![0.0; n],
             w: vec![0.0; n],
             wr: vec![0.0; n],
@@ -152,7 +153,9 @@ impl SchurLyap {
         Ok(())
     }
 
-    /// Solve `Mᵀ X M − X = C` with the factored `M`; `out` receives X.
+    /// Solve `Mᵀ X M − X = C` for symmetric `C` with the factored `M` (the symmetric Stein
+    /// kernel [`quasi_stein_sym`] in Schur coordinates; only the lower triangle of `Uᵀ C U` is
+    /// read); `out` receives the symmetric X.
     pub(crate) fn solve_discrete(
         &mut self,
         cin: &[f64],
@@ -160,10 +163,31 @@ impl SchurLyap {
     ) -> Result<(), RiccatiError> {
         self.load_schur_coords(cin);
         let n = self.n;
-        // the pivots of the small Kronecker systems are `tᵢᵢ tⱼⱼ − 1`-like: their rounding is
-        // relative to the diagonal blocks, not to ‖T‖ (a strongly non-normal closed loop, e.g.
-        // a nearly uncontrollable mode, has ‖T‖ ≫ its eigenvalues)
-        let tol = 8.0 * f64::EPSILON * (1.0 + self.tdiag * self.tdiag);
+        let tol = self.stein_tol();
+        quasi_stein_sym(n, &self.t, &mut self.c, tol, &mut self.wrow)?;
+        self.back_from_schur_coords(out);
+        Ok(())
+    }
+
+    /// Pivot threshold of the Stein kernels: the pivots of the small Kronecker systems are
+    /// `tᵢᵢ tⱼⱼ − 1`-like, so their rounding is relative to the diagonal blocks, not to ‖T‖ (a
+    /// strongly non-normal closed loop, e.g. a nearly uncontrollable mode, has ‖T‖ ≫ its
+    /// eigenvalues).
+    fn stein_tol(&self) -> f64 {
+        8.0 * f64::EPSILON * (1.0 + self.tdiag * self.tdiag)
+    }
+
+    /// The general (non-symmetric `C`) recurrence for `Mᵀ X M − X = C`, kept as the reference
+    /// of the symmetric kernel's test.
+    #[cfg(test)]
+    pub(crate) fn solve_discrete_general(
+        &mut self,
+        cin: &[f64],
+        out: &mut [f64],
+    ) -> Result<(), RiccatiError> {
+        self.load_schur_coords(cin);
+        let n = self.n;
+        let tol = self.stein_tol();
         quasi_sylvester(n, &self.t, &mut self.c, true, tol, &mut self.wrow)?;
         self.back_from_schur_coords(out);
         Ok(())
@@ -432,7 +456,12 @@ fn sylvester_2x2(a: [[f64; 2]; 2], b: [[f64; 2]; 2], r: [[f64; 2]; 2]) -> Option
 }
 
 /// Gaussian elimination with complete pivoting on a `dim x dim` system (dim ≤ 4).
-fn small_solve(dim: usize, k: &mut [[f64; 4]; 4], b: &mut [f64; 4], tol: f64) -> Option<[f64; 4]> {
+pub(super) fn small_solve(
+    dim: usize,
+    k: &mut [[f64; 4]; 4],
+    b: &mut [f64; 4],
+    tol: f64,
+) -> Option<[f64; 4]> {
     let mut colperm = [0usize, 1, 2, 3];
     for s in 0..dim {
         let (mut pi, mut pj, mut best) = (s, s, -1.0);
