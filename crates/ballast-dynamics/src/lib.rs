@@ -61,6 +61,7 @@ mod ik;
 mod joint;
 mod liegroup;
 mod model;
+mod quaternion;
 mod spatial;
 mod spec;
 mod urdf;
@@ -73,8 +74,9 @@ pub use algorithms::{
 pub use data::Data;
 pub use error::{DynamicsError, Warning};
 pub use ik::{inverse_kinematics, IkOptions};
-pub use liegroup::{difference, integrate, QUATERNION_NORM_TOLERANCE};
+pub use liegroup::{difference, integrate};
 pub use model::{FrameId, FrameKind, Loaded, Model};
+pub use quaternion::QUATERNION_NORM_TOLERANCE;
 pub use spec::{
     CoupledMimic, Damping, InertialSpec, JointSpec, JointType, LinkSpec, LoadOptions, Mimic,
     ModelBuilder,

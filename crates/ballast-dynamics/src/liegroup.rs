@@ -11,51 +11,8 @@
 use crate::algorithms::{check_len_finite, config_parts};
 use crate::error::DynamicsError;
 use crate::model::Model;
-use crate::spatial::{skew, M3, V3};
-
-/// Tolerance on `|‖Q‖ − 1|` of a base quaternion: beyond it an error, within it the
-/// quaternion is normalised silently.
-pub const QUATERNION_NORM_TOLERANCE: f64 = 1e-6;
-
-/// Rotation matrix of the quaternion `x = (qx, qy, qz, qw)` (normalised first).
-pub(crate) fn quat_to_matrix(argument: &'static str, x: &[f64]) -> Result<M3, DynamicsError> {
-    let [qx, qy, qz, qw] = unit_quat(argument, x)?;
-    let (xx, yy, zz) = (qx * qx, qy * qy, qz * qz);
-    let (xy, xz, yz) = (qx * qy, qx * qz, qy * qz);
-    let (wx, wy, wz) = (qw * qx, qw * qy, qw * qz);
-    Ok(M3::new(
-        1.0 - 2.0 * (yy + zz),
-        2.0 * (xy - wz),
-        2.0 * (xz + wy),
-        2.0 * (xy + wz),
-        1.0 - 2.0 * (xx + zz),
-        2.0 * (yz - wx),
-        2.0 * (xz - wy),
-        2.0 * (yz + wx),
-        1.0 - 2.0 * (xx + yy),
-    ))
-}
-
-/// The quaternion normalised, or `InvalidQuaternion` if its norm is off by more than 1e-6.
-fn unit_quat(argument: &'static str, x: &[f64]) -> Result<[f64; 4], DynamicsError> {
-    let n = (x[0] * x[0] + x[1] * x[1] + x[2] * x[2] + x[3] * x[3]).sqrt();
-    if !((n - 1.0).abs() <= QUATERNION_NORM_TOLERANCE) {
-        return Err(DynamicsError::InvalidQuaternion { argument, norm: n });
-    }
-    Ok([x[0] / n, x[1] / n, x[2] / n, x[3] / n])
-}
-
-/// Hamilton product `a b` of `(x, y, z, w)` quaternions.
-fn quat_mul(a: &[f64; 4], b: &[f64; 4]) -> [f64; 4] {
-    let [ax, ay, az, aw] = *a;
-    let [bx, by, bz, bw] = *b;
-    [
-        aw * bx + ax * bw + ay * bz - az * by,
-        aw * by - ax * bz + ay * bw + az * bx,
-        aw * bz + ax * by - ay * bx + az * bw,
-        aw * bw - ax * bx - ay * by - az * bz,
-    ]
-}
+use crate::quaternion::{quat_mul, unit_quat};
+use crate::spatial::{skew, V3};
 
 /// `(1 − cos θ)/θ²`, `(θ − sin θ)/θ³` (series below θ = 1e-2; truncation < 1e-17).
 fn exp_coefficients(t2: f64) -> (f64, f64) {

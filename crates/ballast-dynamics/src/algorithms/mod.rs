@@ -120,7 +120,7 @@ pub(crate) fn config_parts<'q>(
     if o == 0 {
         return Ok((Pose::IDENTITY, q));
     }
-    let r = crate::liegroup::quat_to_matrix(name, &q[3..7])?;
+    let r = crate::quaternion::quat_to_matrix(name, &q[3..7])?;
     Ok((
         Pose {
             r,
