@@ -19,8 +19,10 @@
 //! depends on the run's sampled values (the truth model, the plant, the IK target) is built per
 //! run. Each cache keeps at most [`KEEP`] entries (the oldest dropped first), so memory stays flat
 //! however many distinct URDFs, options or controllers a sweep goes through.
-use crate::scenario::{ControllerSpec, Scenario};
-use crate::setup::{RunSummary, Setup};
+//!
+//! The caches sit below `crate::setup`, which builds through them: the methods that build and
+//! run a setup with a `Reuse` (`Reuse::run`, `Reuse::recycle`) are defined there.
+use crate::scenario::ControllerSpec;
 use crate::SimError;
 use ballast_control::Controller;
 use ballast_dynamics::{DynamicsError, LoadOptions, Model, ModelBuilder, Warning};
@@ -272,20 +274,10 @@ impl Reuse {
         self.lent = None;
     }
 
-    /// Takes back the controller of a finished run's setup.
-    pub fn recycle(&mut self, setup: Setup) {
-        if let Some(key) = self.lent.take() {
-            self.give_back(key, setup.controller);
-        }
-    }
-
-    /// Builds and runs `s` with this worker's caches (its summary is the fresh run's, module
-    /// docs), then takes the controller back.
-    pub fn run(&mut self, s: &Scenario) -> Result<RunSummary, SimError> {
-        let mut setup = crate::setup::build_with(s, self)?;
-        let (_, summary) = crate::setup::run_setup(&mut setup)?;
-        self.recycle(setup);
-        Ok(summary)
+    /// Takes the key of the controller lent to the setup being built (`setup`'s
+    /// `Reuse::recycle` gives the controller back under it).
+    pub(crate) fn take_lent(&mut self) -> Option<ControllerKey> {
+        self.lent.take()
     }
 }
 

@@ -1,19 +1,16 @@
-//! A fixed-base arm from a URDF: the arm keys of `[plant]` and the joint-limit policy.
+//! The values of an arm's `[plant]` keys and the joint-limit policy.
 //!
-//! Contract: [`build`] turns the arm keys of [`super::plant::RawPlant`] into
-//! [`PlantSpec::Arm`]: `lock` (joint = value), `tip`, `base` (needs `tip`: a base→tip chain),
-//! `enforce_mimic` (default false), `gravity` (m/s², default (0, 0, −9.81)), `damping`
-//! (`"urdf"` default, `"none"`, or one value per joint). [`check_joint_limits`] applies
-//! `plant.joint_limits` to an initial or target q once the URDF is loaded.
+//! Contract: [`DampingSpec`] reads `plant.damping` (`"urdf"` default, `"none"`, or one value
+//! per joint); [`JointLimitPolicy`] is `plant.joint_limits`; [`check_joint_limits`] applies it
+//! to an initial or target q once the URDF is loaded (|q| ≤ [`UNLIMITED_JOINT_BOUND`] on
+//! joints without limits). The table itself is read in `super::plant`, below which this file
+//! sits.
 
-use super::plant::{err, get, PlantSpec, RawPlant};
-use super::state::check_len;
 use super::value::{vector, Choice};
 use crate::SimError;
 use ballast_dynamics::Damping;
 use serde::de::{self, Deserializer};
 use serde::Deserialize;
-use std::path::Path;
 use toml::Value;
 
 /// `plant.damping`: `"urdf"`, `"none"` or `[d1, ...]` (one value per joint).
@@ -33,40 +30,6 @@ impl<'de> Deserialize<'de> for DampingSpec {
             )),
         }
     }
-}
-
-/// The checked [`PlantSpec::Arm`] of `raw` (its `urdf` given), the URDF path against `base`.
-pub(super) fn build(file: &str, base: &Path, raw: RawPlant) -> Result<PlantSpec, SimError> {
-    let lock = get(file, "lock", raw.lock)?;
-    let tip = get(file, "tip", raw.tip)?.map(|t| t.0);
-    let base_link = get(file, "base", raw.base)?.map(|t| t.0);
-    let enforce_mimic = get(file, "enforce_mimic", raw.enforce_mimic)?.is_some_and(|f| f.0);
-    if base_link.is_some() && tip.is_none() {
-        return Err(err(
-            file,
-            "base",
-            "a base->tip chain needs `plant.tip` (the tip link) as well",
-        ));
-    }
-    let gravity = match get(file, "gravity", raw.gravity)? {
-        None => [0.0, 0.0, -9.81],
-        Some(g) => {
-            check_len(file, "plant.gravity", &g.0, 3, "x, y, z in m/s^2")?;
-            [g.0[0], g.0[1], g.0[2]]
-        }
-    };
-    let damping = get(file, "damping", raw.damping)?.map_or(Damping::Urdf, |d| d.0);
-    Ok(PlantSpec::Arm {
-        urdf: base.join(raw.urdf.map(|u| u.0).unwrap_or_default()),
-        lock: lock
-            .map(|l| l.0.into_iter().map(|(j, x)| (j, x.0)).collect())
-            .unwrap_or_default(),
-        tip,
-        base: base_link,
-        enforce_mimic,
-        gravity,
-        damping,
-    })
 }
 
 /// `plant.joint_limits`: an initial or target coordinate outside the URDF position limits is an

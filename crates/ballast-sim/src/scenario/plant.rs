@@ -3,13 +3,18 @@
 //! Contract: [`RawPlant`] is the table's schema, the keys of both plant families (unknown keys
 //! refused); [`build`] requires exactly one of `urdf` and `vehicle`, refuses the other family's
 //! keys (`only valid with …`, whatever their value: the family keys are [`Lazy`], read only
-//! once they apply) and hands the rest to [`super::arm`] or [`super::vehicle`].
-//! Relative paths are resolved against the scenario file's directory.
+//! once they apply) and reads the rest into [`PlantSpec::Arm`] (`lock` (joint = value), `tip`,
+//! `base` (needs `tip`: a base→tip chain), `enforce_mimic` (default false), `gravity` (m/s²,
+//! default (0, 0, −9.81)), `damping`) or [`PlantSpec::Vehicle`] (`allocation`,
+//! `rotor_limits_rpm`, `mixer_force`, `dynamics`), with the value types of `super::arm` and
+//! `super::vehicle`. Relative paths are resolved against the scenario file's directory.
 
-use super::arm::{self, DampingSpec, JointLimitPolicy};
+use super::arm::{DampingSpec, JointLimitPolicy};
+use super::state::check_len;
 use super::value::{Flag, Lazy, Named, Num, Tbl, Text, Vector};
-use super::vehicle::{self, RotorLimits, VehicleDynamics};
+use super::vehicle::{RotorLimits, VehicleDynamics};
 use crate::SimError;
+use ballast_dynamics::Damping;
 use ballast_multirotor::{AllocationStrategy, MixerForceInput};
 use serde::Deserialize;
 use std::collections::BTreeMap;
@@ -124,7 +129,7 @@ pub(super) fn build(
                 ("mixer_force", raw.mixer_force.is_some()),
                 ("dynamics", raw.dynamics.is_some()),
             ];
-            let plant = arm::build(file, base, raw)?;
+            let plant = build_arm(file, base, raw)?;
             refuse(file, &vehicle_keys, "vehicle")?;
             Ok((plant, joint_limits))
         }
@@ -142,7 +147,57 @@ pub(super) fn build(
                 ],
                 "urdf",
             )?;
-            Ok((vehicle::build(file, base, raw)?, joint_limits))
+            Ok((build_vehicle(file, base, raw)?, joint_limits))
         }
     }
+}
+
+/// The checked [`PlantSpec::Arm`] of `raw` (its `urdf` given), the URDF path against `base`.
+fn build_arm(file: &str, base: &Path, raw: RawPlant) -> Result<PlantSpec, SimError> {
+    let lock = get(file, "lock", raw.lock)?;
+    let tip = get(file, "tip", raw.tip)?.map(|t| t.0);
+    let base_link = get(file, "base", raw.base)?.map(|t| t.0);
+    let enforce_mimic = get(file, "enforce_mimic", raw.enforce_mimic)?.is_some_and(|f| f.0);
+    if base_link.is_some() && tip.is_none() {
+        return Err(err(
+            file,
+            "base",
+            "a base->tip chain needs `plant.tip` (the tip link) as well",
+        ));
+    }
+    let gravity = match get(file, "gravity", raw.gravity)? {
+        None => [0.0, 0.0, -9.81],
+        Some(g) => {
+            check_len(file, "plant.gravity", &g.0, 3, "x, y, z in m/s^2")?;
+            [g.0[0], g.0[1], g.0[2]]
+        }
+    };
+    let damping = get(file, "damping", raw.damping)?.map_or(Damping::Urdf, |d| d.0);
+    Ok(PlantSpec::Arm {
+        urdf: base.join(raw.urdf.map(|u| u.0).unwrap_or_default()),
+        lock: lock
+            .map(|l| l.0.into_iter().map(|(j, x)| (j, x.0)).collect())
+            .unwrap_or_default(),
+        tip,
+        base: base_link,
+        enforce_mimic,
+        gravity,
+        damping,
+    })
+}
+
+/// The checked [`PlantSpec::Vehicle`] of `raw` (its `vehicle` given), the file path against
+/// `base`.
+fn build_vehicle(file: &str, base: &Path, raw: RawPlant) -> Result<PlantSpec, SimError> {
+    let allocation = get(file, "allocation", raw.allocation)?;
+    let rotor_limits_rpm = get(file, "rotor_limits_rpm", raw.rotor_limits_rpm)?;
+    let mixer_force = get(file, "mixer_force", raw.mixer_force)?;
+    let dynamics = get(file, "dynamics", raw.dynamics)?;
+    Ok(PlantSpec::Vehicle {
+        path: base.join(raw.vehicle.map(|v| v.0).unwrap_or_default()),
+        allocation: allocation.map_or_else(AllocationStrategy::default, |x| x.0),
+        rotor_limits_rpm: rotor_limits_rpm.and_then(|r| r.0),
+        mixer_force: mixer_force.map_or_else(MixerForceInput::default, |x| x.0),
+        dynamics: dynamics.map_or_else(VehicleDynamics::default, |x| x.0),
+    })
 }

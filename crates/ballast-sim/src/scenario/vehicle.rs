@@ -1,18 +1,16 @@
-//! A multirotor from a vehicle file: the vehicle keys of `[plant]`.
+//! The values of a multirotor's `[plant]` keys.
 //!
-//! Contract: [`build`] turns the vehicle keys of [`super::plant::RawPlant`] into
-//! [`PlantSpec::Vehicle`]: `allocation` (`"clip"`, the paper's eq. 43, default, or
-//! `"desaturate"`), `rotor_limits_rpm` (`"vehicle"`: the file's band, default; `"none"`:
+//! Contract: `allocation` (`"clip"`, the paper's eq. 43, default, or `"desaturate"`),
+//! `rotor_limits_rpm` ([`RotorLimits`]: `"vehicle"`, the file's band, default; `"none"`:
 //! (0, ∞); `[lo, hi]` rpm with 0 ≤ lo < hi), `mixer_force` (`"body"` default or
-//! `"world_unrotated"`), `dynamics` (`"rigid_body"` default or `"hover"`).
+//! `"world_unrotated"`), `dynamics` ([`VehicleDynamics`]: `"rigid_body"` default or
+//! `"hover"`), each refused with the reference's wording. The table itself is read in
+//! `super::plant`, below which this file sits.
 
-use super::plant::{get, PlantSpec, RawPlant};
 use super::value::{vector, Choice};
-use crate::SimError;
 use ballast_multirotor::{AllocationStrategy, MixerForceInput};
 use serde::de::{self, Deserializer};
 use serde::Deserialize;
-use std::path::Path;
 use toml::Value;
 
 /// `plant.dynamics`: what the simulator flies.
@@ -66,20 +64,4 @@ impl<'de> Deserialize<'de> for RotorLimits {
             }
         }
     }
-}
-
-/// The checked [`PlantSpec::Vehicle`] of `raw` (its `vehicle` given), the file path against
-/// `base`.
-pub(super) fn build(file: &str, base: &Path, raw: RawPlant) -> Result<PlantSpec, SimError> {
-    let allocation = get(file, "allocation", raw.allocation)?;
-    let rotor_limits_rpm = get(file, "rotor_limits_rpm", raw.rotor_limits_rpm)?;
-    let mixer_force = get(file, "mixer_force", raw.mixer_force)?;
-    let dynamics = get(file, "dynamics", raw.dynamics)?;
-    Ok(PlantSpec::Vehicle {
-        path: base.join(raw.vehicle.map(|v| v.0).unwrap_or_default()),
-        allocation: allocation.map_or_else(AllocationStrategy::default, |x| x.0),
-        rotor_limits_rpm: rotor_limits_rpm.and_then(|r| r.0),
-        mixer_force: mixer_force.map_or_else(MixerForceInput::default, |x| x.0),
-        dynamics: dynamics.map_or_else(VehicleDynamics::default, |x| x.0),
-    })
 }

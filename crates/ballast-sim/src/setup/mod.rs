@@ -71,6 +71,24 @@ pub fn run_scenario(s: &Scenario) -> Result<(Setup, SimOutcome, RunSummary), Sim
     Ok((setup, out, sum))
 }
 
+impl Reuse {
+    /// Takes back the controller of a finished run's setup.
+    pub fn recycle(&mut self, setup: Setup) {
+        if let Some(key) = self.take_lent() {
+            self.give_back(key, setup.controller);
+        }
+    }
+
+    /// Builds and runs `s` with this worker's caches (its summary is the fresh run's,
+    /// `crate::reuse`), then takes the controller back.
+    pub fn run(&mut self, s: &Scenario) -> Result<RunSummary, SimError> {
+        let mut setup = build_with(s, self)?;
+        let (_, summary) = run_setup(&mut setup)?;
+        self.recycle(setup);
+        Ok(summary)
+    }
+}
+
 /// Simulates a built setup; returns the outcome and its summary.
 pub fn run_setup(setup: &mut Setup) -> Result<(SimOutcome, RunSummary), SimError> {
     let t0 = std::time::Instant::now();
