@@ -95,9 +95,14 @@ pub(crate) fn rpy_matrix(rpy: [f64; 3]) -> M3 {
 /// `(sin x, cos x)` for the joint angles: Cody–Waite reduction by π/2 (three-part constant,
 /// exact products for |x| < 2^20 π/2) and the fdlibm kernel polynomials on [−π/4, π/4]
 /// (error below one ulp there, as libm's); |x| ≥ 1e5 or non-finite falls back to libm.
-/// About twice as fast as glibc's `sincos`, which was 11–17 % of a CRBA.
+/// About twice as fast as glibc's `sincos`, which was 11–17 % of a CRBA. For |x| < 0.78 the
+/// reduction is skipped: there it gives `k = 0` and `y = x` exactly, so the result is the same
+/// bit for bit (joint angles near the home pose, the common case, save ~20 instructions).
 #[inline(always)]
 pub(crate) fn sin_cos(x: f64) -> (f64, f64) {
+    if x.abs() < 0.78 {
+        return sin_cos_kernel(x);
+    }
     if !(x.abs() < 1e5) {
         return x.sin_cos();
     }
@@ -127,8 +132,17 @@ pub(crate) fn sin_cos_reduced(x: f64) -> (f64, f64, u64) {
     let shifted = x * TWO_OVER_PI + SHIFT;
     let k = shifted - SHIFT;
     let y = ((x - k * PIO2_1) - k * PIO2_2) - k * PIO2_2T;
+    let (s, c) = sin_cos_kernel(y);
+    (s, c, shifted.to_bits() & 3)
+}
+
+/// `(sin y, cos y)` for |y| ≤ π/4: the fdlibm kernels `__kernel_sin` / `__kernel_cos` (tail
+/// term 0).
+// the constants as fdlibm publishes them
+#[allow(clippy::excessive_precision)]
+#[inline(always)]
+fn sin_cos_kernel(y: f64) -> (f64, f64) {
     let z = y * y;
-    // fdlibm __kernel_sin / __kernel_cos (tail term 0)
     const S1: f64 = -1.666_666_666_666_663_243_48e-01;
     const S2: f64 = 8.333_333_333_322_489_461_24e-03;
     const S3: f64 = -1.984_126_982_985_794_931_34e-04;
@@ -147,7 +161,7 @@ pub(crate) fn sin_cos_reduced(x: f64) -> (f64, f64, u64) {
     let hz = 0.5 * z;
     let w = 1.0 - hz;
     let c = w + (((1.0 - w) - hz) + z * cr);
-    (s, c, shifted.to_bits() & 3)
+    (s, c)
 }
 
 /// Rotation by angle `q` about the unit axis `a` (Rodrigues).
@@ -322,7 +336,17 @@ impl Inertia {
     pub fn transformed_com(m: f64, c: &V3, ic: &M3, pose: &Pose) -> Inertia {
         let r = &pose.r;
         let cw = r * c + pose.p;
-        let a = r * ic;
+        // R I_c: columns of R scaled when I_c is diagonal (principal axes along the link
+        // frame, common in URDFs)
+        let a = if ic[(0, 1)] == 0.0 && ic[(0, 2)] == 0.0 && ic[(1, 2)] == 0.0 {
+            M3::from_columns(&[
+                r.column(0) * ic[(0, 0)],
+                r.column(1) * ic[(1, 1)],
+                r.column(2) * ic[(2, 2)],
+            ])
+        } else {
+            r * ic
+        };
         let mc = cw * m;
         let dd = mc.dot(&cw);
         let e = |i: usize, j: usize| -> f64 {
@@ -438,6 +462,22 @@ mod tests {
         }
         assert_eq!(sin_cos(0.0), (0.0, 1.0));
         assert!(worst <= 2.0, "worst {worst} ulp");
+    }
+
+    #[test]
+    fn sin_cos_small_angle_path_is_the_reduced_one_bit_for_bit() {
+        // |x| < 0.78: the reduction would give k = 0, y = x; the shortcut must not change a bit
+        for k in -78_000..=78_000 {
+            let x = k as f64 * 1e-5 + 1.3e-7;
+            let (s, c, quadrant) = sin_cos_reduced(x);
+            assert_eq!(quadrant, 0, "{x}");
+            let (s1, c1) = sin_cos(x);
+            assert_eq!(
+                (s.to_bits(), c.to_bits()),
+                (s1.to_bits(), c1.to_bits()),
+                "{x}"
+            );
+        }
     }
 
     fn rand_pose(k: f64) -> Pose {

@@ -3,7 +3,7 @@
 //! coordinates (Echeandia & Wensing 2021): `C = Σ_b J_bᵀ (I_b J̇_b + B_b J_b)`.
 use nalgebra::DMatrix;
 
-use super::{base_motion, check, check_q, contract_matrix, take_full, world_quantities};
+use super::{base_motion, check, check_q_joints, contract_matrix, take_full, world_quantities};
 use crate::data::Data;
 use crate::error::DynamicsError;
 use crate::model::Model;
@@ -26,7 +26,7 @@ pub fn coriolis_matrix<'d>(
     q: &[f64],
     qd: &[f64],
 ) -> Result<&'d DMatrix<f64>, DynamicsError> {
-    let (_, qj) = check_q(m, d, q)?;
+    let qj = check_q_joints(m, d, q)?;
     check(m, d, qd, "qd")?;
     let o = m.v_offset();
     let vb = base_motion(m, qd);

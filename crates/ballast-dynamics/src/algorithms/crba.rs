@@ -5,7 +5,7 @@
 //! the recursion of `minv.rs` (Cholesky only with coupled mimic joints).
 use nalgebra::{DMatrix, DVector};
 
-use super::{check, check_q, contract_matrix, take_full, world_quantities};
+use super::{check, check_q_joints, contract_matrix, take_full, world_quantities};
 use crate::data::Data;
 use crate::error::DynamicsError;
 use crate::model::Model;
@@ -14,7 +14,7 @@ use crate::spatial::Force;
 /// Joint-space mass matrix by the composite-rigid-body algorithm (full symmetric `M(q)`,
 /// nv × nv; on a floating base the first 6 rows/columns are the base's, linear then angular).
 pub fn crba<'d>(m: &Model, d: &'d mut Data, q: &[f64]) -> Result<&'d DMatrix<f64>, DynamicsError> {
-    let (_, qj) = check_q(m, d, q)?;
+    let qj = check_q_joints(m, d, q)?;
     crba_any(m, d, qj)?;
     Ok(&d.m)
 }
@@ -111,7 +111,7 @@ pub fn mass_matrix_solve<'d>(
     q: &[f64],
     b: &[f64],
 ) -> Result<&'d DVector<f64>, DynamicsError> {
-    let (_, qj) = check_q(m, d, q)?;
+    let qj = check_q_joints(m, d, q)?;
     check(m, d, b, "b")?;
     crba_any(m, d, qj)?;
     factor_mass_matrix(m, d)?;

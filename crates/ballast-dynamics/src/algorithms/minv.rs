@@ -23,7 +23,7 @@
 use nalgebra::DMatrix;
 
 use super::crba::{crba_any, factor_mass_matrix};
-use super::{articulated_pivot, check_q, world_quantities};
+use super::{articulated_pivot, check_q_joints, world_quantities};
 use crate::data::Data;
 use crate::error::DynamicsError;
 use crate::model::Model;
@@ -37,7 +37,7 @@ pub fn mass_matrix_inverse<'d>(
     d: &'d mut Data,
     q: &[f64],
 ) -> Result<&'d DMatrix<f64>, DynamicsError> {
-    let (_, qj) = check_q(m, d, q)?;
+    let qj = check_q_joints(m, d, q)?;
     if m.coupling.is_some() {
         dense_inverse(m, d, qj)?;
     } else {

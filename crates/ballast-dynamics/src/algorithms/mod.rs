@@ -102,6 +102,22 @@ pub(super) fn check_q<'q>(
     config_parts(m, q, "q")
 }
 
+/// [`check_q`] for the algorithms that do not depend on the base placement (CRBA, `M⁻¹`,
+/// the Coriolis matrix): the same checks, only the joint coordinates returned.
+#[inline(always)]
+pub(super) fn check_q_joints<'q>(
+    m: &Model,
+    d: &Data,
+    q: &'q [f64],
+) -> Result<&'q [f64], DynamicsError> {
+    if m.base.is_some() {
+        return check_q(m, d, q).map(|(_, qj)| qj);
+    }
+    check_data(m, d)?;
+    check_len_finite(q, m.nq(), "q", |i| m.joint_names[i].clone())?;
+    Ok(q)
+}
+
 /// Validates a configuration (length, finiteness, unit quaternion within 1e-6) and splits it
 /// into the base placement (identity for a fixed base) and the joint coordinates.
 pub(crate) fn config_parts<'q>(
@@ -282,7 +298,10 @@ pub(super) fn world_quantities(m: &Model, d: &mut Data, q: &[f64]) {
                 continue;
             }
         };
-        d.o[i] = o;
+        if m.subtree_end[i] > i + 1 {
+            // read by the children only
+            d.o[i] = o;
+        }
         // the joint axis in the world: (R a, p × R a) or (0, R a)
         let ra = o.r * b.axis;
         d.sw[i] = match b.kind {
