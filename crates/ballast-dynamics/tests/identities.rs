@@ -595,3 +595,36 @@ fn floating_base_invariances() {
     difference(&f, &[0.1, 0.2, 0.3], &[1.0, -1.0, 2.0], &mut out).unwrap();
     assert_eq!(out, vec![0.9, -1.2, 1.7]);
 }
+
+/// A lone floating rigid body (no joints, nv = 6) and a fixed model without moving joints
+/// (nv = 0): the edge cases of the recursive `M⁻¹` (the base block only / nothing).
+#[test]
+fn minv_of_a_lone_floating_body_and_of_no_joints() {
+    let urdf = r#"<robot name="b"><link name="box"><inertial><origin xyz="0.1 -0.2 0.05"/>
+      <mass value="2.5"/><inertia ixx="0.3" ixy="0.01" ixz="-0.02" iyy="0.2" iyz="0.03" izz="0.4"/>
+      </inertial></link></robot>"#;
+    let opts = LoadOptions {
+        floating_base: true,
+        ..Default::default()
+    };
+    let m = Model::from_urdf_str(urdf, &opts).unwrap().model;
+    assert_eq!(m.nv(), 6);
+    let mut d = Data::new(&m);
+    let q = [0.3, -0.1, 0.2, 0.1, -0.5, 0.3, 0.8];
+    let n = (0.01f64 + 0.25 + 0.09 + 0.64).sqrt();
+    let q: Vec<f64> = q
+        .iter()
+        .enumerate()
+        .map(|(i, v)| if i >= 3 { v / n } else { *v })
+        .collect();
+    let mm = crba(&m, &mut d, &q).unwrap().clone();
+    let minv = mass_matrix_inverse(&m, &mut d, &q).unwrap().clone();
+    let id = &mm * &minv - DMatrix::<f64>::identity(6, 6);
+    assert!(maxabs(id.iter().copied()) <= 1e-14, "{id}");
+    assert_eq!(minv, minv.transpose());
+    let m0 = Model::from_urdf_str(urdf, &LoadOptions::default())
+        .unwrap()
+        .model;
+    let mut d0 = Data::new(&m0);
+    assert_eq!(mass_matrix_inverse(&m0, &mut d0, &[]).unwrap().len(), 0);
+}
