@@ -55,22 +55,24 @@ fn crba_inner(m: &Model, d: &mut Data, q: &[f64]) {
     if let Some(ib) = &m.base {
         d.base_ic = *ib;
     }
+    // equal lengths up front: no bounds checks per body below
+    let (sw, ic, bodies) = (&d.sw[..n], &mut d.ic[..n], &m.bodies[..n]);
     for i in (0..n).rev() {
-        let f = d.ic[i].mul_motion(&d.sw[i]);
-        d.m[(o + i, o + i)] = d.sw[i].dot(&f);
-        let mut j = m.bodies[i].parent;
+        let f = ic[i].mul_motion(&sw[i]);
+        d.m[(o + i, o + i)] = sw[i].dot(&f);
+        let mut j = bodies[i].parent;
         while let Some(k) = j {
-            let v = d.sw[k].dot(&f);
+            let v = sw[k].dot(&f);
             d.m[(o + i, o + k)] = v;
             d.m[(o + k, o + i)] = v;
-            j = m.bodies[k].parent;
+            j = bodies[k].parent;
         }
         if o > 0 {
             set_base_column(&mut d.m, o + i, &f);
         }
-        let ci = d.ic[i];
-        match m.bodies[i].parent {
-            Some(p) => d.ic[p].add_assign(&ci),
+        let ci = ic[i];
+        match bodies[i].parent {
+            Some(p) => ic[p].add_assign(&ci),
             None if o > 0 => d.base_ic.add_assign(&ci),
             None => {}
         }

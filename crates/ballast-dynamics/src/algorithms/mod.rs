@@ -272,6 +272,15 @@ impl Root {
 #[inline(always)]
 pub(super) fn world_quantities(m: &Model, d: &mut Data, q: &[f64]) {
     let floating = m.base.is_some();
+    let n = m.bodies.len();
+    // equal lengths up front: no bounds checks per body below
+    let (po, sw, ic, q, ends) = (
+        &mut d.o[..n],
+        &mut d.sw[..n],
+        &mut d.ic[..n],
+        &q[..n],
+        &m.subtree_end[..n],
+    );
     for (i, b) in m.bodies.iter().enumerate() {
         let o = match b.parent {
             // the parent is a fixed root body, the reference frame itself
@@ -279,7 +288,7 @@ pub(super) fn world_quantities(m: &Model, d: &mut Data, q: &[f64]) {
                 body_placement(&b.tree, b.kind, &b.axis, q[i])
             }
             Some(p) => {
-                let op = d.o[p];
+                let op = po[p];
                 if b.tree_rot_identity {
                     let base = Pose {
                         r: op.r,
@@ -292,19 +301,19 @@ pub(super) fn world_quantities(m: &Model, d: &mut Data, q: &[f64]) {
             }
             None if floating => body_placement(&b.tree, b.kind, &b.axis, q[i]),
             None => {
-                d.o[i] = Pose::IDENTITY;
-                d.sw[i] = subspace(b.kind, &b.axis);
-                d.ic[i] = b.inertia;
+                // the reference frame itself (its children take the first arm above)
+                sw[i] = subspace(b.kind, &b.axis);
+                ic[i] = b.inertia;
                 continue;
             }
         };
-        if m.subtree_end[i] > i + 1 {
+        if ends[i] > i + 1 {
             // read by the children only
-            d.o[i] = o;
+            po[i] = o;
         }
         // the joint axis in the world: (R a, p × R a) or (0, R a)
         let ra = o.r * b.axis;
-        d.sw[i] = match b.kind {
+        sw[i] = match b.kind {
             Kind::Revolute => Motion {
                 w: ra,
                 v: o.p.cross(&ra),
@@ -314,6 +323,6 @@ pub(super) fn world_quantities(m: &Model, d: &mut Data, q: &[f64]) {
                 v: ra,
             },
         };
-        d.ic[i] = Inertia::transformed_com(b.inertia.m, &b.com, &b.icom, &o);
+        ic[i] = Inertia::transformed_com(b.inertia.m, &b.com, &b.icom, &o);
     }
 }
