@@ -1,7 +1,10 @@
 //! The warm-started SDRE agrees with a cold CARE on every step of whole closed-loop runs, and the
 //! warm path is taken (issue 13): the Panda of `scenarios/panda.toml`, the UR10 and the xArm7 at
 //! Q = diag(10 I, 0.01 I), R = I (multi-scale closed loops), and the paper arm with its Section 5.1
-//! weights, each under a zero-order hold with RK4.
+//! weights, and a synthetic 20-joint chain (n = 40, the same multi-scale weights, over its
+//! fast first 0.4 s, where the start residual of a warm solve reaches 1e-1 relative and the
+//! line-searched Newton steps and non-stabilizing starts of the warm path are exercised), each
+//! under a zero-order hold with RK4.
 //!
 //! Tolerance: 1e-10 relative in X (Frobenius). Both solves reach a relative residual at the
 //! rounding level (≤ 1e-12, the warm path refuses more); the forward error is that times the
@@ -17,18 +20,22 @@
 
 use ballast_control::arm::ArmPlant;
 use ballast_control::{Controller, Plant, Sdre, SdreConfig};
-use ballast_dynamics::LoadOptions;
+use ballast_dynamics::{LoadOptions, Model};
 use ballast_riccati::Care;
 use nalgebra::{DMatrix, DVector};
 use std::path::PathBuf;
+use std::sync::Arc;
 
 fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
 }
 
+mod common;
+
 struct Case {
     name: &'static str,
-    urdf: PathBuf,
+    /// a URDF file, or (`None`) the synthetic chain of `common::chain_urdf` with `q0.len()` joints
+    urdf: Option<PathBuf>,
     lock: Vec<(String, f64)>,
     q_weights: Vec<f64>,
     r_weights: Vec<f64>,
@@ -48,7 +55,14 @@ fn run(case: &Case) {
         lock: case.lock.clone(),
         ..Default::default()
     };
-    let mut plant = ArmPlant::from_urdf_file(&case.urdf, &opts).expect(case.name);
+    let mut plant = match &case.urdf {
+        Some(path) => ArmPlant::from_urdf_file(path, &opts).expect(case.name),
+        None => {
+            let xml = common::chain_urdf(case.q0.len());
+            let loaded = Model::from_urdf_str(&xml, &opts).expect(case.name);
+            ArmPlant::new(Arc::new(loaded.model)).expect(case.name)
+        }
+    };
     let (n, m) = (plant.state_dim(), plant.input_dim());
     let nq = n / 2;
     let q = DMatrix::from_diagonal(&DVector::from_vec(case.q_weights.clone()));
@@ -139,7 +153,7 @@ fn panda_scenario_warm_matches_cold() {
     for poles in [true, false] {
         run(&Case {
             name: "panda",
-            urdf: root().join("models/panda.urdf"),
+            urdf: Some(root().join("models/panda.urdf")),
             lock: vec![
                 ("panda_finger_joint1".into(), 0.0),
                 ("panda_finger_joint2".into(), 0.0),
@@ -162,7 +176,7 @@ fn ur10_multi_scale_warm_matches_cold() {
     for poles in [true, false] {
         run(&Case {
             name: "ur10",
-            urdf: root().join("tests/data/dynamics-extra/ur10_robot.urdf"),
+            urdf: Some(root().join("tests/data/dynamics-extra/ur10_robot.urdf")),
             lock: vec![],
             q_weights: q_weights.clone(),
             r_weights: r_weights.clone(),
@@ -182,7 +196,7 @@ fn xarm7_multi_scale_warm_matches_cold() {
     for poles in [true, false] {
         run(&Case {
             name: "xarm7",
-            urdf: root().join("tests/data/dynamics-extra/xarm7.urdf"),
+            urdf: Some(root().join("tests/data/dynamics-extra/xarm7.urdf")),
             lock: vec![],
             q_weights: q_weights.clone(),
             r_weights: r_weights.clone(),
@@ -201,7 +215,7 @@ fn paper_arm_warm_matches_cold() {
     for poles in [true, false] {
         run(&Case {
             name: "paper arm",
-            urdf: root().join("models/paper_arm.urdf"),
+            urdf: Some(root().join("models/paper_arm.urdf")),
             lock: vec![],
             q_weights: vec![1.0, 1.0, 1.0, 0.5, 0.5, 0.5],
             r_weights: vec![0.1; 3],
@@ -210,6 +224,26 @@ fn paper_arm_warm_matches_cold() {
             hold: 5e-3,
             rk4_step: 1e-3,
             duration: 10.0,
+            poles,
+        });
+    }
+}
+
+#[test]
+fn chain20_multi_scale_warm_matches_cold() {
+    let (q_weights, r_weights) = multi_scale(20);
+    for poles in [true, false] {
+        run(&Case {
+            name: "chain20",
+            urdf: None,
+            lock: vec![],
+            q_weights: q_weights.clone(),
+            r_weights: r_weights.clone(),
+            q0: (0..20).map(|i| 0.2 * (0.7 * i as f64).cos()).collect(),
+            q_des: (0..20).map(|i| 0.3 * (1.3 * i as f64).sin()).collect(),
+            hold: 1e-3,
+            rk4_step: 1e-3,
+            duration: 0.4,
             poles,
         });
     }

@@ -182,3 +182,32 @@ pub fn riccati_recursion(
     }
     (k, l)
 }
+
+/// URDF text of a synthetic serial chain with `k` revolute joints (issue 13's large-n SDRE
+/// case, `benches/chain_step.rs`): axes alternating z, y, 0.1 m links, link i a rod of mass
+/// 2·0.95^(i−1) kg and radius 6 cm (inertia about its centre of mass), no damping, effort
+/// limit 1000 N m.
+pub fn chain_urdf(k: usize) -> String {
+    let mut s = String::from("<robot name=\"chain\">\n<link name=\"l0\"/>\n");
+    let (len, rad) = (0.1, 0.06);
+    for i in 1..=k {
+        let m = 2.0 * 0.95f64.powi(i as i32 - 1);
+        let ixx = m * len * len / 12.0 + m * rad * rad / 4.0;
+        let izz = m * rad * rad / 2.0;
+        s += &format!(
+            "<link name=\"l{i}\"><inertial><origin xyz=\"0 0 {c}\"/><mass value=\"{m}\"/>\
+             <inertia ixx=\"{ixx}\" iyy=\"{ixx}\" izz=\"{izz}\" ixy=\"0\" ixz=\"0\" iyz=\"0\"/>\
+             </inertial></link>\n",
+            c = len / 2.0
+        );
+        let axis = if i % 2 == 1 { "0 0 1" } else { "0 1 0" };
+        let z = if i == 1 { 0.0 } else { len };
+        s += &format!(
+            "<joint name=\"j{i}\" type=\"revolute\"><parent link=\"l{p}\"/><child link=\"l{i}\"/>\
+             <origin xyz=\"0 0 {z}\"/><axis xyz=\"{axis}\"/>\
+             <limit effort=\"1000\" velocity=\"10\" lower=\"-3\" upper=\"3\"/></joint>\n",
+            p = i - 1
+        );
+    }
+    s + "</robot>\n"
+}

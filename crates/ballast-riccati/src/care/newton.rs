@@ -345,4 +345,113 @@ impl Care {
         self.residual();
         self.newton().is_ok()
     }
+
+    /// Exact line search on a Newton–Kleinman step (Benner & Byers 1998): `dx` solves
+    /// `Aclᵀ N + N Acl = −Res(X)` with `Acl` the closed loop of the current `X` (residual in
+    /// `res`), so `Res(X + tN) = (1 − t) Res(X) − t² N G N` exactly, and the step length
+    /// `t ∈ (0, 2]` minimizing `f(t) = ‖(1 − t)R − t²V‖_F²` (`V = N G N`) is a root of the cubic
+    /// `f′(t)/2 = 2γt³ + 3βt² + (α − 2β)t − α` (`α = ⟨R, R⟩`, `β = ⟨R, V⟩`, `γ = ⟨V, V⟩`).
+    /// From a start far from the solution a full step overshoots (`‖N G N‖ ≈ ‖R‖`) and the
+    /// residual barely drops; the damped step keeps the decrease monotone. Returns 1 when the
+    /// data are not finite. Uses `t1`, `t2`.
+    pub(super) fn newton_step_length(&mut self) -> f64 {
+        let n = self.n;
+        // V = N G N (G = B R⁻¹ Bᵀ symmetric), into t2
+        mm(n, 1.0, &self.dx, &self.g, 0.0, &mut self.t1);
+        mm(n, 1.0, &self.t1, &self.dx, 0.0, &mut self.t2);
+        let (mut al, mut be, mut ga) = (0.0, 0.0, 0.0);
+        for (r, v) in self.res.iter().zip(&self.t2) {
+            al += r * r;
+            be += r * v;
+            ga += v * v;
+        }
+        step_length(al, be, ga)
+    }
+}
+
+/// The minimizer over `t ∈ (0, 2]` of `f(t) = α(1 − t)² − 2β(1 − t)t² + γt⁴` (see
+/// [`Care::newton_step_length`]): the candidates are the roots of `f′` in `(0, 2)` (bisection on
+/// the monotone pieces of the cubic `f′/2`, split at the roots of its derivative) and `t = 2`.
+pub(super) fn step_length(al: f64, be: f64, ga: f64) -> f64 {
+    if !(al > 0.0) || !al.is_finite() || !be.is_finite() || !ga.is_finite() {
+        return 1.0;
+    }
+    let f = |t: f64| al * (1.0 - t) * (1.0 - t) - 2.0 * be * (1.0 - t) * t * t + ga * t.powi(4);
+    let c = |t: f64| ((2.0 * ga * t + 3.0 * be) * t + (al - 2.0 * be)) * t - al;
+    // split points: roots of c′(t) = 6γt² + 6βt + (α − 2β) in (0, 2)
+    let mut cuts = [0.0, 2.0, 2.0, 2.0];
+    let (qa, qb, qc) = (6.0 * ga, 6.0 * be, al - 2.0 * be);
+    if qa > 0.0 {
+        let disc = qb * qb - 4.0 * qa * qc;
+        if disc >= 0.0 {
+            let sq = disc.sqrt();
+            cuts[1] = ((-qb - sq) / (2.0 * qa)).clamp(0.0, 2.0);
+            cuts[2] = ((-qb + sq) / (2.0 * qa)).clamp(0.0, 2.0);
+        }
+    } else if qb != 0.0 {
+        cuts[1] = (-qc / qb).clamp(0.0, 2.0);
+    }
+    cuts.sort_by(|a, b| a.total_cmp(b));
+    let (mut best_t, mut best_f) = (2.0, f(2.0));
+    for w in cuts.windows(2) {
+        let (mut lo, mut hi) = (w[0], w[1]);
+        let (clo, chi) = (c(lo), c(hi));
+        if !(hi > lo && clo < 0.0 && chi >= 0.0) {
+            continue; // a minimum of f lies where f′ changes sign from − to +
+        }
+        for _ in 0..60 {
+            let mid = 0.5 * (lo + hi);
+            if c(mid) < 0.0 {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        let t = 0.5 * (lo + hi);
+        if f(t) < best_f {
+            best_t = t;
+            best_f = f(t);
+        }
+    }
+    best_t
+}
+
+#[cfg(test)]
+mod tests {
+    use super::step_length;
+
+    /// `step_length` finds the global minimizer of the quartic on (0, 2] (checked against a
+    /// grid of 20001 points, to the grid's resolution in f), for coefficients of both signs of
+    /// β and magnitudes 1e-6 – 1e6 (a fixed-seed LCG).
+    #[test]
+    fn step_length_minimizes_the_quartic_on_0_2() {
+        let mut state = 0x2545_f491_4f6c_dd1du64;
+        let mut unif = || {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for _ in 0..2000 {
+            let al = 10f64.powf(12.0 * unif() - 6.0);
+            let ga = 10f64.powf(12.0 * unif() - 6.0);
+            // |β| ≤ √(αγ) (Cauchy–Schwarz for ⟨R, V⟩)
+            let be = (2.0 * unif() - 1.0) * (al * ga).sqrt();
+            let f = |t: f64| al * (1.0 - t).powi(2) - 2.0 * be * (1.0 - t) * t * t + ga * t.powi(4);
+            let t = step_length(al, be, ga);
+            assert!(t > 0.0 && t <= 2.0, "t = {t}");
+            let grid = (1..=20000)
+                .map(|i| f(i as f64 * 1e-4))
+                .fold(f64::INFINITY, f64::min);
+            let scale = al.max(ga);
+            assert!(
+                f(t) <= grid + 1e-9 * scale,
+                "α {al:e} β {be:e} γ {ga:e}: f({t}) = {:e} > grid min {grid:e}",
+                f(t)
+            );
+            assert!(f(t) < al, "no decrease: α {al:e} β {be:e} γ {ga:e}");
+        }
+        // V = 0: the full Newton step is exact
+        assert!((step_length(1.0, 0.0, 0.0) - 1.0).abs() < 1e-12);
+    }
 }

@@ -6,6 +6,11 @@
 //! the cold path ([`Care::solve_warm`]).
 use super::*;
 
+/// The warm iteration's full Newton steps take the exact line search
+/// ([`Care::newton_step_length`]) while the relative residual is above this value (below it the
+/// full step is within rounding of optimal and the search would cost two products for nothing).
+const LINE_SEARCH_ABOVE: f64 = 1e-6;
+
 impl Care {
     /// As [`Care::solve`], starting from `x0` (e.g. the previous solution of an SDRE loop).
     ///
@@ -94,13 +99,17 @@ impl Care {
     /// eigenvalues against the cold-solve margin (without the controllability relaxation) and
     /// the near-axis polish condition; false if the warm path must not continue.
     pub(super) fn warm_anchor(&mut self) -> bool {
-        if self.ws.factor(&self.acl).is_err() {
-            return false;
-        }
+        self.factor_anchor() == Some(true)
+    }
+
+    /// As [`Care::warm_anchor`]: `None` if the Schur form failed, else whether the anchor's
+    /// eigenvalues pass the cold-solve margin.
+    pub(super) fn factor_anchor(&mut self) -> Option<bool> {
+        self.ws.factor(&self.acl).ok()?;
         self.acl0.copy_from_slice(&self.acl);
         let near = 1e-4 * fro_fast(&self.acl);
         self.anchor_near_axis = self.ws.wr.iter().any(|re| !(re.abs() >= near));
-        self.anchor_stable()
+        Some(self.anchor_stable())
     }
 
     /// The eigenvalues of the factored anchor `acl0` (in `ws`) pass the cold-solve margin
@@ -181,10 +190,14 @@ impl Care {
         // anchor is reused only when no eigenvalues are wanted (the anchor's are reported)
         let kept = std::mem::replace(&mut self.anchor_kept, false) && !self.want_eigenvalues;
         let mut fresh = !kept;
-        if fresh && !self.warm_anchor() {
+        // a start that does not stabilize the new closed loop (a fast move changes A(x) enough
+        // between updates) still gets Newton steps from its own closed loop: the next iterate
+        // is usually stabilizing, and every later anchor must be (a certificate needs one)
+        if fresh && self.factor_anchor().is_none() {
             return None;
         }
         self.sol.iterations = 0;
+        let floor = warm_floor(n);
         let mut converged = false;
         let mut steps = 0;
         while steps < MAX_WARM {
@@ -207,6 +220,16 @@ impl Care {
                 continue;
             }
             steps += 1;
+            if fresh && rel > LINE_SEARCH_ABOVE {
+                // a true Newton step (the anchor is the current closed loop): damped by the
+                // exact line search when far from the solution
+                let t = self.newton_step_length();
+                if t != 1.0 {
+                    for v in self.dx.iter_mut() {
+                        *v *= t;
+                    }
+                }
+            }
             self.xprev.copy_from_slice(self.sol.x.as_slice());
             add_symmetric(n, self.sol.x.as_mut_slice(), &self.dx);
             self.sol.iterations += 1;
@@ -215,7 +238,7 @@ impl Care {
                 // no progress: restore the previous iterate
                 self.sol.x.as_mut_slice().copy_from_slice(&self.xprev);
                 self.residual();
-                if fresh || rel < WARM_FLOOR {
+                if fresh || rel < floor {
                     // a full Newton step did not help, or a simplified one stalled at the
                     // rounding level of the residual: converged (cold rule)
                     converged = true;
@@ -229,14 +252,14 @@ impl Care {
             }
             let ratio = new / rel;
             rel = new;
-            if ratio > 0.5 && rel < WARM_FLOOR {
+            if ratio > 0.5 && rel < floor {
                 // contraction stopped at the rounding level (the cold rule, here also after a
                 // simplified step: a refactorization would not lower the residual further)
                 converged = true;
                 break;
             }
             fresh = false;
-            if ratio > WARM_CONTRACTION && rel > WARM_FLOOR {
+            if ratio > WARM_CONTRACTION && rel > floor {
                 // slow contraction of the simplified step: refactor (full Newton step)
                 if !self.warm_anchor() {
                     return None;
@@ -244,7 +267,8 @@ impl Care {
                 fresh = true;
             }
         }
-        converged |= rel <= NEWTON_STOP;
+        // at the step limit, a residual at the rounding level of its evaluation is converged
+        converged |= rel <= floor;
         if !converged
             || !(self.sol.rel_residual <= SUSPICIOUS_RESIDUAL)
             || !self.sol.x.iter().all(|v| v.is_finite())
@@ -325,4 +349,12 @@ impl Care {
         }
         self.t2.iter().all(|v| v.is_finite()) && cholesky(n, &mut self.t2, 0.0)
     }
+}
+
+/// Relative residual below which the warm iteration counts a stalled contraction as converged:
+/// [`WARM_FLOOR`], or the rounding level of the residual's evaluation when that is higher
+/// (`32 n eps`: each entry of `AᵀX + XA − XGX` sums O(n) products; a 60-state closed loop
+/// stalls at 1.3–4e-13 relative, where a refactorization only repeats the rounding).
+fn warm_floor(n: usize) -> f64 {
+    WARM_FLOOR.max(32.0 * n as f64 * f64::EPSILON)
 }
