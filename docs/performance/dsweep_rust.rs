@@ -2,8 +2,9 @@
 //! steps, 12 states, 6 inputs) and `Zoh::discretize` + sweep, mean of 2000 calls per round. A
 //! timing harness, not a test (kept out of the test suite); run it with
 //! `cp docs/performance/dsweep_rust.rs crates/ballast-riccati/tests/ &&
-//!  cargo test --release -p ballast-riccati --test dsweep_rust --no-run` and then the printed
-//! executable under `taskset -c 1 <exe> --nocapture`.
+//!  taskset -c 1 cargo test --release -p ballast-riccati --test dsweep_rust -- --nocapture`
+//! (then remove the copy); see the "Discrete sweep vs NumPy" section of
+//! docs/performance/riccati.md.
 use ballast_riccati::{DiscreteRiccatiSweep, Zoh};
 use nalgebra::DMatrix;
 use std::time::Instant;
