@@ -5,7 +5,8 @@ Usage: OPENBLAS_NUM_THREADS=1 taskset -c 1 /work/venv/bin/python crates/ballast-
 the relative error ||X - X_ref||_F / ||X_ref||_F. SB02MD (CARE, and the DARE with DICO='D') gets
 the folded data (Ar, G = B R^-1 B^T, Qr, i.e. SB02MT's output) prepared outside the timed call
 (that favours it). `dare_large`: the generated n = 500, 1000 DAREs of `large_dare` (same
-generator as the `dare_large` group of benches/riccati.rs), X_ref = SB02OD's solution.
+generator as the `dare_large` group of benches/riccati.rs; sizes from PEERS_LARGE_N, default
+500,1000), one call each, with the relative residual.
 """
 import json, os, time, sys
 import numpy as np
@@ -90,17 +91,25 @@ def large_dare(n, m):
 
 
 def run_large(sizes, m=10):
+    """One timed call per routine (PEERS_LARGE_OD=0 skips SB02OD, 5x slower than SB02MD at
+    n = 500); `res` = ||A'XA - X - A'XB (R + B'XB)^-1 B'XA + Q||_F / ||X||_F."""
+    with_od = os.environ.get("PEERS_LARGE_OD", "1") != "0"
     for n in sizes:
         A, B, Q, R = large_dare(n, m)
         S = np.zeros((n, m))
-        g = lambda: slycot.sb02od(n, m, A, B, Q, R, "D", L=S, fact="N")[0]
-        t0 = time.perf_counter(); Xr = g(); t_od = time.perf_counter() - t0
+        res = lambda X: np.linalg.norm(A.T @ X @ A - X - A.T @ X @ B @ np.linalg.solve(
+            R + B.T @ X @ B, B.T @ X @ A) + Q) / np.linalg.norm(X)
         G = B @ B.T
-        h = lambda: slycot.sb02md(n, A.copy(), G.copy(), Q.copy(), "D", hinv="I", sort="S")[0]
-        t0 = time.perf_counter(); Xm = h(); t_md = time.perf_counter() - t0
-        res = lambda X: np.linalg.norm(A.T @ X @ A - X - A.T @ X @ B @ np.linalg.solve(R + B.T @ X @ B, B.T @ X @ A) + Q) / np.linalg.norm(X)
-        print(f"dare_large n={n:4d} m={m}: sb02od {t_od*1e3:10.1f} ms (res {res(Xr):.1e}) "
-              f"sb02md {t_md*1e3:10.1f} ms (err vs sb02od {rel(Xm, Xr):.1e}, res {res(Xm):.1e})", flush=True)
+        for hinv, sort in (("D", "U"), ("I", "S")):
+            h = lambda: slycot.sb02md(n, A.copy(), G.copy(), Q.copy(), "D", hinv=hinv, sort=sort)[0]
+            t0 = time.perf_counter(); Xm = h(); t_md = time.perf_counter() - t0
+            print(f"dare_large n={n:4d} m={m}: sb02md_{hinv} {t_md*1e3:10.1f} ms (res {res(Xm):.1e})",
+                  flush=True)
+        if with_od:
+            g = lambda: slycot.sb02od(n, m, A, B, Q, R, "D", L=S, fact="N")[0]
+            t0 = time.perf_counter(); Xr = g(); t_od = time.perf_counter() - t0
+            print(f"dare_large n={n:4d} m={m}: sb02od {t_od*1e3:10.1f} ms (res {res(Xr):.1e}, "
+                  f"sb02md_I err vs sb02od {rel(Xm, Xr):.1e})", flush=True)
 
 
 print("numpy", np.__version__, "scipy", __import__("scipy").__version__, "slycot", slycot.__version__)
@@ -110,4 +119,4 @@ if "care" in groups:
 if "dare" in groups:
     run(DARE, "D")
 if "dare_large" in groups:
-    run_large([500, 1000])
+    run_large([int(v) for v in os.environ.get("PEERS_LARGE_N", "500,1000").split(",")])

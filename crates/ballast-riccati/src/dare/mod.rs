@@ -29,8 +29,8 @@ use crate::sda::doubling;
 use crate::validate::check_riccati_inputs;
 use crate::RiccatiError;
 use ballast_linalg::{
-    add_symmetric, balance_scaling, cholesky, dd_fma, dd_product, dd_refined_gain, fro, gemm,
-    lu_factor, lu_solve, mm, set_identity, symmetrize, transpose, two_sum,
+    add_symmetric, balance_scaling, cholesky, dd_fma, dd_product, dd_refined_gain, fro, fro_fast,
+    gemm, lu_factor, lu_solve, mm, set_identity, symmetrize, transpose, two_sum,
 };
 use nalgebra::DMatrix;
 

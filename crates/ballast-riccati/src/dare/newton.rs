@@ -56,7 +56,7 @@ impl Dare {
         mm(n, 1.0, x, &self.a, 0.0, &mut self.t1);
         mm(n, 1.0, &self.at, &self.t1, 0.0, &mut self.t2);
         symmetrize(n, &mut self.t2);
-        let naxa = fro(&self.t2);
+        let naxa = fro_fast(&self.t2);
         // xb = X B; wm = Bᵀ xb + R; axbs = Aᵀ xb + S
         gemm(n, m, n, 1.0, x, n, &self.b, n, 0.0, &mut self.xb, n);
         transpose(n, m, &self.b, &mut self.mn2);
@@ -100,15 +100,19 @@ impl Dare {
         // quad = axbs gain (t3)
         gemm(n, n, m, 1.0, &self.axbs, n, gain, m, 0.0, &mut self.t3, n);
         symmetrize(n, &mut self.t3);
-        let nquad = fro(&self.t3);
-        let nx = fro(x);
-        let nq = fro(&self.q);
+        let nquad = fro_fast(&self.t3);
+        let nx = fro_fast(x);
+        let nq = fro_fast(&self.q);
         for i in 0..n * n {
             self.res[i] = self.t2[i] - x[i] - self.t3[i] + self.q[i];
         }
         let den = naxa + nx + nquad + nq;
         self.res_den = if den > 0.0 { den } else { f64::INFINITY };
-        let rel = if den > 0.0 { fro(&self.res) / den } else { 0.0 };
+        let rel = if den > 0.0 {
+            fro_fast(&self.res) / den
+        } else {
+            0.0
+        };
         self.acl.copy_from_slice(&self.a);
         gemm(n, n, m, -1.0, &self.b, n, gain, m, 1.0, &mut self.acl, n);
         self.sol.rel_residual = if rel.is_finite() { rel } else { f64::INFINITY };
@@ -117,6 +121,8 @@ impl Dare {
 
     pub(super) fn newton(&mut self) -> Result<(), RiccatiError> {
         let n = self.n;
+        // an anchor for the final certificate only from a factorization of this run
+        self.anchored = false;
         let mut rel = self.sol.rel_residual;
         if !rel.is_finite() {
             return Err(RiccatiError::NoStabilizingSolution {
@@ -142,7 +148,8 @@ impl Dare {
                         .into(),
                 });
             }
-            let dx_rel = fro(&self.dx) / fro(self.sol.x.as_slice()).max(f64::MIN_POSITIVE);
+            let dx_rel =
+                fro_fast(&self.dx) / fro_fast(self.sol.x.as_slice()).max(f64::MIN_POSITIVE);
             self.xprev.copy_from_slice(self.sol.x.as_slice());
             add_symmetric(n, self.sol.x.as_mut_slice(), &self.dx);
             self.sol.iterations += 1;
@@ -228,8 +235,9 @@ impl Dare {
     /// strongly non-normal closed loop this exceeds 1e-8 (a nearly uncontrollable unstable mode
     /// with `‖Acl‖_F = 1.2e5`: the correctly rounded solution has relative residual 1.5e-8).
     pub(super) fn residual_threshold(&self) -> f64 {
-        let nacl = fro(&self.acl);
-        let floor = f64::EPSILON * (nacl * nacl + 1.0) * fro(self.sol.x.as_slice()) / self.res_den;
+        let nacl = fro_fast(&self.acl);
+        let floor =
+            f64::EPSILON * (nacl * nacl + 1.0) * fro_fast(self.sol.x.as_slice()) / self.res_den;
         if floor.is_finite() {
             DARE_RESIDUAL_THRESHOLD.max(10.0 * floor)
         } else {
@@ -414,9 +422,9 @@ impl Dare {
     /// circle and a tiny feedback leaves there is accepted (DAREX 2.5 with τ = 1e9: `B = 1e-9`,
     /// `φ ≈ 6e-10`, spectral radius `1 − 2.2e-9`); with an O(1) feedback the margin is `√eps`.
     pub(super) fn stability_margin(&self) -> f64 {
-        let nacl = fro(&self.acl);
+        let nacl = fro_fast(&self.acl);
         let phi = if nacl > 0.0 {
-            (fro(&self.b) * fro(self.sol.gain.as_slice()) / nacl).min(1.0)
+            (fro_fast(&self.b) * fro_fast(self.sol.gain.as_slice()) / nacl).min(1.0)
         } else {
             1.0
         };

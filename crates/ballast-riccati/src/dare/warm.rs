@@ -157,7 +157,7 @@ impl Dare {
                 continue;
             }
             steps += 1;
-            let ndx = fro(&self.dx);
+            let ndx = fro_fast(&self.dx);
             self.xprev.copy_from_slice(self.sol.x.as_slice());
             add_symmetric(n, self.sol.x.as_mut_slice(), &self.dx);
             self.sol.iterations += 1;
@@ -218,7 +218,7 @@ impl Dare {
     /// [`WARM_ACCURACY`] `‖X‖_F`. An ill-conditioned problem (the cold path's double-double
     /// polish territory) fails it.
     fn warm_accurate(&mut self, last_dx: f64) -> bool {
-        let nx = fro(self.sol.x.as_slice());
+        let nx = fro_fast(self.sol.x.as_slice());
         if last_dx <= WARM_ACCURACY * nx {
             return true;
         }
@@ -226,7 +226,7 @@ impl Dare {
             *t = -*r;
         }
         self.ws.solve_discrete(&self.t3, &mut self.dx).is_ok()
-            && fro(&self.dx) <= WARM_ACCURACY * nx
+            && fro_fast(&self.dx) <= WARM_ACCURACY * nx
     }
 
     /// Proof that every eigenvalue of the current closed loop `acl` has modulus below
@@ -253,7 +253,7 @@ impl Dare {
         }
         symmetrize(n, &mut self.pcert);
         self.t3.copy_from_slice(&self.pcert);
-        if !fro(&self.pcert).is_finite() || !cholesky(n, &mut self.t3, 0.0) {
+        if !fro_fast(&self.pcert).is_finite() || !cholesky(n, &mut self.t3, 0.0) {
             return false;
         }
         self.pcert_valid = true;
@@ -265,8 +265,8 @@ impl Dare {
     fn stein_decrease(&mut self) -> bool {
         let n = self.n;
         let rr = 1.0 - self.stability_margin();
-        let np = fro(&self.pcert);
-        let nacl = fro(&self.acl);
+        let np = fro_fast(&self.pcert);
+        let nacl = fro_fast(&self.acl);
         // t3 = P Acl, t1 = Aclᵀ, t2 = Aclᵀ P Acl
         mm(n, 1.0, &self.pcert, &self.acl, 0.0, &mut self.t3);
         transpose(n, n, &self.acl, &mut self.t1);
