@@ -6,8 +6,8 @@
 //!
 //! | module | kernels |
 //! |---|---|
-//! | [`product`] | `C = βC + αAB` ([`gemm`], register blocked, AVX2/FMA at run time), [`mm`], [`mul`] (`DMatrix`, `op(A) = A, Aᵀ`), transpose, symmetrize, Frobenius norm |
-//! | [`lu`] | `PA = LU` with partial pivoting, solves with `A` and `Aᵀ` |
+//! | [`product`] | `C = βC + αAB` ([`gemm`]) and `C = βC + αAᵀB` ([`gemm_tn`]): register blocked, cache blocked with `op(A)` packed on the stack, AVX2/FMA at run time; [`mm`], [`mul`] (`DMatrix`, `op(A) = A, Aᵀ`), transpose, symmetrize, Frobenius norm |
+//! | [`lu`] | `PA = LU` with partial pivoting (blocked, panels of [`lu::NB`] columns), solves with `A` and `Aᵀ` for many right-hand sides (blocked triangular solves, updates by [`gemm`]) |
 //! | [`cholesky`](mod@cholesky) | `A = LLᵀ` (lower), triangular solves |
 //! | [`schur`] | Householder Hessenberg `H = QᵀAQ`, Francis double-shift QR to the real Schur form `T = ZᵀAZ`, [`Eigenvalues`] (balancing + both) |
 //! | [`controllability`] | staircase rank of `[B, AB, …]` ([`ControllabilityTest`]) |
@@ -49,7 +49,7 @@ pub use dd::{dd_fma, dd_product, dd_refined_gain, two_sum};
 pub use lu::{lu_factor, lu_scratch, lu_solve, lu_solve_t};
 pub use ode::{Dopri, DopriError, DopriOptions};
 pub use product::{
-    add_symmetric, fro, fro_fast, gemm, mm, mul, set_identity, symmetrize, transpose,
+    add_symmetric, fro, fro_fast, gemm, gemm_tn, mm, mul, set_identity, symmetrize, transpose,
 };
 pub use scaling::{balance_scaling, scale_problem, solution_scaling, unscale_solution};
 pub use schur::{hessenberg, hessenberg_scratch, schur_hqr, Eigenvalues};
@@ -90,6 +90,86 @@ mod tests {
                 m,
             );
             assert!((c - expect).norm() < 1e-12 * (m * n * k) as f64);
+        }
+    }
+
+    #[test]
+    fn blocked_lu_and_products_match_nalgebra() {
+        // sizes around the panel width and the packing limits (MC = 64, KC = 256)
+        let mut seed = 19;
+        for &(n, nrhs) in &[
+            (1usize, 1usize),
+            (5, 10),
+            (31, 3),
+            (32, 64),
+            (33, 7),
+            (65, 130),
+            (97, 5),
+            (130, 260),
+        ] {
+            let mut a = rnd(n, n, &mut seed);
+            for i in 0..n {
+                a[(i, i)] += 2.0; // keep the condition number modest
+            }
+            let b = rnd(n, nrhs, &mut seed);
+            let mut lu = a.clone();
+            let mut piv = vec![0; n];
+            assert!(lu_factor(n, lu.as_mut_slice(), &mut piv) > 0.0);
+            let mut x = b.clone();
+            lu_solve(n, lu.as_slice(), &piv, x.as_mut_slice(), nrhs);
+            // backward-stable solve: residual at rounding level of ‖A‖‖X‖
+            let tol = 1e-13 * (n as f64) * a.norm() * x.norm().max(1.0);
+            assert!((&a * &x - &b).norm() < tol, "n={n} nrhs={nrhs}");
+            let mut y = b.clone();
+            lu_solve_t(n, lu.as_slice(), &piv, y.as_mut_slice(), nrhs);
+            assert!(
+                (a.transpose() * &y - &b).norm() < tol,
+                "t: n={n} nrhs={nrhs}"
+            );
+        }
+        for &(m, n, k) in &[
+            (65, 9, 300),
+            (130, 70, 40),
+            (7, 5, 513),
+            (64, 4, 256),
+            (3, 200, 2),
+        ] {
+            let a = rnd(m, k, &mut seed);
+            let at = a.transpose();
+            let b = rnd(k, n, &mut seed);
+            let c0 = rnd(m, n, &mut seed);
+            let expect = &a * &b * -1.5 + &c0 * 0.25;
+            let tol = 1e-13 * (m * n * k) as f64;
+            let mut c = c0.clone();
+            gemm(
+                m,
+                n,
+                k,
+                -1.5,
+                a.as_slice(),
+                m,
+                b.as_slice(),
+                k,
+                0.25,
+                c.as_mut_slice(),
+                m,
+            );
+            assert!((&c - &expect).norm() < tol, "gemm {m}x{n}x{k}");
+            let mut c = c0.clone();
+            gemm_tn(
+                m,
+                n,
+                k,
+                -1.5,
+                at.as_slice(),
+                k,
+                b.as_slice(),
+                k,
+                0.25,
+                c.as_mut_slice(),
+                m,
+            );
+            assert!((&c - &expect).norm() < tol, "gemm_tn {m}x{n}x{k}");
         }
     }
 

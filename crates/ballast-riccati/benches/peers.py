@@ -1,12 +1,17 @@
 """Side-by-side timing of scipy and SLICOT (slycot) on the random_* reference inputs.
 
-Usage: OPENBLAS_NUM_THREADS=1 taskset -c 1 /work/venv/bin/python crates/ballast-riccati/benches/peers.py [care] [dare] [dare_large]
+Usage: OPENBLAS_NUM_THREADS=1 taskset -c 1 /work/venv/bin/python crates/ballast-riccati/benches/peers.py [care] [dare] [dare_large] [care_large]
 (no argument: care and dare). Prints per case: median wall time per solve (us) over batches and
 the relative error ||X - X_ref||_F / ||X_ref||_F. SB02MD (CARE, and the DARE with DICO='D') gets
 the folded data (Ar, G = B R^-1 B^T, Qr, i.e. SB02MT's output) prepared outside the timed call
 (that favours it). `dare_large`: the generated n = 500, 1000 DAREs of `large_dare` (same
 generator as the `dare_large` group of benches/riccati.rs; sizes from PEERS_LARGE_N, default
 500,1000), one call each, with the relative residual.
+`care_large [--n 500,1000] [--reps 3] [--x-dir DIR]`: SB02MD (and SB02OD for n <= 500) on the
+generated CARE of the Rust bench's `large_case` (same xorshift64 data: A_ij = u/sqrt(n), B_ij = u,
+m = n/10, Q = I, R = I), plain timed solves (min and median); with --x-dir,
+||X_ours - X_sb02md||_F/||X_sb02md||_F against the X written by
+`RIC_BENCH=care_large RIC_LARGE_OUT=DIR` (benches/riccati.rs).
 """
 import json, os, time, sys
 import numpy as np
@@ -14,6 +19,7 @@ import scipy.linalg as sla
 import slycot
 
 os.environ.setdefault("OMP_NUM_THREADS", "1")
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 DATA = os.path.join(os.path.dirname(__file__), "../../../tests/data/riccati")
 CARE = ["random_care_n6_m3_S_s7001", "random_care_n12_m6_S_s13001", "random_care_n14_m7_S_s15001",
         "random_care_n24_m12_S_s25001", "random_care_n50_m25_S_s51001", "random_care_n100_m10_S_s101001"]
@@ -112,11 +118,68 @@ def run_large(sizes, m=10):
                   f"sb02md_I err vs sb02od {rel(Xm, Xr):.1e})", flush=True)
 
 
+MASK = (1 << 64) - 1
+
+
+def large_case(n):
+    """The Rust bench's `large_case`: xorshift64 from 1000003 n + 7, A (column major) then B."""
+    m = max(1, n // 10)
+    s = (1000003 * n + 7) & MASK
+    vals = np.empty(n * n + n * m)
+    for i in range(vals.size):
+        s ^= (s << 13) & MASK
+        s ^= s >> 7
+        s ^= (s << 17) & MASK
+        vals[i] = (s >> 11) / float(1 << 53) * 2.0 - 1.0
+    A = vals[: n * n].reshape((n, n), order="F") / np.sqrt(n)
+    B = vals[n * n:].reshape((n, m), order="F")
+    return A, B
+
+
+def care_rel_residual(A, B, Q, R, X):
+    """||A^T X + X A - X B R^-1 B^T X + Q||_F / (2||A^T X|| + ||X B R^-1 B^T X|| + ||Q||)."""
+    AX = A.T @ X
+    XG = X @ B @ np.linalg.solve(R, B.T @ X)
+    res = AX + AX.T - XG + Q
+    return np.linalg.norm(res) / (2 * np.linalg.norm(AX) + np.linalg.norm(XG) + np.linalg.norm(Q))
+
+
+def run_care_large(sizes, reps, xdir):
+    for n in sizes:
+        A, B = large_case(n)
+        m = B.shape[1]
+        Q, R = np.eye(n), np.eye(m)
+        G = B @ np.linalg.solve(R, B.T)
+        rows = []
+        solvers = [("sb02md", lambda: slycot.sb02md(n, A.copy(), G.copy(), Q.copy(), "C")[0])]
+        if n <= 500:
+            solvers.append(("sb02od", lambda: slycot.sb02od(n, m, A, B, Q, R, "C")[0]))
+        for name, f in solvers:
+            ts = []
+            for _ in range(reps):
+                t0 = time.perf_counter()
+                X = f()
+                ts.append(time.perf_counter() - t0)
+            ts.sort()
+            extra = ""
+            path = os.path.join(xdir, f"care_x_n{n}.f64") if xdir else None
+            if path and os.path.exists(path):
+                xo = np.fromfile(path, dtype="<f8").reshape((n, n), order="F")
+                extra = f" ||X_ours - X||/||X|| {rel(xo, X):.1e} (ours rel_residual {care_rel_residual(A, B, Q, R, xo):.1e})"
+            rows.append(f"{name}: min {ts[0]:.3f} s median {ts[len(ts) // 2]:.3f} s "
+                        f"rel_residual {care_rel_residual(A, B, Q, R, X):.1e}{extra}")
+        print(f"care_large n={n} m={m} ({reps} solves) " + " | ".join(rows), flush=True)
+
+
 print("numpy", np.__version__, "scipy", __import__("scipy").__version__, "slycot", slycot.__version__)
-groups = sys.argv[1:] or ["care", "dare"]
+groups = [g for g in sys.argv[1:] if not g.startswith("--") and g[0].isalpha()] or ["care", "dare"]
 if "care" in groups:
     run(CARE, "C")
 if "dare" in groups:
     run(DARE, "D")
 if "dare_large" in groups:
     run_large([int(v) for v in os.environ.get("PEERS_LARGE_N", "500,1000").split(",")])
+if "care_large" in groups:
+    arg = lambda k, d: sys.argv[sys.argv.index(k) + 1] if k in sys.argv else d
+    run_care_large([int(v) for v in arg("--n", "500,1000").split(",")], int(arg("--reps", "3")),
+                   arg("--x-dir", None))

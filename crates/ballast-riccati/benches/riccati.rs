@@ -7,6 +7,11 @@
 //! generated n = 500, 1000 problems of `peers.py dare_large`, timed with `Instant`
 //! (`RIC_LARGE_REPS` repetitions, default 1; min printed).
 //! `RIC_BENCH=care,dare` restricts the groups.
+//! `RIC_BENCH=care_large` (opt-in only): cold CARE at `RIC_LARGE_N` (default `500,1000`) on the
+//! generated problem of [`large_case`] (the same generator as `peers.py --large`), timed by
+//! `RIC_LARGE_REPS` (default 3) plain solves (min and median printed; too slow for criterion);
+//! `RIC_LARGE_OUT=dir` writes X as raw little-endian f64 (`dir/care_x_n{n}.f64`, column major)
+//! for `peers.py --large` to compare against SB02MD.
 use ballast_riccati::*;
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use nalgebra::DMatrix;
@@ -55,7 +60,73 @@ fn enabled(group: &str) -> bool {
         .unwrap_or(true)
 }
 
+/// Generated CARE of size n (m = n/10 inputs): `A_ij = u/√n`, `B_ij = u`, `Q = I`, `R = I`,
+/// `u` uniform in [−1, 1) from xorshift64 (seed `1000003 n + 7`, A then B, column major).
+/// About half of A's eigenvalues are unstable (circular law, radius ≈ 0.58).
+fn large_case(n: usize) -> (DMatrix<f64>, DMatrix<f64>) {
+    let m = (n / 10).max(1);
+    let mut s = 1_000_003u64 * n as u64 + 7;
+    let mut u = move || {
+        s ^= s << 13;
+        s ^= s >> 7;
+        s ^= s << 17;
+        (s >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+    };
+    let sq = (n as f64).sqrt();
+    let mut a = DMatrix::zeros(n, n);
+    for v in a.as_mut_slice() {
+        *v = u() / sq;
+    }
+    let mut b = DMatrix::zeros(n, m);
+    for v in b.as_mut_slice() {
+        *v = u();
+    }
+    (a, b)
+}
+
+fn large() {
+    let sizes: Vec<usize> = std::env::var("RIC_LARGE_N")
+        .ok()
+        .map(|v| v.split(',').filter_map(|s| s.parse().ok()).collect())
+        .unwrap_or_else(|| vec![500, 1000]);
+    let reps: usize = std::env::var("RIC_LARGE_REPS")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(3);
+    for n in sizes {
+        let (a, b) = large_case(n);
+        let m = b.ncols();
+        let (q, r) = (DMatrix::identity(n, n), DMatrix::identity(m, m));
+        let mut solver = Care::new(n, m);
+        let mut times = Vec::new();
+        for _ in 0..reps.max(1) {
+            let t0 = std::time::Instant::now();
+            let sol = solver.solve(&a, &b, &q, &r, None).unwrap();
+            times.push(t0.elapsed().as_secs_f64());
+            black_box(sol.rel_residual);
+        }
+        let sol = solver.solve(&a, &b, &q, &r, None).unwrap();
+        times.sort_by(|x, y| x.partial_cmp(y).unwrap());
+        println!(
+            "care_large n={n} m={m}: min {:.3} s median {:.3} s over {} solves; rel_residual {:.2e} iterations {} max Re(closed loop) {:.3e}",
+            times[0],
+            times[times.len() / 2],
+            times.len(),
+            sol.rel_residual,
+            sol.iterations,
+            sol.closed_loop_max_real_part
+        );
+        if let Ok(dir) = std::env::var("RIC_LARGE_OUT") {
+            let bytes: Vec<u8> = sol.x.iter().flat_map(|v| v.to_le_bytes()).collect();
+            std::fs::write(PathBuf::from(dir).join(format!("care_x_n{n}.f64")), bytes).unwrap();
+        }
+    }
+}
+
 fn benches(c: &mut Criterion) {
+    if std::env::var("RIC_BENCH").is_ok_and(|v| v.split(',').any(|g| g == "care_large")) {
+        large();
+    }
     if enabled("care") {
         let mut g = c.benchmark_group("care");
         for (n, file) in CARE {

@@ -3,7 +3,7 @@
 //! `E ← E W⁻¹ E`, `G ← G + E W⁻¹ G Eᵀ`, `H ← H + Eᵀ H W⁻¹ E`; `H` converges quadratically to
 //! the stabilizing solution while `E → 0`.
 use crate::RiccatiError;
-use ballast_linalg::{fro, lu_factor, lu_solve, mm, symmetrize, transpose};
+use ballast_linalg::{fro_fast, gemm_tn, lu_factor, lu_solve, mm, symmetrize, transpose};
 
 pub(crate) const MAX_SDA: usize = 60;
 /// ‖E_k‖_F below which a stalled doubling step counts as converged (see [`doubling`]).
@@ -53,8 +53,8 @@ pub(crate) fn doubling(
         mm(n, 1.0, t1, et, 1.0, gk);
         // H += Eᵀ H Y1
         mm(n, 1.0, hk, y1, 0.0, t1);
-        mm(n, 1.0, et, t1, 0.0, t2);
-        let delta = fro(t2);
+        gemm_tn(n, n, n, 1.0, e, n, t1, n, 0.0, t2, n);
+        let delta = fro_fast(t2);
         for i in 0..nn {
             hk[i] += t2[i];
         }
@@ -63,8 +63,8 @@ pub(crate) fn doubling(
         e.copy_from_slice(&t1[..nn]);
         symmetrize(n, gk);
         symmetrize(n, hk);
-        let hn = fro(hk);
-        if !hn.is_finite() || !fro(gk).is_finite() {
+        let hn = fro_fast(hk);
+        if !hn.is_finite() || !fro_fast(gk).is_finite() {
             return Err(RiccatiError::NoStabilizingSolution {
                 reason: "doubling diverged (no stabilizing solution: unstabilizable or \
                          undetectable mode)"
@@ -76,7 +76,7 @@ pub(crate) fn doubling(
         // says the slow phase is over. Near-axis eigenvalues (CAREX 2.8: ρ₀ = 1 − 4e-13) give a
         // long plateau where H barely moves but is still far from X (about 45 steps there).
         if delta <= 1e-15 * hn
-            || (delta <= 1e-9 * hn && delta >= 0.5 * prev_delta && fro(e) <= SDA_E_SMALL)
+            || (delta <= 1e-9 * hn && delta >= 0.5 * prev_delta && fro_fast(e) <= SDA_E_SMALL)
         {
             return Ok(it);
         }
@@ -84,7 +84,7 @@ pub(crate) fn doubling(
         // SDA_STALL steps, so H changes only by noise (CAREX 2.5 with ε = 1e-7: nearly
         // defective pairs −ε ± i, E stalls at 2e-6). H is then as accurate as doubling can make
         // it; Newton and the final checks take over.
-        let ne = fro(e);
+        let ne = fro_fast(e);
         if ne < min_e {
             min_e = ne;
             since_min = 0;
