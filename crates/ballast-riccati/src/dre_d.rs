@@ -5,16 +5,9 @@
 //! `K_k = AᵀKA + Q − (AᵀKB + S) L_k` (eq. 33), with constant or per-step `(A_k, B_k)`.
 //! `BᵀK_{k+1}B + R` must be nonsingular at every step (LU with partial pivoting; else
 //! [`RiccatiError::InvalidR`]).
-//!
-//! Per step, with `K` symmetric (symmetrized after every step): `KB`, `KA`, `W = BᵀKB + R`,
-//! `AᵀKB + S` and from its transpose `BᵀKA + Sᵀ` (equal for symmetric K: one product fewer than
-//! the textbook order), `W⁻¹` from the LU of `W` (m right-hand sides instead of n; `W` is
-//! symmetric, so `L = ((AᵀKB + S) W⁻¹)ᵀ`), then `AᵀKA` and the rank-m update. Rounding differs
-//! from the textbook order: the gains agree with the shared scipy/NumPy reference sets to
-//! ≤ 3e-14 relative (K and L, every step; most cases ~1e-15), as before the change (≤ 1.4e-14).
 use crate::validate::{check_finite, check_shape, check_symmetric};
 use crate::RiccatiError;
-use ballast_linalg::{gemm, lu_factor, lu_solve, set_identity, symmetrize, transpose};
+use ballast_linalg::{gemm, lu_factor, lu_solve, symmetrize, transpose};
 use nalgebra::DMatrix;
 
 /// Preallocated backward sweep (no allocation per sweep).
@@ -31,8 +24,6 @@ pub struct DiscreteRiccatiSweep {
     bt: Vec<f64>,
     at: Vec<f64>,
     akb: Vec<f64>,
-    winv: Vec<f64>,
-    lt: Vec<f64>,
     piv: Vec<usize>,
     /// recursion steps performed by the last sweep
     last_steps: usize,
@@ -54,8 +45,6 @@ impl DiscreteRiccatiSweep {
             bt: vec![0.0; m * n],
             at: vec![0.0; n * n],
             akb: vec![0.0; n * m],
-            winv: vec![0.0; m * m],
-            lt: vec![0.0; n * m],
             piv: vec![0; m],
             last_steps: 0,
         }
@@ -150,8 +139,22 @@ impl DiscreteRiccatiSweep {
             self.w.copy_from_slice(r.as_slice());
             gemm(m, m, n, 1.0, &self.bt, m, &self.kb, n, 1.0, &mut self.w, m);
             symmetrize(m, &mut self.w);
-            // akb = Aᵀ K B + S (n rows: the product's fast shape); for the symmetric K it is
-            // (Bᵀ K A + Sᵀ)ᵀ, so L's right-hand side is its transpose (no Bᵀ(KA) product)
+            // L = w⁻¹ (Bᵀ K A + Sᵀ)
+            let l = self.l[k].as_mut_slice();
+            match s {
+                Some(s) => transpose(n, m, s.as_slice(), l),
+                None => l.fill(0.0),
+            }
+            gemm(m, n, n, 1.0, &self.bt, m, &self.ka, n, 1.0, l, m);
+            if !(lu_factor(m, &mut self.w, &mut self.piv) > 1e-15) {
+                return Err(RiccatiError::InvalidR {
+                    reason: format!("BᵀK_{{k+1}}B + R is singular at step k = {k}"),
+                });
+            }
+            lu_solve(m, &self.w, &self.piv, l, n);
+            // K_k = Aᵀ K A + Q − (Aᵀ K B + S) L
+            kk.copy_from_slice(q.as_slice());
+            gemm(n, n, n, 1.0, &self.at, n, &self.ka, n, 1.0, kk, n);
             match s {
                 Some(s) => self.akb.copy_from_slice(s.as_slice()),
                 None => self.akb.fill(0.0),
@@ -169,33 +172,6 @@ impl DiscreteRiccatiSweep {
                 &mut self.akb,
                 n,
             );
-            // L = w⁻¹ (Bᵀ K A + Sᵀ) = (akb w⁻¹)ᵀ (w symmetric): w⁻¹ from its LU (m right-hand
-            // sides instead of n), then one n-row product
-            if !(lu_factor(m, &mut self.w, &mut self.piv) > 1e-15) {
-                return Err(RiccatiError::InvalidR {
-                    reason: format!("BᵀK_{{k+1}}B + R is singular at step k = {k}"),
-                });
-            }
-            set_identity(m, &mut self.winv);
-            lu_solve(m, &self.w, &self.piv, &mut self.winv, m);
-            gemm(
-                n,
-                m,
-                m,
-                1.0,
-                &self.akb,
-                n,
-                &self.winv,
-                m,
-                0.0,
-                &mut self.lt,
-                n,
-            );
-            let l = self.l[k].as_mut_slice();
-            transpose(n, m, &self.lt, l);
-            // K_k = Aᵀ K A + Q − (Aᵀ K B + S) L
-            kk.copy_from_slice(q.as_slice());
-            gemm(n, n, n, 1.0, &self.at, n, &self.ka, n, 1.0, kk, n);
             gemm(n, n, m, -1.0, &self.akb, n, l, m, 1.0, kk, n);
             symmetrize(n, kk);
             if !kk.iter().all(|v| v.is_finite()) {
