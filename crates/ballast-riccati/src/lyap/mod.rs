@@ -8,6 +8,7 @@
 //! `λi + λj ≠ 0` (continuous) or `λi λj ≠ 1` (discrete) for all eigenvalues of `A`; otherwise the operator is singular and
 //! [`RiccatiError::SingularOperator`] is returned.
 mod schur;
+mod small;
 mod stein;
 
 use crate::validate::{check_finite, check_shape, check_symmetric};

@@ -2,6 +2,7 @@
 //! symmetric `C`) and `Mᵀ X M − X = C`, solved block by block on the quasi-triangular `T`
 //! (1x1 and 2x2 diagonal blocks; Kronecker systems of size ≤ 4 with complete pivoting), then
 //! `X = U Y Uᵀ`. A (numerically) singular operator (`λi + λj ≈ 0`, `λi λj ≈ 1`) is an error.
+use super::small::{block_size, small_solve};
 use super::stein::{quasi_stein_sym, stein_scratch};
 use crate::RiccatiError;
 use ballast_linalg::{fro, hessenberg, mm, schur_hqr, transpose};
@@ -191,16 +192,6 @@ impl SchurLyap {
         quasi_sylvester(n, &self.t, &mut self.c, true, tol, &mut self.wrow)?;
         self.back_from_schur_coords(out);
         Ok(())
-    }
-}
-
-/// Block starts of a quasi-triangular `t`: returns the size (1 or 2) of the block at `i`.
-#[inline]
-fn block_size(n: usize, t: &[f64], i: usize) -> usize {
-    if i + 1 < n && t[i + 1 + i * n] != 0.0 {
-        2
-    } else {
-        1
     }
 }
 
@@ -455,64 +446,10 @@ fn sylvester_2x2(a: [[f64; 2]; 2], b: [[f64; 2]; 2], r: [[f64; 2]; 2]) -> Option
     Some(y)
 }
 
-/// Gaussian elimination with complete pivoting on a `dim x dim` system (dim ≤ 4).
-pub(super) fn small_solve(
-    dim: usize,
-    k: &mut [[f64; 4]; 4],
-    b: &mut [f64; 4],
-    tol: f64,
-) -> Option<[f64; 4]> {
-    let mut colperm = [0usize, 1, 2, 3];
-    for s in 0..dim {
-        let (mut pi, mut pj, mut best) = (s, s, -1.0);
-        for (i, row) in k.iter().enumerate().take(dim).skip(s) {
-            for (j, v) in row.iter().enumerate().take(dim).skip(s) {
-                if v.abs() > best {
-                    best = v.abs();
-                    pi = i;
-                    pj = j;
-                }
-            }
-        }
-        if !(best > tol) {
-            return None;
-        }
-        k.swap(s, pi);
-        b.swap(s, pi);
-        if pj != s {
-            for row in k.iter_mut() {
-                row.swap(s, pj);
-            }
-            colperm.swap(s, pj);
-        }
-        for i in (s + 1)..dim {
-            let f = k[i][s] / k[s][s];
-            if f != 0.0 {
-                for j in s..dim {
-                    k[i][j] -= f * k[s][j];
-                }
-                b[i] -= f * b[s];
-            }
-        }
-    }
-    let mut y = [0.0f64; 4];
-    for s in (0..dim).rev() {
-        let mut v = b[s];
-        for j in (s + 1)..dim {
-            v -= k[s][j] * y[j];
-        }
-        y[s] = v / k[s][s];
-    }
-    let mut x = [0.0f64; 4];
-    for s in 0..dim {
-        x[colperm[s]] = y[s];
-    }
-    Some(x)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
+    use nalgebra::DMatrix;
 
     /// `A Y + Y B − R` for 2x2 matrices.
     fn sylvester_residual(
@@ -531,6 +468,35 @@ mod tests {
             }
         }
         worst
+    }
+
+    /// Through the Schur form of a general matrix (complex pairs, non-normal): the symmetric
+    /// kernel and the general recurrence solve the same equation, so they agree to rounding
+    /// (1e-13 relative), and the result solves `Mᵀ X M − X = C` to 1e-13.
+    #[test]
+    fn symmetric_stein_kernel_matches_general_recurrence() {
+        for n in [4usize, 9, 17] {
+            let m = DMatrix::from_fn(n, n, |i, j| {
+                0.9 * ((3 * i + 5 * j) as f64 * 0.71).sin() / (n as f64).sqrt()
+                    + if j == i + 1 { 0.5 } else { 0.0 }
+            });
+            let c = DMatrix::from_fn(n, n, |i, j| ((i + j) as f64 * 0.3).cos());
+            let mut ws = SchurLyap::new(n);
+            ws.factor(m.as_slice()).unwrap();
+            assert!(
+                ws.wi.iter().any(|v| *v != 0.0),
+                "n={n}: test needs a complex pair"
+            );
+            let mut x1 = DMatrix::zeros(n, n);
+            let mut x2 = DMatrix::zeros(n, n);
+            ws.solve_discrete(c.as_slice(), x1.as_mut_slice()).unwrap();
+            ws.solve_discrete_general(c.as_slice(), x2.as_mut_slice())
+                .unwrap();
+            let d = (&x1 - &x2).norm() / x2.norm();
+            assert!(d < 1e-13, "n={n}: {d:e}");
+            let r = m.transpose() * &x1 * &m - &x1 - &c;
+            assert!(r.norm() < 1e-13 * x1.norm(), "n={n}: {:e}", r.norm());
+        }
     }
 
     #[test]

@@ -14,6 +14,7 @@
 //! systems of size 1 (two real eigenvalues) is a division: about `n³/2` multiply-adds in total,
 //! against `1.5 n³` strided ones for the general recurrence (`quasi_sylvester` in `schur.rs`),
 //! which it replaces for the DARE's Newton steps, its Stein certificates and `Dlyap`.
+use super::small::{block_size, small_solve};
 use crate::RiccatiError;
 
 /// Scratch length of [`quasi_stein_sym`] for order `n`.
@@ -149,16 +150,6 @@ pub(super) fn quasi_stein_sym(
     Ok(())
 }
 
-/// Size (1 or 2) of the diagonal block of the quasi-triangular `t` starting at `i`.
-#[inline]
-fn block_size(n: usize, t: &[f64], i: usize) -> usize {
-    if i + 1 < n && t[i + 1 + i * n] != 0.0 {
-        2
-    } else {
-        1
-    }
-}
-
 /// `T_IIᵀ Y T_JJ − Y = rhs` for the diagonal blocks at `i0` (size p) and `j0` (size q);
 /// `rhs`/result column-major p x q. Two 1x1 blocks: a division; otherwise the Kronecker system
 /// by Gaussian elimination with complete pivoting.
@@ -197,7 +188,7 @@ fn small_stein(
         }
     }
     let mut b = *rhs;
-    super::schur::small_solve(dim, &mut k, &mut b, tol).ok_or_else(|| singular(i0, j0))
+    small_solve(dim, &mut k, &mut b, tol).ok_or_else(|| singular(i0, j0))
 }
 
 fn singular(i0: usize, j0: usize) -> RiccatiError {
@@ -255,36 +246,6 @@ mod tests {
             let den = (t.transpose() * &y * &t).norm() + y.norm() + c.norm();
             assert!(res.norm() <= 1e-14 * den, "n={n}: {:e}", res.norm() / den);
             assert_eq!(y, y.transpose(), "n={n}");
-        }
-    }
-
-    /// Through the Schur form of a general matrix (complex pairs, non-normal): the symmetric
-    /// kernel and the general recurrence solve the same equation, so they agree to rounding
-    /// (1e-13 relative), and the result solves `Mᵀ X M − X = C` to 1e-13.
-    #[test]
-    fn symmetric_kernel_matches_general_recurrence() {
-        use crate::lyap::SchurLyap;
-        for n in [4usize, 9, 17] {
-            let m = DMatrix::from_fn(n, n, |i, j| {
-                0.9 * ((3 * i + 5 * j) as f64 * 0.71).sin() / (n as f64).sqrt()
-                    + if j == i + 1 { 0.5 } else { 0.0 }
-            });
-            let c = DMatrix::from_fn(n, n, |i, j| ((i + j) as f64 * 0.3).cos());
-            let mut ws = SchurLyap::new(n);
-            ws.factor(m.as_slice()).unwrap();
-            assert!(
-                ws.wi.iter().any(|v| *v != 0.0),
-                "n={n}: test needs a complex pair"
-            );
-            let mut x1 = DMatrix::zeros(n, n);
-            let mut x2 = DMatrix::zeros(n, n);
-            ws.solve_discrete(c.as_slice(), x1.as_mut_slice()).unwrap();
-            ws.solve_discrete_general(c.as_slice(), x2.as_mut_slice())
-                .unwrap();
-            let d = (&x1 - &x2).norm() / x2.norm();
-            assert!(d < 1e-13, "n={n}: {d:e}");
-            let r = m.transpose() * &x1 * &m - &x1 - &c;
-            assert!(r.norm() < 1e-13 * x1.norm(), "n={n}: {:e}", r.norm());
         }
     }
 

@@ -1,0 +1,70 @@
+//! Small dense pieces shared by the Schur-form kernels of `schur.rs` (Sylvester/Lyapunov) and
+//! `stein.rs` (symmetric Stein): the size of a diagonal block of a quasi-triangular matrix, and
+//! the Kronecker system of one pair of 1x1/2x2 blocks (dimension ≤ 4) solved by Gaussian
+//! elimination with complete pivoting. Below both kernels.
+
+/// Size (1 or 2) of the diagonal block of the quasi-triangular `t` (n x n, column-major)
+/// starting at `i`.
+#[inline]
+pub(super) fn block_size(n: usize, t: &[f64], i: usize) -> usize {
+    if i + 1 < n && t[i + 1 + i * n] != 0.0 {
+        2
+    } else {
+        1
+    }
+}
+
+/// Gaussian elimination with complete pivoting on a `dim x dim` system (dim ≤ 4).
+pub(super) fn small_solve(
+    dim: usize,
+    k: &mut [[f64; 4]; 4],
+    b: &mut [f64; 4],
+    tol: f64,
+) -> Option<[f64; 4]> {
+    let mut colperm = [0usize, 1, 2, 3];
+    for s in 0..dim {
+        let (mut pi, mut pj, mut best) = (s, s, -1.0);
+        for (i, row) in k.iter().enumerate().take(dim).skip(s) {
+            for (j, v) in row.iter().enumerate().take(dim).skip(s) {
+                if v.abs() > best {
+                    best = v.abs();
+                    pi = i;
+                    pj = j;
+                }
+            }
+        }
+        if !(best > tol) {
+            return None;
+        }
+        k.swap(s, pi);
+        b.swap(s, pi);
+        if pj != s {
+            for row in k.iter_mut() {
+                row.swap(s, pj);
+            }
+            colperm.swap(s, pj);
+        }
+        for i in (s + 1)..dim {
+            let f = k[i][s] / k[s][s];
+            if f != 0.0 {
+                for j in s..dim {
+                    k[i][j] -= f * k[s][j];
+                }
+                b[i] -= f * b[s];
+            }
+        }
+    }
+    let mut y = [0.0f64; 4];
+    for s in (0..dim).rev() {
+        let mut v = b[s];
+        for j in (s + 1)..dim {
+            v -= k[s][j] * y[j];
+        }
+        y[s] = v / k[s][s];
+    }
+    let mut x = [0.0f64; 4];
+    for s in 0..dim {
+        x[colperm[s]] = y[s];
+    }
+    Some(x)
+}
