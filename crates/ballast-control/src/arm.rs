@@ -50,7 +50,7 @@ pub struct ArmPlant {
 
 fn dyn_err(x: &DVector<f64>, source: DynamicsError) -> ControlError {
     ControlError::Dynamics {
-        t: f64::NAN,
+        t: None,
         state: x.as_slice().to_vec(),
         source,
     }
@@ -91,7 +91,7 @@ impl ArmPlant {
     ) -> Result<Self, ControlError> {
         let loaded =
             Model::from_urdf_file(path, opts).map_err(|source| ControlError::Dynamics {
-                t: f64::NAN,
+                t: None,
                 state: Vec::new(),
                 source,
             })?;

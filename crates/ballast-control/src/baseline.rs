@@ -168,7 +168,7 @@ impl Controller for PdGravity {
         let c = &mut self.core;
         c.begin(t, x, u)?;
         if c.opts.compute_poles || c.opts.check_controllability {
-            if let Err(e) = c.sdc(t, x, plant) {
+            if let Err(e) = c.sdc(Some(t), x, plant) {
                 if !matches!(e, ControlError::Uncontrollable { .. }) {
                     return Err(e);
                 }
@@ -258,7 +258,7 @@ impl Controller for ComputedTorque {
         let nq = self.nq;
         if !plant
             .mechanical(x, &mut self.mass, &mut self.bias)
-            .map_err(|e| e.at_time(t))?
+            .map_err(|e| e.with_time(t))?
         {
             return Err(ControlError::NotMechanical {
                 controller: "ComputedTorque",
@@ -270,7 +270,7 @@ impl Controller for ComputedTorque {
         u.gemv(1.0, &self.mass, &self.v, 0.0);
         *u += &self.bias;
         if !c.gravity_compensation {
-            plant.gravity(x, &mut c.g).map_err(|e| e.at_time(t))?;
+            plant.gravity(x, &mut c.g).map_err(|e| e.with_time(t))?;
             *u -= &c.g;
         }
         for i in 0..nq {
@@ -280,7 +280,7 @@ impl Controller for ComputedTorque {
             }
         }
         if c.opts.check_controllability {
-            if let Err(e) = c.sdc(t, x, plant) {
+            if let Err(e) = c.sdc(Some(t), x, plant) {
                 if !matches!(e, ControlError::Uncontrollable { .. }) {
                     return Err(e);
                 }

@@ -279,11 +279,13 @@ impl DiscreteSdre {
     ) -> Result<(), ControlError> {
         let k = self.step_index(t);
         let c = &mut self.core;
-        plant.sdc(x, &mut c.a, &mut c.b).map_err(|e| e.at_time(t))?;
+        plant
+            .sdc(x, &mut c.a, &mut c.b)
+            .map_err(|e| e.with_time(t))?;
         if c.a.iter().chain(c.b.iter()).any(|v| !v.is_finite()) {
             return Err(ControlError::NonFinite {
                 what: "A(x) or B(x)",
-                t,
+                t: Some(t),
                 state: x.as_slice().to_vec(),
             });
         }
@@ -293,7 +295,7 @@ impl DiscreteSdre {
             .map_err(|e| riccati_err(t, x, e))?;
         c.a.copy_from(ad);
         c.b.copy_from(bd);
-        c.check_ctrb(t, x)?;
+        c.check_ctrb(Some(t), x)?;
         self.sweep
             .sweep_constant_remaining(k, &c.a, &c.b, &self.q, &self.r, self.s.as_ref(), &self.f)
             .map_err(|e| riccati_err(t, x, e))?;

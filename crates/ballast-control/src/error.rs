@@ -6,10 +6,12 @@ use ballast_riccati::RiccatiError;
 /// Everything that can go wrong while building or running a controller or a plant.
 ///
 /// Errors raised during a control step carry the time `t` (s) and the state `x` at which they
-/// happened (a copy: building the error allocates, the successful path does not). Plants do not
-/// know the time; their errors carry `t = NaN` until a controller fills it in.
+/// happened (a copy: building the error allocates, the successful path does not). The time is
+/// attached by the layer that knows it: a plant (which does not know the time) and a controller's
+/// construction raise `t: None`, and the control step adds its time with
+/// [`ControlError::with_time`]. `Display` shows `t = … s` only when the time is known.
 #[non_exhaustive]
-#[derive(Debug, thiserror::Error)]
+#[derive(Debug, thiserror::Error, strum::IntoStaticStr)]
 pub enum ControlError {
     /// A vector or matrix has the wrong shape.
     #[error("DimensionMismatch: {what}: expected {expected:?}, got {got:?}")]
@@ -30,10 +32,10 @@ pub enum ControlError {
         reason: String,
     },
     /// The SDC pair (A(x), B(x)) failed the controllability rank test (Assumption 1 / 4).
-    #[error("Uncontrollable: (A(x), B(x)) has controllable rank {rank} < {n} at t = {t} s, x = {state:?}")]
+    #[error("Uncontrollable: (A(x), B(x)) has controllable rank {rank} < {n}{}, x = {state:?}", AtTime(*t))]
     Uncontrollable {
-        /// Time of the step, s.
-        t: f64,
+        /// Time of the step, s (`None` at construction).
+        t: Option<f64>,
         /// State at which the test failed.
         state: Vec<f64>,
         /// Numerical rank of the controllability subspace found.
@@ -42,10 +44,10 @@ pub enum ControlError {
         n: usize,
     },
     /// A Riccati solve (CARE, DARE, DRE, ZOH) failed.
-    #[error("Riccati: {source} (t = {t} s, x = {state:?})")]
+    #[error("Riccati: {source} ({}x = {state:?})", TimeIs(*t))]
     Riccati {
-        /// Time of the step, s (NaN at construction).
-        t: f64,
+        /// Time of the step, s (`None` at construction).
+        t: Option<f64>,
         /// State at the failure (the design point at construction).
         state: Vec<f64>,
         /// The underlying solver error.
@@ -53,10 +55,10 @@ pub enum ControlError {
         source: RiccatiError,
     },
     /// A rigid-body dynamics call of a plant failed.
-    #[error("Dynamics: {source} (t = {t} s, x = {state:?})")]
+    #[error("Dynamics: {source} ({}x = {state:?})", TimeIs(*t))]
     Dynamics {
-        /// Time of the step, s (NaN when raised by a plant outside a controller).
-        t: f64,
+        /// Time of the step, s (`None` when raised by a plant outside a controller step).
+        t: Option<f64>,
         /// State passed to the plant.
         state: Vec<f64>,
         /// The underlying dynamics error.
@@ -64,12 +66,12 @@ pub enum ControlError {
         source: DynamicsError,
     },
     /// A state, an SDC matrix or a computed input is not finite.
-    #[error("NonFinite: {what} is not finite at t = {t} s, x = {state:?}")]
+    #[error("NonFinite: {what} is not finite{}, x = {state:?}", AtTime(*t))]
     NonFinite {
         /// What is not finite ("x", "A(x)", "u", ...).
         what: &'static str,
-        /// Time of the step, s.
-        t: f64,
+        /// Time of the step, s (`None` when raised by a plant outside a controller step).
+        t: Option<f64>,
         /// State at the failure.
         state: Vec<f64>,
     },
@@ -79,20 +81,40 @@ pub enum ControlError {
         /// Controller name.
         controller: &'static str,
     },
+    /// A plant's own model failed (a lower crate's error, kept with its type: e.g. a
+    /// `ballast_multirotor::MultirotorError` of the mixer; downcast the source to inspect it).
+    #[error("Plant: {0}")]
+    Plant(#[source] Box<dyn std::error::Error + Send + Sync>),
+}
+
+/// `" at t = {t} s"`, or nothing when the time is unknown.
+struct AtTime(Option<f64>);
+
+impl std::fmt::Display for AtTime {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self.0 {
+            Some(t) => write!(f, " at t = {t} s"),
+            None => Ok(()),
+        }
+    }
+}
+
+/// `"t = {t} s, "`, or nothing when the time is unknown.
+struct TimeIs(Option<f64>);
+
+impl std::fmt::Display for TimeIs {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self.0 {
+            Some(t) => write!(f, "t = {t} s, "),
+            None => Ok(()),
+        }
+    }
 }
 
 impl ControlError {
     /// The variant name, e.g. `"Uncontrollable"`.
     pub fn variant_name(&self) -> &'static str {
-        match self {
-            ControlError::DimensionMismatch { .. } => "DimensionMismatch",
-            ControlError::InvalidConfig { .. } => "InvalidConfig",
-            ControlError::Uncontrollable { .. } => "Uncontrollable",
-            ControlError::Riccati { .. } => "Riccati",
-            ControlError::Dynamics { .. } => "Dynamics",
-            ControlError::NonFinite { .. } => "NonFinite",
-            ControlError::NotMechanical { .. } => "NotMechanical",
-        }
+        self.into()
     }
 
     /// The state carried by the error, if any.
@@ -106,27 +128,28 @@ impl ControlError {
         }
     }
 
-    /// The time carried by the error, if any (NaN when unknown).
+    /// The time carried by the error, if known.
     pub fn time(&self) -> Option<f64> {
         match self {
             ControlError::Uncontrollable { t, .. }
             | ControlError::Riccati { t, .. }
             | ControlError::Dynamics { t, .. }
-            | ControlError::NonFinite { t, .. } => Some(*t),
+            | ControlError::NonFinite { t, .. } => *t,
             _ => None,
         }
     }
 
-    /// Fill in the time of an error raised by a plant (which does not know it).
-    pub fn at_time(mut self, time: f64) -> Self {
+    /// Attach the time of the control step to an error raised without one (by a plant, which
+    /// does not know the time); a time already attached is kept.
+    pub fn with_time(mut self, time: f64) -> Self {
         match &mut self {
             ControlError::Uncontrollable { t, .. }
             | ControlError::Riccati { t, .. }
             | ControlError::Dynamics { t, .. }
             | ControlError::NonFinite { t, .. }
-                if t.is_nan() =>
+                if t.is_none() =>
             {
-                *t = time;
+                *t = Some(time);
             }
             _ => {}
         }
@@ -150,5 +173,67 @@ pub(crate) fn invalid(field: &'static str, reason: impl Into<String>) -> Control
     ControlError::InvalidConfig {
         field,
         reason: reason.into(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn variant_name_is_the_first_word_of_display() {
+        let errors = [
+            dim("x", (2, 1), (3, 1)),
+            invalid("Q", "not symmetric"),
+            ControlError::NonFinite {
+                what: "u",
+                t: Some(0.5),
+                state: vec![1.0],
+            },
+            ControlError::NotMechanical { controller: "pd" },
+            ControlError::Plant("mixer failed".into()),
+        ];
+        let names = [
+            "DimensionMismatch",
+            "InvalidConfig",
+            "NonFinite",
+            "NotMechanical",
+            "Plant",
+        ];
+        for (e, name) in errors.iter().zip(names) {
+            assert_eq!(e.variant_name(), name);
+            assert!(e.to_string().starts_with(&format!("{name}: ")), "{e}");
+        }
+    }
+
+    #[test]
+    fn the_time_is_shown_once_known_and_kept() {
+        let plant = ControlError::NonFinite {
+            what: "x",
+            t: None,
+            state: vec![0.0, 1.0],
+        };
+        assert_eq!(plant.time(), None);
+        assert_eq!(
+            plant.to_string(),
+            "NonFinite: x is not finite, x = [0.0, 1.0]"
+        );
+        let step = plant.with_time(0.25);
+        assert_eq!(step.time(), Some(0.25));
+        assert_eq!(
+            step.to_string(),
+            "NonFinite: x is not finite at t = 0.25 s, x = [0.0, 1.0]"
+        );
+        // a second, outer layer does not overwrite the time of the step
+        assert_eq!(step.with_time(9.0).time(), Some(0.25));
+        let r = ControlError::Riccati {
+            t: Some(1.5),
+            state: vec![2.0],
+            source: ballast_riccati::RiccatiError::NonFinite { matrix: "Q" },
+        };
+        assert_eq!(
+            r.to_string(),
+            "Riccati: NonFinite: matrix Q has a non-finite entry (t = 1.5 s, x = [2.0])"
+        );
     }
 }

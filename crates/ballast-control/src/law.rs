@@ -309,7 +309,7 @@ impl Core {
         if x.iter().any(|v| !v.is_finite()) || !t.is_finite() {
             return Err(ControlError::NonFinite {
                 what: "x or t",
-                t,
+                t: Some(t),
                 state: x.as_slice().to_vec(),
             });
         }
@@ -322,16 +322,20 @@ impl Core {
     }
 
     /// Evaluate the SDC at `at` into self.a / self.b; check finiteness; run the rank test.
-    /// Returns Err(Uncontrollable) when the test is on and fails.
+    /// Returns Err(Uncontrollable) when the test is on and fails. `t` is the time of the step
+    /// (`None` at construction), attached to the errors.
     pub fn sdc(
         &mut self,
-        t: f64,
+        t: Option<f64>,
         at: &DVector<f64>,
         plant: &mut dyn Plant,
     ) -> Result<(), ControlError> {
         plant
             .sdc(at, &mut self.a, &mut self.b)
-            .map_err(|e| e.at_time(t))?;
+            .map_err(|e| match t {
+                Some(t) => e.with_time(t),
+                None => e,
+            })?;
         if self.a.iter().chain(self.b.iter()).any(|v| !v.is_finite()) {
             return Err(ControlError::NonFinite {
                 what: "A(x) or B(x)",
@@ -342,7 +346,7 @@ impl Core {
         self.check_ctrb(t, at)
     }
 
-    pub fn check_ctrb(&mut self, t: f64, at: &DVector<f64>) -> Result<(), ControlError> {
+    pub fn check_ctrb(&mut self, t: Option<f64>, at: &DVector<f64>) -> Result<(), ControlError> {
         if self.opts.check_controllability {
             let rank = self.ctrb.rank(&self.a, &self.b);
             self.diag.controllable_rank = rank;
@@ -394,7 +398,7 @@ impl Core {
         u: &mut DVector<f64>,
     ) -> Result<(), ControlError> {
         if self.gravity_compensation {
-            plant.gravity(x, &mut self.g).map_err(|e| e.at_time(t))?;
+            plant.gravity(x, &mut self.g).map_err(|e| e.with_time(t))?;
             *u += &self.g;
         }
         Ok(())
@@ -411,7 +415,7 @@ impl Core {
         if u.iter().any(|v| !v.is_finite()) {
             return Err(ControlError::NonFinite {
                 what: "u",
-                t,
+                t: Some(t),
                 state: x.as_slice().to_vec(),
             });
         }

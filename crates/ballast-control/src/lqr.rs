@@ -39,13 +39,23 @@ impl LqrConfig {
     }
 }
 
+/// A Riccati failure of the control step at time `t`, state `x`.
 pub(crate) fn riccati_err(
     t: f64,
     x: &DVector<f64>,
     source: ballast_riccati::RiccatiError,
 ) -> ControlError {
     ControlError::Riccati {
-        t,
+        t: Some(t),
+        state: x.as_slice().to_vec(),
+        source,
+    }
+}
+
+/// A Riccati failure of the design at construction (no time yet) at the design point `x`.
+fn design_err(x: &DVector<f64>, source: ballast_riccati::RiccatiError) -> ControlError {
+    ControlError::Riccati {
+        t: None,
         state: x.as_slice().to_vec(),
         source,
     }
@@ -86,9 +96,9 @@ impl Lqr {
         let mut core = Core::new(plant, &cfg.x_des, cfg.gravity_compensation, &cfg.common)?;
         check_weights(&cfg.q, &cfg.r, cfg.s.as_ref(), core.n, core.m)?;
         let x = cfg.x_des.clone();
-        core.sdc(f64::NAN, &x, plant)?;
+        core.sdc(None, &x, plant)?;
         let sol = ballast_riccati::care(&core.a, &core.b, &cfg.q, &cfg.r, cfg.s.as_ref())
-            .map_err(|e| riccati_err(f64::NAN, &x, e))?;
+            .map_err(|e| design_err(&x, e))?;
         core.diag.gain.copy_from(&sol.x);
         core.diag.feedback.copy_from(&sol.gain);
         core.diag.riccati_residual = sol.rel_residual;
@@ -183,18 +193,18 @@ impl Dlqr {
         let mut core = Core::new(plant, &cfg.x_des, cfg.gravity_compensation, &cfg.common)?;
         check_weights(&cfg.q, &cfg.r, cfg.s.as_ref(), core.n, core.m)?;
         let x = cfg.x_des.clone();
-        core.sdc(f64::NAN, &x, plant)?;
+        core.sdc(None, &x, plant)?;
         let mut zoh = Zoh::new(core.n, core.m);
         let (ad, bd) = zoh
             .discretize(&core.a, &core.b, cfg.sample_time)
-            .map_err(|e| riccati_err(f64::NAN, &x, e))?;
+            .map_err(|e| design_err(&x, e))?;
         core.a.copy_from(ad);
         core.b.copy_from(bd);
-        core.check_ctrb(f64::NAN, &x)?;
+        core.check_ctrb(None, &x)?;
         let mut dare = Dare::new(core.n, core.m);
         let sol = dare
             .solve(&core.a, &core.b, &cfg.q, &cfg.r, cfg.s.as_ref())
-            .map_err(|e| riccati_err(f64::NAN, &x, e))?;
+            .map_err(|e| design_err(&x, e))?;
         core.diag.gain.copy_from(&sol.x);
         core.diag.feedback.copy_from(&sol.gain);
         core.diag.riccati_residual = sol.rel_residual;

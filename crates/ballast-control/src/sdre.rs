@@ -145,7 +145,7 @@ impl Sdre {
         plant: &mut dyn Plant,
     ) -> Result<(), ControlError> {
         self.core.diag.riccati_warm = None;
-        self.core.sdc(t, x, plant)?;
+        self.core.sdc(Some(t), x, plant)?;
         let predicted = self.warm && self.core.l_valid && self.warm_guess(t);
         self.prev_valid = false; // set again only by a successful solve below
         let c = &mut self.core;
@@ -484,7 +484,7 @@ impl Sddre {
         x: &DVector<f64>,
         plant: &mut dyn Plant,
     ) -> Result<(), ControlError> {
-        self.core.sdc(t, x, plant)?;
+        self.core.sdc(Some(t), x, plant)?;
         let tau = self.time_to_go(t);
         let mut residual = f64::NAN;
         if self.dre_residual {

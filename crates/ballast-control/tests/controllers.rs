@@ -447,7 +447,7 @@ fn loss_of_controllability_is_a_typed_error_or_a_held_gain() {
         .unwrap_err();
     match &err {
         ControlError::Uncontrollable { t, state, rank, n } => {
-            assert_eq!(*t, 0.7);
+            assert_eq!(*t, Some(0.7));
             assert_eq!(state, &vec![0.0, 0.5]);
             assert_eq!((*rank, *n), (0, 2)); // B(x) = 0: nothing reachable
         }

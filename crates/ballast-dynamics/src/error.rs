@@ -3,7 +3,7 @@ use thiserror::Error;
 
 /// Every error of `ballast-dynamics`. `Display` is `"<Variant>: <what, naming the joint/link>"`,
 /// so that a command-line front end can print `error: {err}` as one line.
-#[derive(Debug, Clone, PartialEq, Error)]
+#[derive(Debug, Clone, PartialEq, Error, strum::IntoStaticStr)]
 #[non_exhaustive]
 pub enum DynamicsError {
     /// The file could not be read.
@@ -273,40 +273,7 @@ pub enum DynamicsError {
 impl DynamicsError {
     /// The variant's name, e.g. `"MissingLink"` (the first word of `Display`).
     pub fn variant_name(&self) -> &'static str {
-        use DynamicsError::*;
-        match self {
-            Io { .. } => "Io",
-            MalformedXml { .. } => "MalformedXml",
-            MalformedUrdf { .. } => "MalformedUrdf",
-            MissingLink { .. } => "MissingLink",
-            DuplicateLink { .. } => "DuplicateLink",
-            DuplicateJoint { .. } => "DuplicateJoint",
-            MultipleParents { .. } => "MultipleParents",
-            Cycle { .. } => "Cycle",
-            MultipleRoots { .. } => "MultipleRoots",
-            NoRoot { .. } => "NoRoot",
-            UnknownJointType { .. } => "UnknownJointType",
-            UnsupportedJointType { .. } => "UnsupportedJointType",
-            ZeroAxis { .. } => "ZeroAxis",
-            NegativeMass { .. } => "NegativeMass",
-            InvalidInertia { .. } => "InvalidInertia",
-            TriangleInequality { .. } => "TriangleInequality",
-            NonFinite { .. } => "NonFinite",
-            MimicMissingJoint { .. } => "MimicMissingJoint",
-            InvalidMimic { .. } => "InvalidMimic",
-            UnknownJoint { .. } => "UnknownJoint",
-            UnknownLink { .. } => "UnknownLink",
-            NoChain { .. } => "NoChain",
-            UnknownFrame { .. } => "UnknownFrame",
-            InvalidFrameId { .. } => "InvalidFrameId",
-            AmbiguousTip { .. } => "AmbiguousTip",
-            DimensionMismatch { .. } => "DimensionMismatch",
-            NonFiniteInput { .. } => "NonFiniteInput",
-            InvalidQuaternion { .. } => "InvalidQuaternion",
-            SingularMassMatrix { .. } => "SingularMassMatrix",
-            Unreachable { .. } => "Unreachable",
-            InvalidOption { .. } => "InvalidOption",
-        }
+        self.into()
     }
 }
 

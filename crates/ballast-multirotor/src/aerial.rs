@@ -308,7 +308,7 @@ pub fn rotor_allocation_matrix(rotors: &[Rotor]) -> DMatrix<f64> {
 
 fn dyn_err(x: &DVector<f64>, source: DynamicsError) -> ControlError {
     ControlError::Dynamics {
-        t: f64::NAN,
+        t: None,
         state: x.as_slice().to_vec(),
         source,
     }
@@ -317,7 +317,7 @@ fn dyn_err(x: &DVector<f64>, source: DynamicsError) -> ControlError {
 fn gimbal(x: &DVector<f64>) -> ControlError {
     ControlError::NonFinite {
         what: "T(eta): ZYX Euler-rate map at gimbal lock (cos theta = 0)",
-        t: f64::NAN,
+        t: None,
         state: x.as_slice().to_vec(),
     }
 }
@@ -509,7 +509,7 @@ impl AerialManipulator {
         if x.iter().any(|v| !v.is_finite()) {
             return Err(ControlError::NonFinite {
                 what: "x",
-                t: f64::NAN,
+                t: None,
                 state: x.as_slice().to_vec(),
             });
         }
@@ -628,10 +628,7 @@ impl AerialManipulator {
         let w = self.body_wrench(x, u)?;
         self.mixer
             .allocate(&w)
-            .map_err(|e| ControlError::InvalidConfig {
-                field: "allocation",
-                reason: e.to_string(),
-            })
+            .map_err(|e| ControlError::Plant(Box::new(e)))
     }
 
     fn check_u(&self, u: &DVector<f64>) -> Result<(), ControlError> {

@@ -4,7 +4,7 @@ use thiserror::Error;
 
 /// Everything that can go wrong in `ballast-multirotor`. Each variant names the key, matrix or
 /// state at fault.
-#[derive(Debug, Clone, PartialEq, Error)]
+#[derive(Debug, Clone, PartialEq, Error, strum::IntoStaticStr)]
 #[non_exhaustive]
 pub enum MultirotorError {
     /// A vehicle parameter is out of its valid range (`key` is the TOML key).
@@ -87,16 +87,6 @@ pub enum MultirotorError {
 impl MultirotorError {
     /// The variant's name, e.g. `"InvalidParam"`.
     pub fn variant_name(&self) -> &'static str {
-        match self {
-            MultirotorError::InvalidParam { .. } => "InvalidParam",
-            MultirotorError::Io { .. } => "Io",
-            MultirotorError::Toml { .. } => "Toml",
-            MultirotorError::DimensionMismatch { .. } => "DimensionMismatch",
-            MultirotorError::NonFinite { .. } => "NonFinite",
-            MultirotorError::SingularEulerMap { .. } => "SingularEulerMap",
-            MultirotorError::DegenerateGeometry { .. } => "DegenerateGeometry",
-            MultirotorError::InvalidRotor { .. } => "InvalidRotor",
-            MultirotorError::Urdf { .. } => "Urdf",
-        }
+        self.into()
     }
 }

@@ -3,7 +3,9 @@
 //! Input u = [F_B; τ_η] (body force N, generalized Euler-angle torque N m); gravity in input space
 //! g(x) = [m g Rᵀ e3; 0]; the SDC is eq. 39 (gravity excluded). `dynamics` is eq. 38 for the hover
 //! model and mixer + saturation + rigid body for the actuated vehicle. Errors map to
-//! `ControlError` with t = NaN (the controller fills in the time) and the state.
+//! `ControlError` with the state and no time (`t: None`; the controller's step attaches its
+//! time): shapes and non-finite values to the matching variants, the rest (the mixer's) to
+//! `ControlError::Plant` with the `MultirotorError` kept as its typed source.
 
 use crate::model::{SdcA, SdcB, State};
 use crate::{ActuatedVehicle, HoverModel, MultirotorError};
@@ -23,18 +25,15 @@ fn to_control(e: MultirotorError, x: &DVector<f64>) -> ControlError {
         },
         MultirotorError::NonFinite { what, .. } => ControlError::NonFinite {
             what,
-            t: f64::NAN,
+            t: None,
             state: x.iter().copied().collect(),
         },
         MultirotorError::SingularEulerMap { .. } => ControlError::NonFinite {
             what: "T(xi2): ZYX Euler-rate map at gimbal lock (cos theta = 0)",
-            t: f64::NAN,
+            t: None,
             state: x.iter().copied().collect(),
         },
-        other => ControlError::InvalidConfig {
-            field: other.variant_name(),
-            reason: other.to_string(),
-        },
+        other => ControlError::Plant(Box::new(other)),
     }
 }
 

@@ -1,7 +1,7 @@
 //! The error type of the crate.
 
 /// Why a solve failed. `Display` is `"<Variant>: <message>"`.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[derive(Debug, Clone, PartialEq, thiserror::Error, strum::IntoStaticStr)]
 #[non_exhaustive]
 pub enum RiccatiError {
     /// No stabilizing solution exists (unstabilizable/undetectable mode on the boundary, Hamiltonian
@@ -91,15 +91,6 @@ impl RiccatiError {
 
     /// The variant's name, e.g. `"InvalidR"`.
     pub fn variant_name(&self) -> &'static str {
-        match self {
-            RiccatiError::NoStabilizingSolution { .. } => "NoStabilizingSolution",
-            RiccatiError::InvalidR { .. } => "InvalidR",
-            RiccatiError::InvalidInput { .. } => "InvalidInput",
-            RiccatiError::NonFinite { .. } => "NonFinite",
-            RiccatiError::DimensionMismatch { .. } => "DimensionMismatch",
-            RiccatiError::SingularOperator { .. } => "SingularOperator",
-            RiccatiError::NoConvergence { .. } => "NoConvergence",
-            RiccatiError::ResidualTooLarge { .. } => "ResidualTooLarge",
-        }
+        self.into()
     }
 }

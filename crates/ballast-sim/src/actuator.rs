@@ -30,9 +30,10 @@ pub trait Actuator {
     /// Latch the command for controller output `u` at `(t, x)`; returns how many actuator channels
     /// are at a bound (0: none saturated).
     fn latch(&mut self, t: f64, x: &DVector<f64>, u: &DVector<f64>) -> Result<usize, SimError>;
-    /// `ẋ = f(x, latched command)`.
+    /// `ẋ = f(x, latched command)` at simulation time `t` (s; stamped on the errors).
     fn dynamics(
         &mut self,
+        t: f64,
         plant: &mut dyn Plant,
         x: &DVector<f64>,
         xdot: &mut DVector<f64>,
@@ -46,9 +47,11 @@ pub trait Actuator {
     }
     /// The stiff part of ∂ẋ/∂x with the latched command held (for the implicit integrator):
     /// writes it into `jac` and returns Ok(true), or Ok(false) when there is none (the
-    /// simulation then differences [`Actuator::dynamics`]). Default: Ok(false).
+    /// simulation then differences [`Actuator::dynamics`]). `t`: as for `dynamics`.
+    /// Default: Ok(false).
     fn jacobian(
         &mut self,
+        _t: f64,
         _plant: &mut dyn Plant,
         _x: &DVector<f64>,
         _jac: &mut DMatrix<f64>,
@@ -128,16 +131,14 @@ impl Actuator for Saturation {
 
     fn dynamics(
         &mut self,
+        t: f64,
         plant: &mut dyn Plant,
         x: &DVector<f64>,
         xdot: &mut DVector<f64>,
     ) -> Result<(), SimError> {
         plant
             .dynamics(x, &self.u, xdot)
-            .map_err(|e| SimError::Control {
-                time: f64::NAN,
-                source: e,
-            })
+            .map_err(|e| SimError::Control { time: t, source: e })
     }
 
     fn applied(&self) -> &DVector<f64> {
@@ -146,16 +147,14 @@ impl Actuator for Saturation {
 
     fn jacobian(
         &mut self,
+        t: f64,
         plant: &mut dyn Plant,
         x: &DVector<f64>,
         jac: &mut DMatrix<f64>,
     ) -> Result<bool, SimError> {
         plant
             .stiff_jacobian(x, &self.u, jac)
-            .map_err(|e| SimError::Control {
-                time: f64::NAN,
-                source: e,
-            })
+            .map_err(|e| SimError::Control { time: t, source: e })
     }
 }
 
@@ -282,6 +281,7 @@ impl Actuator for RotorActuator {
 
     fn dynamics(
         &mut self,
+        _t: f64,
         _plant: &mut dyn Plant,
         x: &DVector<f64>,
         xdot: &mut DVector<f64>,
@@ -389,13 +389,14 @@ impl AerialActuator {
     }
 }
 
-fn ctl(e: ballast_control::ControlError) -> SimError {
-    SimError::Multirotor(Box::new(e))
+/// The aerial plant's error at simulation time `t`.
+fn ctl(t: f64) -> impl FnOnce(ballast_control::ControlError) -> SimError {
+    move |e| SimError::Control { time: t, source: e }
 }
 
 impl Actuator for AerialActuator {
     fn latch(&mut self, t: f64, x: &DVector<f64>, u: &DVector<f64>) -> Result<usize, SimError> {
-        let rep = self.plant.allocate(x, u).map_err(ctl)?;
+        let rep = self.plant.allocate(x, u).map_err(ctl(t))?;
         for i in 0..self.omega_sq.len() {
             self.omega_sq[i] = rep.omega_sq[i];
             self.rpm[i] = rad_s_to_rpm(rep.omega[i]);
@@ -436,13 +437,14 @@ impl Actuator for AerialActuator {
 
     fn dynamics(
         &mut self,
+        t: f64,
         _plant: &mut dyn Plant,
         x: &DVector<f64>,
         xdot: &mut DVector<f64>,
     ) -> Result<(), SimError> {
         self.plant
             .dynamics_with_rotor_speeds(x, &self.omega_sq, &self.tau_j, xdot)
-            .map_err(ctl)
+            .map_err(ctl(t))
     }
 
     fn applied(&self) -> &DVector<f64> {

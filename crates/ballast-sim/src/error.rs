@@ -4,7 +4,7 @@ use std::path::PathBuf;
 
 /// Everything that can go wrong in a simulation, a scenario file, or writing its results.
 /// `Display` is `"<Variant>: <what, naming the key, state or time at fault>"`.
-#[derive(Debug, thiserror::Error)]
+#[derive(Debug, thiserror::Error, strum::IntoStaticStr)]
 #[non_exhaustive]
 pub enum SimError {
     /// A state component became non-finite or exceeded the blow-up limit.
@@ -40,7 +40,8 @@ pub enum SimError {
         /// Which matrix and step.
         reason: String,
     },
-    /// The controller failed (and the failure policy was `stop`).
+    /// The controller failed (and the failure policy was `stop`), or the plant failed while
+    /// the run integrated it; `time` is the simulation time of the evaluation.
     #[error("Control: at t = {time:.6} s: {source}")]
     Control {
         /// Simulation time, s.
@@ -52,11 +53,10 @@ pub enum SimError {
     /// The plant model failed to load or evaluate.
     #[error("Dynamics: {0}")]
     Dynamics(#[from] ballast_dynamics::DynamicsError),
-    /// The vehicle model or its allocation failed: the lower crate's error, kept with its type
-    /// (a `ballast_multirotor::MultirotorError`, or the `ballast_control::ControlError` of the
-    /// aerial manipulator's plant; downcast the source to inspect it).
+    /// The vehicle model or its allocation failed (the lower crate's error, with its type; a
+    /// failure of a multibody vehicle's plant during a run is a [`SimError::Control`]).
     #[error("Multirotor: {0}")]
-    Multirotor(#[source] Box<dyn std::error::Error + Send + Sync>),
+    Multirotor(#[from] ballast_multirotor::MultirotorError),
     /// A scenario file is malformed: the key at fault and why.
     #[error("Scenario: {file}: `{key}`: {reason}")]
     Scenario {
@@ -140,22 +140,7 @@ pub enum SimError {
 impl SimError {
     /// The variant's name (stable, for JSON `failure` fields and tests).
     pub fn variant_name(&self) -> &'static str {
-        match self {
-            SimError::Diverged { .. } => "Diverged",
-            SimError::StepSizeTooSmall { .. } => "StepSizeTooSmall",
-            SimError::SingularIteration { .. } => "SingularIteration",
-            SimError::Control { .. } => "Control",
-            SimError::Dynamics(_) => "Dynamics",
-            SimError::Multirotor(_) => "Multirotor",
-            SimError::Scenario { .. } => "Scenario",
-            SimError::InvalidSettings { .. } => "InvalidSettings",
-            SimError::Io { .. } => "Io",
-            SimError::Input { .. } => "Input",
-            SimError::Limit { .. } => "Limit",
-            SimError::Csv { .. } => "Csv",
-            SimError::Shard { .. } => "Shard",
-            SimError::Plot { .. } => "Plot",
-        }
+        self.into()
     }
 
     /// Simulation time of the failure, where there is one.
@@ -167,11 +152,5 @@ impl SimError {
             | SimError::Control { time, .. } => Some(*time),
             _ => None,
         }
-    }
-}
-
-impl From<ballast_multirotor::MultirotorError> for SimError {
-    fn from(e: ballast_multirotor::MultirotorError) -> Self {
-        SimError::Multirotor(Box::new(e))
     }
 }

@@ -176,9 +176,7 @@ impl OdeSystem for Loop<'_> {
                 self.sat = self.act.latch(t, x, &self.u)?;
             }
         }
-        self.act
-            .dynamics(self.plant, x, xdot)
-            .map_err(|e| timed(e, t))
+        self.act.dynamics(t, self.plant, x, xdot)
     }
 
     fn jacobian(
@@ -187,21 +185,15 @@ impl OdeSystem for Loop<'_> {
         x: &DVector<f64>,
         jac: &mut DMatrix<f64>,
     ) -> Result<bool, SimError> {
-        if self
-            .act
-            .jacobian(self.plant, x, jac)
-            .map_err(|e| timed(e, t))?
-        {
+        if self.act.jacobian(t, self.plant, x, jac)? {
             return Ok(true);
         }
         // Forward differences of the plant with the latched command (the law is not
         // differenced), δ_j = √ε · max(|x_j|, 1).
-        self.act
-            .dynamics(self.plant, x, &mut self.fd_f0)
-            .map_err(|e| timed(e, t))?;
+        self.act.dynamics(t, self.plant, x, &mut self.fd_f0)?;
         let (act, plant) = (&mut *self.act, &mut *self.plant);
         forward_difference_jacobian(
-            |y, fy| act.dynamics(plant, y, fy).map_err(|e| timed(e, t)),
+            |y, fy| act.dynamics(t, plant, y, fy),
             x,
             &self.fd_f0,
             &mut self.fd_x,
@@ -209,16 +201,6 @@ impl OdeSystem for Loop<'_> {
             jac,
         )?;
         Ok(true)
-    }
-}
-
-/// Stamps the simulation time on a plant error raised without one.
-fn timed(e: SimError, t: f64) -> SimError {
-    match e {
-        SimError::Control { time, source } if time.is_nan() => {
-            SimError::Control { time: t, source }
-        }
-        other => other,
     }
 }
 
@@ -239,15 +221,11 @@ pub fn resolve_integrator(
 ) -> Result<(IntegratorKind, f64), SimError> {
     let n = x0.len();
     let mut jac = DMatrix::zeros(n, n);
-    if !act
-        .jacobian(plant, x0, &mut jac)
-        .map_err(|e| timed(e, 0.0))?
-    {
+    if !act.jacobian(0.0, plant, x0, &mut jac)? {
         let (mut f0, mut f1, mut xp) = (DVector::zeros(n), DVector::zeros(n), x0.clone());
-        act.dynamics(plant, x0, &mut f0)
-            .map_err(|e| timed(e, 0.0))?;
+        act.dynamics(0.0, plant, x0, &mut f0)?;
         forward_difference_jacobian(
-            |y, fy| act.dynamics(plant, y, fy).map_err(|e| timed(e, 0.0)),
+            |y, fy| act.dynamics(0.0, plant, y, fy),
             x0,
             &f0,
             &mut xp,

@@ -124,7 +124,7 @@ pub fn simulate(
         if x.iter().any(|v| !v.is_finite()) {
             return Err(ControlError::NonFinite {
                 what: "x (RK4)",
-                t,
+                t: Some(t),
                 state: x.as_slice().to_vec(),
             });
         }

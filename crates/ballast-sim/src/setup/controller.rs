@@ -35,7 +35,7 @@ fn ctl_err(file: &str, key: &str, e: ballast_control::ControlError) -> SimError 
         _ => key,
     };
     // A dynamics failure while the controller is built (a massless link makes M(q) singular)
-    // is the model's fault: blame the URDF, without the construction's `t = NaN`.
+    // is the model's fault: blame the URDF (its source error, without the state).
     if let ballast_control::ControlError::Dynamics { source, .. } = &e {
         return scen_err(
             file,

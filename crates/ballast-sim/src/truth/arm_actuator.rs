@@ -99,6 +99,7 @@ impl Actuator for ArmTruthActuator {
 
     fn dynamics(
         &mut self,
+        t: f64,
         _plant: &mut dyn Plant,
         x: &DVector<f64>,
         xdot: &mut DVector<f64>,
@@ -112,10 +113,7 @@ impl Actuator for ArmTruthActuator {
         }
         self.truth
             .dynamics(x, &self.tau_eff, xdot)
-            .map_err(|e| SimError::Control {
-                time: f64::NAN,
-                source: e,
-            })
+            .map_err(|e| SimError::Control { time: t, source: e })
     }
 
     fn applied(&self) -> &DVector<f64> {
