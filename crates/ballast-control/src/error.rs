@@ -32,7 +32,7 @@ pub enum ControlError {
         reason: String,
     },
     /// The SDC pair (A(x), B(x)) failed the controllability rank test (Assumption 1 / 4).
-    #[error("Uncontrollable: (A(x), B(x)) has controllable rank {rank} < {n}{}, x = {state:?}", AtTime(*t))]
+    #[error("Uncontrollable: (A(x), B(x)) has controllable rank {rank} < {n}{}, x = {state:?}", Time(*t, " at t = ", " s"))]
     Uncontrollable {
         /// Time of the step, s (`None` at construction).
         t: Option<f64>,
@@ -44,7 +44,7 @@ pub enum ControlError {
         n: usize,
     },
     /// A Riccati solve (CARE, DARE, DRE, ZOH) failed.
-    #[error("Riccati: {source} ({}x = {state:?})", TimeIs(*t))]
+    #[error("Riccati: {source} ({}x = {state:?})", Time(*t, "t = ", " s, "))]
     Riccati {
         /// Time of the step, s (`None` at construction).
         t: Option<f64>,
@@ -55,7 +55,7 @@ pub enum ControlError {
         source: RiccatiError,
     },
     /// A rigid-body dynamics call of a plant failed.
-    #[error("Dynamics: {source} ({}x = {state:?})", TimeIs(*t))]
+    #[error("Dynamics: {source} ({}x = {state:?})", Time(*t, "t = ", " s, "))]
     Dynamics {
         /// Time of the step, s (`None` when raised by a plant outside a controller step).
         t: Option<f64>,
@@ -66,7 +66,7 @@ pub enum ControlError {
         source: DynamicsError,
     },
     /// A state, an SDC matrix or a computed input is not finite.
-    #[error("NonFinite: {what} is not finite{}, x = {state:?}", AtTime(*t))]
+    #[error("NonFinite: {what} is not finite{}, x = {state:?}", Time(*t, " at t = ", " s"))]
     NonFinite {
         /// What is not finite ("x", "A(x)", "u", ...).
         what: &'static str,
@@ -87,25 +87,13 @@ pub enum ControlError {
     Plant(#[source] Box<dyn std::error::Error + Send + Sync>),
 }
 
-/// `" at t = {t} s"`, or nothing when the time is unknown.
-struct AtTime(Option<f64>);
+/// `{before}{t}{after}` when the time `t` is known, nothing otherwise.
+struct Time(Option<f64>, &'static str, &'static str);
 
-impl std::fmt::Display for AtTime {
+impl std::fmt::Display for Time {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self.0 {
-            Some(t) => write!(f, " at t = {t} s"),
-            None => Ok(()),
-        }
-    }
-}
-
-/// `"t = {t} s, "`, or nothing when the time is unknown.
-struct TimeIs(Option<f64>);
-
-impl std::fmt::Display for TimeIs {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self.0 {
-            Some(t) => write!(f, "t = {t} s, "),
+            Some(t) => write!(f, "{}{t}{}", self.1, self.2),
             None => Ok(()),
         }
     }

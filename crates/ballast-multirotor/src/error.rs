@@ -17,23 +17,6 @@ pub enum MultirotorError {
         /// What is expected.
         reason: &'static str,
     },
-    /// The vehicle file could not be read.
-    #[error("Io: cannot read `{path}`: {message}")]
-    Io {
-        /// File path.
-        path: String,
-        /// OS error text.
-        message: String,
-    },
-    /// The vehicle file is not valid TOML for [`crate::VehicleParams`] (unknown keys are errors; the
-    /// message names the key).
-    #[error("Toml: `{path}`: {message}")]
-    Toml {
-        /// File path (or `<string>`).
-        path: String,
-        /// Parser message, naming the key at fault.
-        message: String,
-    },
     /// A vector or matrix argument has the wrong size.
     #[error("DimensionMismatch: `{what}`: expected {expected}, got {got}")]
     DimensionMismatch {
@@ -58,7 +41,8 @@ pub enum MultirotorError {
         /// Pitch angle, rad.
         theta: f64,
     },
-    /// A `[[rotor]]` entry of a multibody vehicle file is invalid (`index` 1-based; 0: the file).
+    /// A rotor entry of a multibody vehicle (a `[[rotor]]` of its file) is invalid (`index`
+    /// 1-based; 0: the rotor list as a whole).
     #[error("InvalidRotor: rotor {index}: `{key}`: {reason}")]
     InvalidRotor {
         /// Rotor number, 1-based (0 for the file as a whole).
@@ -67,14 +51,6 @@ pub enum MultirotorError {
         key: &'static str,
         /// What is wrong.
         reason: String,
-    },
-    /// The URDF of a multibody vehicle could not be loaded.
-    #[error("Urdf: `{path}`: {message}")]
-    Urdf {
-        /// URDF path.
-        path: String,
-        /// The loader's message (naming the joint or link).
-        message: String,
     },
     /// The rotor geometry gives an allocation matrix without any rank (all-zero) or non-finite.
     #[error("DegenerateGeometry: allocation matrix {reason}")]

@@ -5,7 +5,12 @@
 //! ω_min ≤ ω ≤ ω_max ([`Mixer`]: the paper's clipping or a bounded least squares that keeps the
 //! torque), and the vehicle models ([`model`]): the full rigid body, the paper's hover model
 //! (eq. 38) with its unified SDC (eq. 39) for `ballast_control`, and the [`ActuatedVehicle`] that
-//! puts the mixer between the controller and the rigid body.
+//! puts the mixer between the controller and the rigid body. The multibody vehicle (airframe and
+//! arm from a URDF, rotors from a list) is [`aerial`].
+//!
+//! Typed models only: this crate reads no files. Vehicle files (TOML) are read by `ballast-sim`
+//! (`ballast_sim::setup::vehicle_file`); with the `serde` feature [`VehicleParams`],
+//! [`RotorSpec`] and the option enums derive `Deserialize` for it.
 //!
 //! Conventions (details in `docs/multirotor.md`): world Z up, gravity −g e3; body x along arm 1;
 //! state x = [x, y, z, φ, θ, ψ, u, v, w, p, q, r] (world position, ZYX Euler angles, body
@@ -57,10 +62,10 @@ mod names;
 mod params;
 mod plant;
 
-pub use aerial::{AerialManipulator, MultibodyVehicleFile, Rotor, RotorSpec};
+pub use aerial::{AerialManipulator, Rotor, RotorSpec};
 pub use error::MultirotorError;
 pub use mixer::{AllocationReport, AllocationStrategy, AllocationWeights, Mixer};
 pub use model::{
     ActuatedVehicle, AllocationStats, HoverModel, MixerForceInput, RigidBodyModel, State,
 };
-pub use params::{rad_s_to_rpm, rpm_to_rad_s, Spin, VehicleParams, MAX_TOML_LINES};
+pub use params::{rad_s_to_rpm, rpm_to_rad_s, Spin, VehicleParams};

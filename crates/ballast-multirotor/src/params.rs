@@ -1,8 +1,8 @@
 //! Vehicle parameters ([`VehicleParams`]): defaults are the paper's Table 1 with the rotor-speed band
-//! resolved as documented in `docs/multirotor.md`; other vehicles load from TOML.
+//! resolved as documented in `docs/multirotor.md`; other vehicles are read from TOML by
+//! `ballast-sim` (`ballast_sim::setup::vehicle_file`) into this struct.
 
 use crate::MultirotorError;
-use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
 
 /// Spin direction of rotor 1 seen from above along its own thrust axis; rotors alternate.
@@ -10,8 +10,9 @@ use std::f64::consts::PI;
 /// The aerodynamic reaction torque on the body is opposite to the spin: a rotor spinning clockwise
 /// (negative about its thrust axis `z_i`) pushes the body with `+k_ψ ω² z_i`. The paper's drag matrix
 /// H = [R_P3,1, −R_P3,2, …] (eq. 42) is therefore rotor 1 = [`Spin::Cw`] (the default).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "lowercase"))]
 pub enum Spin {
     /// Clockwise about the thrust axis: drag torque `+k_ψ ω² z_i` on the body.
     Cw,
@@ -24,11 +25,15 @@ pub enum Spin {
 /// Frames: world Z up, gravity `−g e3`; body x along arm 1, z up. Rotor `i` (1-based) sits at
 /// `L (cos λ_i, sin λ_i, 0)`, λ_i = (i−1)·2π/n, with frame R_P,i = Rz(λ_i) Rx(α_i) Ry(β),
 /// α_i = (−1)^(i−1) α.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+///
+/// With the `serde` feature it (de)serializes as the parametric vehicle file (unknown keys are
+/// errors; reading the file is `ballast-sim`'s).
+#[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
 pub struct VehicleParams {
     /// Free text name.
-    #[serde(default)]
+    #[cfg_attr(feature = "serde", serde(default))]
     pub name: String,
     /// Total mass m, kg.
     pub mass: f64,
@@ -37,7 +42,7 @@ pub struct VehicleParams {
     /// Distance L from the centre of mass to each rotor, m.
     pub arm_length: f64,
     /// Propeller radius, m (informational; not used by the models).
-    #[serde(default)]
+    #[cfg_attr(feature = "serde", serde(default))]
     pub propeller_radius: f64,
     /// Number of rotors n.
     pub rotor_count: usize,
@@ -58,10 +63,11 @@ pub struct VehicleParams {
     /// Gravity constant g > 0, m/s² (acts along −Z world).
     pub gravity: f64,
     /// Spin of rotor 1 (see [`Spin`]); default `cw` = the paper's H.
-    #[serde(default = "default_spin")]
+    #[cfg_attr(feature = "serde", serde(default = "default_spin"))]
     pub first_rotor_spin: Spin,
 }
 
+#[cfg(feature = "serde")]
 fn default_spin() -> Spin {
     Spin::Cw
 }
@@ -112,67 +118,7 @@ fn check(key: &'static str, v: f64, ok: bool, reason: &'static str) -> Result<()
     }
 }
 
-/// The parser's message first (naming the key), then where, then the caret diagram on the lines
-/// below: `unknown field `x`, expected ... (TOML parse error at line 2, column 1)\n  |\n2 | ...`.
-fn toml_message(e: &toml::de::Error) -> String {
-    let full = e.to_string();
-    let msg = e.message().trim();
-    let body = full.trim_end().strip_suffix(msg).unwrap_or("").trim_end();
-    match body.split_once('\n') {
-        Some((location, diagram)) if !msg.is_empty() => {
-            format!(
-                "{} ({})\n{diagram}",
-                msg.replace('\n', " "),
-                location.trim()
-            )
-        }
-        _ => full.trim_end().to_string(),
-    }
-}
-
 impl VehicleParams {
-    /// Parse a TOML document (unknown keys are errors naming the key) and validate it.
-    pub fn from_toml_str(s: &str) -> Result<Self, MultirotorError> {
-        Self::parse(s, "<string>")
-    }
-
-    /// Read and parse a TOML file (see [`VehicleParams::from_toml_str`]).
-    pub fn from_toml_file(path: impl AsRef<std::path::Path>) -> Result<Self, MultirotorError> {
-        let p = path.as_ref();
-        let text = std::fs::read_to_string(p).map_err(|e| MultirotorError::Io {
-            path: p.display().to_string(),
-            message: e.to_string(),
-        })?;
-        Self::parse(&text, &p.display().to_string())
-    }
-
-    fn parse(s: &str, path: &str) -> Result<Self, MultirotorError> {
-        // Trailing whitespace is cut, and the line count bounded, before the TOML parser runs
-        // (its memory grows by about 50 bytes per line).
-        let s = s.trim_end();
-        let lines = s.matches('\n').count() + 1;
-        if lines > MAX_TOML_LINES {
-            return Err(MultirotorError::Toml {
-                path: path.to_string(),
-                message: format!(
-                    "{lines} lines; a TOML file may have at most {MAX_TOML_LINES} (the parser \
-                     needs about 50 bytes per line)"
-                ),
-            });
-        }
-        let p: VehicleParams = toml::from_str(s).map_err(|e| MultirotorError::Toml {
-            path: path.to_string(),
-            message: toml_message(&e),
-        })?;
-        p.validate()?;
-        Ok(p)
-    }
-
-    /// Serialize to TOML.
-    pub fn to_toml_string(&self) -> String {
-        toml::to_string(self).unwrap_or_default()
-    }
-
     /// Check every parameter's range; the error names the key.
     pub fn validate(&self) -> Result<(), MultirotorError> {
         check("mass", self.mass, self.mass > 0.0, "must be > 0 kg")?;
@@ -290,19 +236,8 @@ impl VehicleParams {
     }
 }
 
-/// Most lines a TOML file (vehicle or scenario) may have: the parser takes about 50 bytes of
-/// memory per line, so this keeps a hostile file of blank lines near 50 MB.
-pub const MAX_TOML_LINES: usize = 1_000_000;
-
 #[cfg(test)]
 mod tests {
-    #[test]
-    fn blank_lines_inside_a_vehicle_file_are_bounded() {
-        let text = format!("mass = 1.0\n{}g = 9.81\n", "\n".repeat(MAX_TOML_LINES + 1));
-        let e = VehicleParams::from_toml_str(&text).unwrap_err().to_string();
-        assert!(e.contains("lines"), "{e}");
-    }
-
     use super::*;
 
     #[test]
@@ -311,15 +246,6 @@ mod tests {
         assert!((rad_s_to_rpm(282.83) - 2700.83).abs() < 0.01);
         // 2970 rpm * 2 pi / 60 = 311.018 rad/s.
         assert!((rpm_to_rad_s(2970.0) - 311.018).abs() < 1e-3);
-    }
-
-    #[test]
-    fn unknown_key_is_an_error_naming_it() {
-        let mut s = VehicleParams::default().to_toml_string();
-        s.push_str("\nmass_typo = 3.0\n");
-        let e = VehicleParams::from_toml_str(&s).unwrap_err();
-        assert_eq!(e.variant_name(), "Toml");
-        assert!(e.to_string().contains("mass_typo"), "{e}");
     }
 
     #[test]
@@ -338,31 +264,5 @@ mod tests {
             ..VehicleParams::default()
         };
         assert!(p.validate().unwrap_err().to_string().contains("mass"));
-    }
-
-    #[test]
-    fn roundtrip_toml() {
-        let p = VehicleParams::default();
-        let q = VehicleParams::from_toml_str(&p.to_toml_string()).unwrap();
-        assert_eq!(p, q);
-    }
-
-    #[test]
-    fn model_file_is_the_default_vehicle() {
-        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../models/hexacopter.toml");
-        let p = VehicleParams::from_toml_file(path).unwrap();
-        let d = VehicleParams::default();
-        // The file writes pi/6 and 2970 rpm in rad/s to 16 digits: equal to 1e-12 relative.
-        let close = |a: f64, b: f64| (a - b).abs() <= 1e-12 * b.abs().max(1.0);
-        assert!(close(p.alpha, d.alpha) && close(p.beta, d.beta));
-        assert!(close(p.omega_max, d.omega_max) && close(p.omega_min, d.omega_min));
-        assert_eq!(p.inertia, d.inertia);
-        assert_eq!(
-            (p.mass, p.lift_k, p.drag_k, p.arm_length),
-            (d.mass, d.lift_k, d.drag_k, d.arm_length)
-        );
-        assert_eq!(p.drag_f, d.drag_f);
-        assert_eq!(p.rotor_count, 6);
-        assert_eq!(p.first_rotor_spin, Spin::Cw);
     }
 }

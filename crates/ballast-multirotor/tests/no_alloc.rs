@@ -11,6 +11,40 @@ use nalgebra::{DMatrix, DVector, Vector6};
 #[global_allocator]
 static GLOBAL: CountingAllocator = CountingAllocator;
 
+/// The aerial manipulator of `models/aerial-manipulator.toml` (its URDF on a floating base and
+/// six rotors at the URDF's rotor frames, the file's constants), built without reading the
+/// vehicle file (that is `ballast-sim`'s).
+fn aerial_manipulator() -> ballast_multirotor::AerialManipulator {
+    use ballast_multirotor::aerial::resolve_rotors;
+    use ballast_multirotor::{AerialManipulator, RotorSpec, Spin};
+    let urdf = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../models/aerial-manipulator.urdf");
+    let opts = ballast_dynamics::LoadOptions {
+        floating_base: true,
+        gravity: nalgebra::Vector3::new(0.0, 0.0, -9.81),
+        ..Default::default()
+    };
+    let model = std::sync::Arc::new(
+        ballast_dynamics::Model::from_urdf_file(&urdf, &opts)
+            .unwrap()
+            .model,
+    );
+    let specs: Vec<RotorSpec> = (1..=6)
+        .map(|i| RotorSpec {
+            frame: Some(format!("rotor_{i}")),
+            position: None,
+            axis: None,
+            spin: if i % 2 == 1 { Spin::Cw } else { Spin::Ccw },
+            lift_k: 2.98e-5,
+            drag_k: 1.14e-6,
+            omega_min: 209.43951023931953,
+            omega_max: 418.87902047863906,
+        })
+        .collect();
+    let rotors = resolve_rotors(&model, &specs).unwrap();
+    AerialManipulator::new(model, rotors, AllocationStrategy::BoundedLeastSquares, 9.81).unwrap()
+}
+
 fn count<F: FnMut()>(mut f: F) -> usize {
     let before = allocs();
     f();
@@ -85,13 +119,7 @@ fn hot_paths_do_not_allocate() {
     );
     // The aerial manipulator (models/aerial-manipulator.toml): SDC, gravity, allocation, the
     // true dynamics with held rotor speeds, and the Plant's mixer-and-clip dynamics.
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../../models/aerial-manipulator.toml");
-    let (mut am, _, _) = ballast_multirotor::AerialManipulator::from_file(
-        path,
-        AllocationStrategy::BoundedLeastSquares,
-    )
-    .unwrap();
+    let mut am = aerial_manipulator();
     let nv = 9;
     let mut xa = DVector::zeros(2 * nv);
     for (i, v) in xa.iter_mut().enumerate() {

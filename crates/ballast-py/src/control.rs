@@ -42,7 +42,19 @@ impl Vehicle {
     /// are errors naming the key).
     #[staticmethod]
     fn from_toml(py: Python<'_>, path: std::path::PathBuf) -> PyResult<Vehicle> {
-        let params = py.detach(|| VehicleParams::from_toml_file(&path)).py()?;
+        let params = py
+            .detach(|| {
+                ballast_sim::setup::vehicle_file::read_vehicle_params(
+                    &path,
+                    ballast_sim::input::DEFAULT_INPUT_BYTES,
+                )
+            })
+            .map_err(|e| match e {
+                SimError::Multirotor(m) => m.to_py(),
+                // reading or parsing the vehicle file: a MultirotorError to Python, as before
+                // the reader moved to ballast-sim
+                other => make(Class::Multirotor, other.variant_name(), other.to_string()),
+            })?;
         Ok(Vehicle {
             params,
             path: Some(path.display().to_string()),

@@ -138,7 +138,10 @@ impl Actuator for Saturation {
     ) -> Result<(), SimError> {
         plant
             .dynamics(x, &self.u, xdot)
-            .map_err(|e| SimError::Control { time: t, source: e })
+            .map_err(|e| SimError::Control {
+                time: t,
+                source: Box::new(e),
+            })
     }
 
     fn applied(&self) -> &DVector<f64> {
@@ -154,7 +157,10 @@ impl Actuator for Saturation {
     ) -> Result<bool, SimError> {
         plant
             .stiff_jacobian(x, &self.u, jac)
-            .map_err(|e| SimError::Control { time: t, source: e })
+            .map_err(|e| SimError::Control {
+                time: t,
+                source: Box::new(e),
+            })
     }
 }
 
@@ -391,7 +397,10 @@ impl AerialActuator {
 
 /// The aerial plant's error at simulation time `t`.
 fn ctl(t: f64) -> impl FnOnce(ballast_control::ControlError) -> SimError {
-    move |e| SimError::Control { time: t, source: e }
+    move |e| SimError::Control {
+        time: t,
+        source: Box::new(e),
+    }
 }
 
 impl Actuator for AerialActuator {

@@ -46,9 +46,9 @@ pub enum SimError {
     Control {
         /// Simulation time, s.
         time: f64,
-        /// The controller's error.
+        /// The controller's (or the plant's) error, boxed: it carries the state.
         #[source]
-        source: ballast_control::ControlError,
+        source: Box<ballast_control::ControlError>,
     },
     /// The plant model failed to load or evaluate.
     #[error("Dynamics: {0}")]
@@ -57,6 +57,15 @@ pub enum SimError {
     /// failure of a multibody vehicle's plant during a run is a [`SimError::Control`]).
     #[error("Multirotor: {0}")]
     Multirotor(#[from] ballast_multirotor::MultirotorError),
+    /// A vehicle file is not valid TOML for its format (unknown keys are errors; the message
+    /// names the key), or has too many lines.
+    #[error("Toml: `{path}`: {message}")]
+    Toml {
+        /// File path (or `<string>`).
+        path: String,
+        /// Parser message, naming the key at fault.
+        message: String,
+    },
     /// A scenario file is malformed: the key at fault and why.
     #[error("Scenario: {file}: `{key}`: {reason}")]
     Scenario {

@@ -91,6 +91,10 @@ fn too_large(name: &str, count: u128, limit: u64) -> SimError {
     }
 }
 
+/// Most lines a TOML file (vehicle or scenario) may have: the parser takes about 50 bytes of
+/// memory per line, so this keeps a hostile file of blank lines near 50 MB.
+pub const MAX_TOML_LINES: usize = 1_000_000;
+
 /// Reads `path` (`-` = stdin) as UTF-8 text of at most `max_bytes` bytes; see the module doc.
 pub fn read_text(path: &str, max_bytes: u64) -> Result<String, SimError> {
     if path == "-" {

@@ -148,7 +148,10 @@ impl Loop<'_> {
         let d: &Diagnostics = self
             .ctrl
             .control(t, x, self.plant, &mut self.u)
-            .map_err(|e| SimError::Control { time: t, source: e })?;
+            .map_err(|e| SimError::Control {
+                time: t,
+                source: Box::new(e),
+            })?;
         self.v = d.v;
         self.residual = d.riccati_residual;
         self.pole = d.fastest_closed_loop_pole;
@@ -171,7 +174,10 @@ impl OdeSystem for Loop<'_> {
             let changed = self
                 .ctrl
                 .held_output(t, x, self.plant, &mut self.u)
-                .map_err(|e| SimError::Control { time: t, source: e })?;
+                .map_err(|e| SimError::Control {
+                    time: t,
+                    source: Box::new(e),
+                })?;
             if changed {
                 self.sat = self.act.latch(t, x, &self.u)?;
             }

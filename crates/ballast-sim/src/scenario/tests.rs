@@ -6,14 +6,14 @@ use std::path::PathBuf;
 fn blank_lines_inside_a_scenario_are_bounded_before_parsing() {
     let text = format!(
         "name = \"x\"\n{}[sim]\nduration = 1.0\n",
-        "\n".repeat(ballast_multirotor::MAX_TOML_LINES + 1)
+        "\n".repeat(crate::input::MAX_TOML_LINES + 1)
     );
     let e = parse_toml(&text, "big.toml").unwrap_err().to_string();
     assert!(e.contains("big.toml") && e.contains("lines"), "{e}");
     // Trailing whitespace is cut first, so it does not count.
     let text = format!(
         "name = \"x\"\n{}",
-        "\n".repeat(2 * ballast_multirotor::MAX_TOML_LINES)
+        "\n".repeat(2 * crate::input::MAX_TOML_LINES)
     );
     assert!(parse_toml(&text, "tail.toml").is_ok());
 }

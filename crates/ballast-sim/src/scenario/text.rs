@@ -1,7 +1,7 @@
 //! Scenario text to a TOML table, bounded before the parser runs, and `KEY=VALUE` overrides.
 //!
 //! Contract: [`parse_toml`] cuts the whitespace around the document, refuses more than
-//! `ballast_multirotor::MAX_TOML_LINES` lines before parsing (the parser's memory grows with
+//! `crate::input::MAX_TOML_LINES` lines before parsing (the parser's memory grows with
 //! the lines), and names a syntax error by its line (`line 7`) with the caret diagram.
 //! [`apply_override`] edits the table before the schema reads it (`ballast run --set`,
 //! `sweep --param` / `--sample` / `--replay`), so an override is checked exactly like the file.
@@ -50,14 +50,14 @@ pub(super) fn parse_toml(text: &str, file: &str) -> Result<Table, SimError> {
     // The parser's memory grows with the number of lines (~50 bytes each), so blank lines inside
     // the document are bounded here, before it runs.
     let lines = body.matches('\n').count() + 1;
-    if lines > ballast_multirotor::MAX_TOML_LINES {
+    if lines > crate::input::MAX_TOML_LINES {
         return Err(SimError::Scenario {
             file: file.to_string(),
             key: "lines".into(),
             reason: format!(
                 "{lines} lines after the surrounding whitespace is cut; a TOML file may have at \
                  most {} (the parser needs about 50 bytes per line)",
-                ballast_multirotor::MAX_TOML_LINES
+                crate::input::MAX_TOML_LINES
             ),
         });
     }

@@ -1,6 +1,6 @@
 //! A multibody vehicle from `[plant] vehicle = …` (a vehicle file with `urdf = "…"` and
-//! `[[rotor]]` entries, `ballast_multirotor::aerial`): airframe and arm on a floating base,
-//! flown by the [`AerialActuator`] under rotor-speed and joint-effort saturation.
+//! `[[rotor]]` entries, read by `super::vehicle_file`, modelled by `ballast_multirotor::aerial`):
+//! airframe and arm on a floating base, flown by the [`AerialActuator`] under rotor-speed and joint-effort saturation.
 //!
 //! State x = [x, y, z, φ, θ, ψ, q0…, ẋ, ẏ, ż, φ̇, θ̇, ψ̇, q̇0…] (world position m, ZYX Euler angles
 //! rad, joint angles; their time derivatives); input u = [F_B; τ_η; τ_joints]. The reported
@@ -8,6 +8,7 @@
 
 use super::controller::build_controller;
 use super::pieces::{scen_err, AerialInfo, PlantInfo, Setup};
+use super::vehicle_file::MultibodyVehicleFile;
 use crate::actuator::AerialActuator;
 use crate::scenario::{check_len, Scenario, TargetSpec, VehicleDynamics};
 use crate::sim::SimSettings;
@@ -22,7 +23,7 @@ use std::sync::Arc;
 /// True when the vehicle file at `path` is a multibody vehicle (a top-level `urdf` key).
 pub fn is_aerial_file(path: &Path) -> bool {
     std::fs::read_to_string(path)
-        .map(|t| ballast_multirotor::aerial::is_multibody_vehicle(&t))
+        .map(|t| super::vehicle_file::is_multibody_vehicle(&t))
         .unwrap_or(false)
 }
 
@@ -59,8 +60,8 @@ pub fn build(
         ));
     }
     let strategy = allocation;
-    let mut vf = ballast_multirotor::MultibodyVehicleFile::from_toml_file(path)
-        .map_err(|e| scen_err(file, "plant.vehicle", e.to_string()))?;
+    let mut vf = MultibodyVehicleFile::from_toml_file(path, s.limits.input_bytes)
+        .map_err(|e| scen_err(file, "plant.vehicle", super::vehicle_file::reason(&e)))?;
     if let Some((lo, hi)) = rotor_limits_rpm {
         for r in vf.rotor.iter_mut() {
             r.omega_min = ballast_multirotor::rpm_to_rad_s(lo);

@@ -6,7 +6,7 @@
 //! controllers are `ballast_control`'s; this module maps scenario keys onto their configs.
 //!
 //! Files: `pieces` (the [`Setup`] and [`PlantInfo`]), `arm` and `vehicle` (one plant kind
-//! each; `aerial` (multibody vehicles), `controller` (the `[controller]` table →
+//! each; `aerial` (multibody vehicles), `vehicle_file` (vehicle TOML → typed models), `controller` (the `[controller]` table →
 //! a controller, and the sampled-loop spectral radius). The summary is `crate::report`'s.
 
 mod aerial;
@@ -14,6 +14,7 @@ mod arm;
 pub(crate) mod controller;
 pub(crate) mod pieces;
 mod vehicle;
+pub mod vehicle_file;
 
 use crate::report::summarize;
 use crate::reuse::Reuse;

@@ -47,8 +47,8 @@ pub(super) fn build(
             settings,
         );
     }
-    let mut params = VehicleParams::from_toml_file(path)
-        .map_err(|e| scen_err(file, "plant.vehicle", e.to_string()))?;
+    let mut params = super::vehicle_file::read_vehicle_params(path, s.limits.input_bytes)
+        .map_err(|e| scen_err(file, "plant.vehicle", super::vehicle_file::reason(&e)))?;
     if let Some((lo, hi)) = rotor_limits_rpm {
         params.omega_min = ballast_multirotor::rpm_to_rad_s(*lo);
         // "none": no upper bound in practice (1e5 rad/s), the mixer needs a finite box.

@@ -113,7 +113,10 @@ impl Actuator for ArmTruthActuator {
         }
         self.truth
             .dynamics(x, &self.tau_eff, xdot)
-            .map_err(|e| SimError::Control { time: t, source: e })
+            .map_err(|e| SimError::Control {
+                time: t,
+                source: Box::new(e),
+            })
     }
 
     fn applied(&self) -> &DVector<f64> {

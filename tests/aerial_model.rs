@@ -2,22 +2,23 @@
 //! floating-base M and g against Pinocchio 4.1.0 (`tests/data/aerial/`, written by its
 //! `generate.py`), the Euler-coordinate M_e = Sᵀ M S and g_e = Sᵀ g computed there in numpy, the
 //! rotor list against the paper's allocation matrix (`geometry::allocation_matrix` of Table 1),
-//! and the SDC against the articulated-body dynamics.
+//! and the SDC against the articulated-body dynamics. (The model is `ballast-multirotor`'s; the
+//! file is read by `ballast_sim::setup::vehicle_file`, whose unit tests check the file formats.)
 
 use ballast_control::Plant;
 use ballast_dynamics::{crba, gravity, Data};
-use ballast_multirotor::aerial::{is_multibody_vehicle, MultibodyVehicleFile};
 use ballast_multirotor::{geometry, AerialManipulator, AllocationStrategy, VehicleParams};
+use ballast_sim::setup::vehicle_file::load_aerial_manipulator;
 use nalgebra::{DMatrix, DVector};
 use std::path::PathBuf;
 
 fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
 
 fn load() -> AerialManipulator {
     let path = root().join("models/aerial-manipulator.toml");
-    AerialManipulator::from_file(path, AllocationStrategy::Clip)
+    load_aerial_manipulator(&path, AllocationStrategy::Clip, 1 << 24)
         .expect("model loads")
         .0
 }
@@ -184,44 +185,4 @@ fn the_euler_coriolis_matrix_is_christoffel_consistent() {
     );
     // Not trivially: the matrix is not zero.
     assert!(n.amax() > 1e-3);
-}
-
-#[test]
-fn vehicle_files_are_told_apart_and_bad_rotors_named() {
-    let hex = std::fs::read_to_string(root().join("models/hexacopter.toml")).unwrap();
-    let am = std::fs::read_to_string(root().join("models/aerial-manipulator.toml")).unwrap();
-    assert!(!is_multibody_vehicle(&hex));
-    assert!(is_multibody_vehicle(&am));
-    assert!(VehicleParams::from_toml_str(&hex).is_ok());
-    let f = MultibodyVehicleFile::from_toml_str(&am, "am").unwrap();
-    assert_eq!(f.rotor.len(), 6);
-    // Unknown key, no rotors, a frame that moves with the arm, a bad band.
-    let e =
-        MultibodyVehicleFile::from_toml_str(&am.replace("spin = \"cw\"", "spinn = \"cw\""), "x")
-            .unwrap_err();
-    assert!(e.to_string().contains("spinn"), "{e}");
-    let e = MultibodyVehicleFile::from_toml_str("urdf = \"a.urdf\"\nrotor = []", "x").unwrap_err();
-    assert_eq!(e.variant_name(), "InvalidRotor");
-    let dir = std::env::temp_dir().join(format!("ballast-aerial-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    std::fs::copy(
-        root().join("models/aerial-manipulator.urdf"),
-        dir.join("aerial-manipulator.urdf"),
-    )
-    .unwrap();
-    let moving = am.replacen("frame = \"rotor_1\"", "frame = \"arm_fore\"", 1);
-    std::fs::write(dir.join("v.toml"), &moving).unwrap();
-    let e = AerialManipulator::from_file(dir.join("v.toml"), AllocationStrategy::Clip).unwrap_err();
-    assert!(
-        e.to_string().contains("rotor 1") && e.to_string().contains("moves"),
-        "{e}"
-    );
-    let band = am.replacen("omega_min = 209.43951023931953", "omega_min = 500.0", 1);
-    std::fs::write(dir.join("v.toml"), &band).unwrap();
-    let e = AerialManipulator::from_file(dir.join("v.toml"), AllocationStrategy::Clip).unwrap_err();
-    assert!(
-        e.to_string().contains("rotor 1") && e.to_string().contains("omega_max"),
-        "{e}"
-    );
-    std::fs::remove_dir_all(&dir).ok();
 }
