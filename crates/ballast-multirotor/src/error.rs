@@ -45,7 +45,7 @@ pub enum MultirotorError {
     /// 1-based; 0: the rotor list as a whole).
     #[error("InvalidRotor: rotor {index}: `{key}`: {reason}")]
     InvalidRotor {
-        /// Rotor number, 1-based (0 for the file as a whole).
+        /// Rotor number, 1-based (0 for the rotor list as a whole).
         index: usize,
         /// Key at fault.
         key: &'static str,
