@@ -7,7 +7,7 @@ the folded data (Ar, G = B R^-1 B^T, Qr, i.e. SB02MT's output) prepared outside 
 (that favours it). `dare_large`: the generated n = 500, 1000 DAREs of `large_dare` (same
 generator as the `dare_large` group of benches/riccati.rs; sizes from PEERS_LARGE_N, default
 500,1000), one call each, with the relative residual.
-`care_large [--n 500,1000] [--reps 3] [--x-dir DIR]`: SB02MD (and SB02OD for n <= 500) on the
+`care_large [--n 500,1000] [--reps 3] [--x-dir DIR] [--sb02od]`: SB02MD (and SB02OD) on the
 generated CARE of the Rust bench's `large_case` (same xorshift64 data: A_ij = u/sqrt(n), B_ij = u,
 m = n/10, Q = I, R = I), plain timed solves (min and median); with --x-dir,
 ||X_ours - X_sb02md||_F/||X_sb02md||_F against the X written by
@@ -152,7 +152,7 @@ def run_care_large(sizes, reps, xdir):
         G = B @ np.linalg.solve(R, B.T)
         rows = []
         solvers = [("sb02md", lambda: slycot.sb02md(n, A.copy(), G.copy(), Q.copy(), "C")[0])]
-        if n <= 500:
+        if "--sb02od" in sys.argv:  # 8x SB02MD's time at n = 500
             solvers.append(("sb02od", lambda: slycot.sb02od(n, m, A, B, Q, R, "C")[0]))
         for name, f in solvers:
             ts = []

@@ -45,6 +45,12 @@ use nalgebra::DMatrix;
 pub const CARE_RESIDUAL_THRESHOLD: f64 = 1e-8;
 
 const MAX_NEWTON: usize = 10;
+/// Largest n for the double-double polish of a near-axis closed loop ([`Care::polish`]): its
+/// compensated residual is O(n³) scalar double-double operations per step (≈ 230 s of 255 s
+/// of a cold solve at n = 500, where `1e-4 ‖Acl‖_F` grows with √n and catches well-separated
+/// spectra); beyond it the double-precision Newton result stands (every reference case has
+/// n ≤ 100).
+const POLISH_MAX_N: usize = 200;
 /// Step limit of the warm iteration before falling back to a cold solve.
 const MAX_WARM: usize = 8;
 /// Newton stops once the relative residual is at the rounding level of its evaluation.

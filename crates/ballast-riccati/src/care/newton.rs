@@ -29,7 +29,7 @@ impl Care {
             .map(|v| v.abs())
             .fold(f64::INFINITY, f64::min);
         let scale = fro(&self.acl);
-        if !(minre < 1e-4 * scale) || !(minre > 0.0) {
+        if !(minre < 1e-4 * scale) || !(minre > 0.0) || n > POLISH_MAX_N {
             return false;
         }
         let rel0 = self.sol.rel_residual;
