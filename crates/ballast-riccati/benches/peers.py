@@ -155,18 +155,21 @@ def run_care_large(sizes, reps, xdir):
         if "--sb02od" in sys.argv:  # 8x SB02MD's time at n = 500
             solvers.append(("sb02od", lambda: slycot.sb02od(n, m, A, B, Q, R, "C")[0]))
         for name, f in solvers:
-            ts = []
+            ts, cs = [], []
             for _ in range(reps):
-                t0 = time.perf_counter()
+                t0, c0 = time.perf_counter(), time.process_time()
                 X = f()
                 ts.append(time.perf_counter() - t0)
+                cs.append(time.process_time() - c0)
             ts.sort()
+            cs.sort()
             extra = ""
             path = os.path.join(xdir, f"care_x_n{n}.f64") if xdir else None
             if path and os.path.exists(path):
                 xo = np.fromfile(path, dtype="<f8").reshape((n, n), order="F")
                 extra = f" ||X_ours - X||/||X|| {rel(xo, X):.1e} (ours rel_residual {care_rel_residual(A, B, Q, R, xo):.1e})"
-            rows.append(f"{name}: min {ts[0]:.3f} s median {ts[len(ts) // 2]:.3f} s "
+            rows.append(f"{name}: wall min {ts[0]:.3f} s median {ts[len(ts) // 2]:.3f} s, "
+                        f"cpu min {cs[0]:.2f} s median {cs[len(cs) // 2]:.2f} s "
                         f"rel_residual {care_rel_residual(A, B, Q, R, X):.1e}{extra}")
         print(f"care_large n={n} m={m} ({reps} solves) " + " | ".join(rows), flush=True)
 

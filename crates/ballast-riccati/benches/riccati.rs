@@ -84,6 +84,22 @@ fn large_case(n: usize) -> (DMatrix<f64>, DMatrix<f64>) {
     (a, b)
 }
 
+/// User + system CPU seconds of this process (`/proc/self/stat`, clock ticks of 1/100 s; NaN
+/// where unavailable): on a shared machine the CPU time of a one-thread solve is the fairer
+/// measure (wall time includes the waits for the core).
+fn cpu_seconds() -> f64 {
+    std::fs::read_to_string("/proc/self/stat")
+        .ok()
+        .and_then(|s| {
+            let rest = s.rsplit(')').next()?.split_whitespace().collect::<Vec<_>>();
+            // fields after the command name: state is field 3, utime 14, stime 15
+            let u: f64 = rest.get(11)?.parse().ok()?;
+            let k: f64 = rest.get(12)?.parse().ok()?;
+            Some((u + k) / 100.0)
+        })
+        .unwrap_or(f64::NAN)
+}
+
 fn large() {
     let sizes: Vec<usize> = std::env::var("RIC_LARGE_N")
         .ok()
@@ -99,18 +115,23 @@ fn large() {
         let (q, r) = (DMatrix::identity(n, n), DMatrix::identity(m, m));
         let mut solver = Care::new(n, m);
         let mut times = Vec::new();
+        let mut cpu = Vec::new();
         for _ in 0..reps.max(1) {
-            let t0 = std::time::Instant::now();
+            let (t0, c0) = (std::time::Instant::now(), cpu_seconds());
             let sol = solver.solve(&a, &b, &q, &r, None).unwrap();
             times.push(t0.elapsed().as_secs_f64());
+            cpu.push(cpu_seconds() - c0);
             black_box(sol.rel_residual);
         }
+        cpu.sort_by(|x, y| x.partial_cmp(y).unwrap());
         let sol = solver.solve(&a, &b, &q, &r, None).unwrap();
         times.sort_by(|x, y| x.partial_cmp(y).unwrap());
         println!(
-            "care_large n={n} m={m}: min {:.3} s median {:.3} s over {} solves; rel_residual {:.2e} iterations {} max Re(closed loop) {:.3e}",
+            "care_large n={n} m={m}: wall min {:.3} s median {:.3} s, cpu min {:.2} s median {:.2} s over {} solves; rel_residual {:.2e} iterations {} max Re(closed loop) {:.3e}",
             times[0],
             times[times.len() / 2],
+            cpu[0],
+            cpu[cpu.len() / 2],
             times.len(),
             sol.rel_residual,
             sol.iterations,
