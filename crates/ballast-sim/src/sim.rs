@@ -33,43 +33,7 @@ use ballast_control::{Controller, Diagnostics, Plant};
 use nalgebra::{DMatrix, DVector};
 
 pub use crate::actuator::{Actuator, Saturation};
-
-/// Settings of one run.
-#[derive(Debug, Clone, Copy)]
-pub struct SimSettings {
-    /// End time, s.
-    pub duration: f64,
-    /// Integrator.
-    pub integrator: IntegratorKind,
-    /// RK4 / implicit step, or dopri5 first trial step and max step, s.
-    pub step: f64,
-    /// Control period, s; 0 = evaluate at every stage. Ignored for controllers with a
-    /// `sample_time()`.
-    pub control_period: f64,
-    /// Recording period, s.
-    pub record_period: f64,
-    /// dopri5 tolerances.
-    pub rtol: f64,
-    /// dopri5 absolute tolerance.
-    pub atol: f64,
-    /// Divergence threshold on |x_i|.
-    pub divergence_limit: f64,
-}
-
-impl Default for SimSettings {
-    fn default() -> Self {
-        SimSettings {
-            duration: 10.0,
-            integrator: IntegratorKind::Rk4,
-            step: 1e-3,
-            control_period: 1e-3,
-            record_period: 0.01,
-            rtol: 1e-8,
-            atol: 1e-10,
-            divergence_limit: 1e6,
-        }
-    }
-}
+pub use crate::scenario::SimSettings;
 
 /// What a run produced (also when it failed part-way).
 #[derive(Debug)]
@@ -301,7 +265,8 @@ pub fn simulate(
         });
     }
     let s = settings;
-    if !(s.duration > 0.0 && s.step > 0.0 && s.record_period > 0.0) || s.control_period < 0.0 {
+    let (control_period, record_period) = (s.resolved_control_period(), s.resolved_record_period());
+    if !(s.duration > 0.0 && s.step > 0.0 && record_period > 0.0) || control_period < 0.0 {
         return Err(SimError::InvalidSettings {
             key: "sim",
             reason: format!(
@@ -309,7 +274,7 @@ pub fn simulate(
             ),
         });
     }
-    let period = ctrl.sample_time().unwrap_or(s.control_period);
+    let period = ctrl.sample_time().unwrap_or(control_period);
     let continuous = period == 0.0;
     let extras = act.extra_names();
     let mut names = vec!["t".to_string()];
@@ -320,7 +285,7 @@ pub fn simulate(
         names.push(k.into());
     }
     names.extend(extras.iter().cloned());
-    let rows = (s.duration / s.record_period).ceil() as usize + 2;
+    let rows = (s.duration / record_period).ceil() as usize + 2;
     let mut rec = Recorder::new(names, rows);
     let mut row = vec![0.0; rec.width()];
 
@@ -433,7 +398,7 @@ pub fn simulate(
             for (p, v) in peak.iter_mut().zip(lp.act.applied().iter()) {
                 *p = f64::max(*p, v.abs());
             }
-            if t + eps >= kr as f64 * s.record_period {
+            if t + eps >= kr as f64 * record_period {
                 record(&lp, t, &x, &mut rec, &mut row);
                 kr += 1;
             }
@@ -445,7 +410,7 @@ pub fn simulate(
             } else {
                 ks as f64 * period
             };
-            let next_r = kr as f64 * s.record_period;
+            let next_r = kr as f64 * record_period;
             let t_end = next_s.min(next_r).min(s.duration);
             let t_end = if s.duration - t_end < eps {
                 s.duration

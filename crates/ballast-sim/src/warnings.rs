@@ -168,10 +168,11 @@ pub fn pole_hold_warning(s: &SimSettings, out: &SimOutcome, radius: Option<f64>)
              {:.4e} rad/s): the held law chatters at the input bounds or diverges; shorten the \
              period, soften the law (larger R, smaller velocity weights or kd), or use a \
              discrete controller (dlqr, dsdre)",
-            s.control_period, out.fastest_pole
+            s.resolved_control_period(),
+            out.fastest_pole
         ));
     }
-    if s.control_period > 0.0 || out.integrator != IntegratorKind::Rk4 {
+    if s.resolved_control_period() > 0.0 || out.integrator != IntegratorKind::Rk4 {
         return None;
     }
     if r.is_nan() || r <= POLE_HOLD_LIMIT {

@@ -49,8 +49,8 @@ fn continuous_control_matches_the_closed_form() {
             duration: 3.0,
             integrator: integ,
             step: 1e-3,
-            control_period: 0.0,
-            record_period: 0.1,
+            control_period: Some(0.0),
+            record_period: Some(0.1),
             rtol: 1e-10,
             atol: 1e-12,
             ..SimSettings::default()
@@ -78,8 +78,8 @@ fn sampled_control_matches_the_exact_zero_order_hold_recursion() {
         duration: 3.0,
         integrator: IntegratorKind::Rk4,
         step: 0.01,
-        control_period: ts,
-        record_period: 0.05,
+        control_period: Some(ts),
+        record_period: Some(0.05),
         ..SimSettings::default()
     };
     let got = run(s, [1.0, -0.5]);

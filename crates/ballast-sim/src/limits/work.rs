@@ -48,11 +48,9 @@ impl Work {
                 (None, Some(n)) => (horizon_t / n as f64, n as u128),
                 (None, None) => (0.0, 0),
             },
-            _ => (sim.control_period.unwrap_or(h), 0),
+            _ => (sim.resolved_control_period(), 0),
         };
-        let rp = sim
-            .record_period
-            .unwrap_or_else(|| h.max(sim.control_period.unwrap_or(h)).max(t / 2000.0));
+        let rp = sim.resolved_record_period();
         let integ = match sim.integrator {
             IntegratorKind::Dopri5 => ceil_div(t, 100.0 * h),
             _ => ceil_div(t, h),

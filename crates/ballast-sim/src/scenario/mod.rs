@@ -11,7 +11,7 @@
 //! `initial.q[3]`), with the wording of `value` (see there for how keys are tracked).
 //!
 //! Files: `schema` (the top level and the key list of the docs), `plant` / `arm` / `vehicle`,
-//! `controller`, `state` (`[initial]`, `[target]`), `settings` (`[sim]`), `warn` (keys without
+//! `controller`, `state` (`[initial]`, `[target]`), `settings` (`[sim]`: `SimSettings` and its checks), `warn` (keys without
 //! effect), `text` (text → table, overrides, names), `value` (leaf values and their errors).
 
 mod arm;
@@ -29,7 +29,7 @@ pub use arm::{check_joint_limits, JointLimitPolicy, UNLIMITED_JOINT_BOUND};
 pub use controller::{ControllerKind, ControllerSpec, InputLimits, MatrixSpec};
 pub use plant::PlantSpec;
 pub use schema::schema_keys;
-pub use settings::{IntegratorKind, SimSpec};
+pub use settings::{IntegratorKind, SimSettings};
 pub use state::{check_len, TargetSpec};
 pub use text::apply_override;
 pub use vehicle::VehicleDynamics;
@@ -56,8 +56,8 @@ pub struct Scenario {
     pub initial_qd: Option<Vec<f64>>,
     /// Target.
     pub target: TargetSpec,
-    /// Simulation settings.
-    pub sim: SimSpec,
+    /// Simulation settings (the `[sim]` table).
+    pub sim: SimSettings,
     /// `[truth]`: the simulated plant's own parameters (`None`: the truth is the model).
     pub truth: Option<crate::truth::TruthSpec>,
     /// Keys that are valid but have no effect with this plant and controller kind (one message
@@ -193,9 +193,9 @@ impl Scenario {
         target.finish(file, "target")?;
         let target = target_spec;
         let sim = sim.get(file, "sim")?;
-        let (sim_spec, period_warnings) = settings::build(file, sim.value.clone())?;
+        let period_warnings = settings::check(file, &sim.value)?;
         sim.finish(file, "sim")?;
-        let sim = sim_spec;
+        let sim = sim.value;
         warnings.extend(period_warnings);
         state::check_divergence(
             file,

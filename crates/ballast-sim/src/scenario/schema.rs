@@ -9,7 +9,7 @@
 
 use super::controller::RawController;
 use super::plant::RawPlant;
-use super::settings::RawSim;
+use super::settings::SimSettings;
 use super::state::{RawInitial, RawTarget};
 use super::value::{
     fields, from_value, unwrap_datetimes, wrap_datetimes, Lazy, Section, Tbl, Text,
@@ -27,7 +27,7 @@ pub(super) struct RawScenario {
     pub controller: Option<Lazy<Section<RawController>>>,
     pub initial: Option<Lazy<Section<RawInitial>>>,
     pub target: Option<Lazy<Section<RawTarget>>>,
-    pub sim: Option<Lazy<Section<RawSim>>>,
+    pub sim: Option<Lazy<Section<SimSettings>>>,
     /// Read by `crate::truth::TruthSpec::parse` (its keys depend on the plant family).
     pub truth: Option<Lazy<Tbl<Table>>>,
 }
@@ -71,7 +71,7 @@ pub fn schema_keys() -> Vec<(&'static str, Vec<&'static str>)> {
         ("controller", fields::<RawController>().to_vec()),
         ("initial", fields::<RawInitial>().to_vec()),
         ("target", fields::<RawTarget>().to_vec()),
-        ("sim", fields::<RawSim>().to_vec()),
+        ("sim", fields::<SimSettings>().to_vec()),
         ("truth", truth),
     ]
 }

@@ -8,7 +8,7 @@
 //! than the run is a warning (the law is evaluated once, at t = 0).
 
 use super::controller::positive_normal;
-use super::value::{Choice, Named, Num};
+use super::value::{de_named, de_num, de_opt_num, Choice};
 use crate::SimError;
 use serde::Deserialize;
 
@@ -49,52 +49,102 @@ impl Choice for IntegratorKind {
     }
 }
 
-/// The `[sim]` table.
-#[derive(Debug, Clone, PartialEq)]
-pub struct SimSpec {
-    /// Simulated time, s.
+/// Settings of one run: the `[sim]` table itself (`serde` reads it, `#[serde(deny_unknown_fields)]`,
+/// every key with the default named below), checked by `check`, and the argument of
+/// [`crate::sim::simulate`]. The two periods stay optional so that a default is known as one
+/// (the budget messages say so); [`SimSettings::resolved_control_period`] and
+/// [`SimSettings::resolved_record_period`] are the values the run uses.
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SimSettings {
+    /// Simulated time, s (required).
+    #[serde(deserialize_with = "de_num")]
     pub duration: f64,
-    /// Integrator.
+    /// Integrator (default `auto`).
+    #[serde(default = "auto", deserialize_with = "de_named")]
     pub integrator: IntegratorKind,
-    /// Step (RK4) or first trial step / max step (dopri5), s.
+    /// Step (RK4, implicit) or first trial step / max step (dopri5), s (default 1e-3).
+    #[serde(default = "default_step", deserialize_with = "de_num")]
     pub step: f64,
-    /// Control update period, s; 0 = the law is evaluated at every integrator stage. Default: `step`.
-    /// Discrete controllers always use their own sample time.
+    /// Control update period, s; 0 = the law is evaluated at every integrator stage. `None`:
+    /// the step. Discrete controllers always use their own sample time.
+    #[serde(default, deserialize_with = "de_opt_num")]
     pub control_period: Option<f64>,
-    /// Recording period, s (default: max(step, control period, duration / 2000)).
+    /// Recording period, s. `None`: max(step, control period, duration / 2000).
+    #[serde(default, deserialize_with = "de_opt_num")]
     pub record_period: Option<f64>,
     /// dopri5 relative tolerance (default 1e-8).
+    #[serde(default = "default_rtol", deserialize_with = "de_num")]
     pub rtol: f64,
     /// dopri5 absolute tolerance (default 1e-10).
+    #[serde(default = "default_atol", deserialize_with = "de_num")]
     pub atol: f64,
     /// |x_i| beyond this counts as divergence (default 1e6).
+    #[serde(default = "default_divergence_limit", deserialize_with = "de_num")]
     pub divergence_limit: f64,
 }
 
-/// Schema of `[sim]`.
-#[derive(Debug, Clone, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub(super) struct RawSim {
-    pub duration: Num,
-    pub integrator: Option<Named<IntegratorKind>>,
-    pub step: Option<Num>,
-    pub control_period: Option<Num>,
-    pub record_period: Option<Num>,
-    pub rtol: Option<Num>,
-    pub atol: Option<Num>,
-    pub divergence_limit: Option<Num>,
+fn auto() -> IntegratorKind {
+    IntegratorKind::Auto
+}
+fn default_step() -> f64 {
+    1e-3
+}
+fn default_rtol() -> f64 {
+    1e-8
+}
+fn default_atol() -> f64 {
+    1e-10
+}
+fn default_divergence_limit() -> f64 {
+    1e6
 }
 
-/// The checked settings of `raw`, and the warnings (a control period longer than the run).
-pub(super) fn build(file: &str, raw: RawSim) -> Result<(SimSpec, Vec<String>), SimError> {
+impl SimSettings {
+    /// The control period the run uses: `control_period`, or the step when absent.
+    pub fn resolved_control_period(&self) -> f64 {
+        self.control_period.unwrap_or(self.step)
+    }
+
+    /// The recording period the run uses: `record_period`, or max(step, control period,
+    /// duration / 2000) when absent.
+    pub fn resolved_record_period(&self) -> f64 {
+        self.record_period.unwrap_or_else(|| {
+            self.step
+                .max(self.resolved_control_period())
+                .max(self.duration / 2000.0)
+        })
+    }
+}
+
+/// Settings for library use (not the scenario's defaults): 10 s of RK4 at 1 ms, control every
+/// 1 ms, recorded every 10 ms.
+impl Default for SimSettings {
+    fn default() -> Self {
+        SimSettings {
+            duration: 10.0,
+            integrator: IntegratorKind::Rk4,
+            step: 1e-3,
+            control_period: Some(1e-3),
+            record_period: Some(0.01),
+            rtol: 1e-8,
+            atol: 1e-10,
+            divergence_limit: 1e6,
+        }
+    }
+}
+
+/// Checks what types cannot of the settings read from `[sim]` in `file`; returns the warnings
+/// (a control period longer than the run).
+pub(super) fn check(file: &str, sim: &SimSettings) -> Result<Vec<String>, SimError> {
     let err = |k: &str, reason: String| SimError::Scenario {
         file: file.to_string(),
         key: format!("sim.{k}"),
         reason,
     };
-    let duration = raw.duration.0;
+    let duration = sim.duration;
     positive_normal(duration).map_err(|r| err("duration", r))?;
-    let step = raw.step.map_or(1e-3, |x| x.0);
+    let step = sim.step;
     positive_normal(step).map_err(|r| err("step", r))?;
     if step > duration {
         return Err(err(
@@ -103,8 +153,7 @@ pub(super) fn build(file: &str, raw: RawSim) -> Result<(SimSpec, Vec<String>), S
         ));
     }
     let mut warnings = Vec::new();
-    let control_period = raw.control_period.map(|x| x.0);
-    if let Some(cp) = control_period {
+    if let Some(cp) = sim.control_period {
         // 0 keeps its meaning: continuous control.
         if cp != 0.0 {
             positive_normal(cp)
@@ -117,29 +166,15 @@ pub(super) fn build(file: &str, raw: RawSim) -> Result<(SimSpec, Vec<String>), S
             ));
         }
     }
-    let record_period = raw.record_period.map(|x| x.0);
-    if let Some(rp) = record_period {
+    if let Some(rp) = sim.record_period {
         positive_normal(rp).map_err(|r| err("record_period", r))?;
     }
-    let rtol = raw.rtol.map_or(1e-8, |x| x.0);
-    let atol = raw.atol.map_or(1e-10, |x| x.0);
-    let divergence_limit = raw.divergence_limit.map_or(1e6, |x| x.0);
     for (k, v) in [
-        ("rtol", rtol),
-        ("atol", atol),
-        ("divergence_limit", divergence_limit),
+        ("rtol", sim.rtol),
+        ("atol", sim.atol),
+        ("divergence_limit", sim.divergence_limit),
     ] {
         positive_normal(v).map_err(|r| err(k, r))?;
     }
-    let sim = SimSpec {
-        duration,
-        integrator: raw.integrator.map_or(IntegratorKind::Auto, |x| x.0),
-        step,
-        control_period,
-        record_period,
-        rtol,
-        atol,
-        divergence_limit,
-    };
-    Ok((sim, warnings))
+    Ok(warnings)
 }

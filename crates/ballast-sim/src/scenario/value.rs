@@ -182,6 +182,17 @@ impl<'de> Deserialize<'de> for Num {
     }
 }
 
+/// [`Num`] as a field's `deserialize_with` (the field is an `f64`).
+pub(super) fn de_num<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+    Num::deserialize(d).map(|n| n.0)
+}
+
+/// An optional [`Num`] as a field's `deserialize_with` (with `#[serde(default)]`: absent is
+/// `None`).
+pub(super) fn de_opt_num<'de, D: Deserializer<'de>>(d: D) -> Result<Option<f64>, D::Error> {
+    Option::<Num>::deserialize(d).map(|o| o.map(|n| n.0))
+}
+
 /// A string.
 #[derive(Debug, Clone, PartialEq)]
 pub(super) struct Text(pub String);
@@ -355,6 +366,11 @@ impl<'de, T: Choice> Deserialize<'de> for Named<T> {
             .map(Named)
             .map_err(|_| de::Error::custom(T::unknown(s)))
     }
+}
+
+/// [`Named`] as a field's `deserialize_with` (the field is the choice itself).
+pub(super) fn de_named<'de, D: Deserializer<'de>, T: Choice>(d: D) -> Result<T, D::Error> {
+    Named::<T>::deserialize(d).map(|n| n.0)
 }
 
 /// The field names of the struct `T` as its derived `Deserialize` declares them (the keys of

@@ -229,7 +229,9 @@ pub(super) fn build(
             (saturation, p)
         }
         Some(t) => {
-            let period = controller.sample_time().unwrap_or(settings.control_period);
+            let period = controller
+                .sample_time()
+                .unwrap_or(settings.resolved_control_period());
             let mut at = crate::truth::arm_truth(
                 file,
                 t,

@@ -258,7 +258,7 @@ pub(crate) fn loop_radius(
     let h = setup
         .controller
         .sample_time()
-        .unwrap_or(setup.settings.control_period);
+        .unwrap_or(setup.settings.resolved_control_period());
     if h.is_nan() || h <= 0.0 {
         return None;
     }

@@ -21,7 +21,6 @@ use crate::reuse::Reuse;
 use crate::scenario::{PlantSpec, Scenario};
 use crate::sim::SimOutcome;
 use crate::SimError;
-use pieces::settings_of;
 
 pub use crate::actuator::RotorActuator;
 pub use crate::report::{tip_position, RotorSummary, RunSummary};
@@ -58,7 +57,7 @@ pub fn build_with(s: &Scenario, reuse: &mut Reuse) -> Result<Setup, SimError> {
 }
 
 fn build_parts(s: &Scenario, reuse: &mut Reuse) -> Result<Setup, SimError> {
-    let settings = settings_of(s);
+    let settings = s.sim;
     match &s.plant {
         PlantSpec::Arm { .. } => arm::build(s, settings, reuse),
         PlantSpec::Vehicle { .. } => vehicle::build(s, settings, reuse),

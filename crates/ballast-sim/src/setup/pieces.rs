@@ -2,7 +2,6 @@
 //! controller, actuator, initial and target state, settings) and the [`PlantInfo`] the summary
 //! and the figures need; the scenario error helper [`scen_err`].
 
-use crate::scenario::Scenario;
 use crate::sim::{Actuator, SimSettings};
 use crate::SimError;
 use ballast_control::{Controller, Plant};
@@ -88,25 +87,5 @@ pub(crate) fn scen_err(file: &str, key: &str, reason: impl Into<String>) -> SimE
         file: file.into(),
         key: key.into(),
         reason: reason.into(),
-    }
-}
-
-/// The simulation settings of a scenario: `sim.*`, with the control period defaulting to the
-/// step and the record period to max(step, control period, duration / 2000).
-pub(crate) fn settings_of(s: &Scenario) -> SimSettings {
-    let sim = &s.sim;
-    let cp = sim.control_period.unwrap_or(sim.step);
-    let rp = sim
-        .record_period
-        .unwrap_or_else(|| sim.step.max(cp).max(sim.duration / 2000.0));
-    SimSettings {
-        duration: sim.duration,
-        integrator: sim.integrator,
-        step: sim.step,
-        control_period: cp,
-        record_period: rp,
-        rtol: sim.rtol,
-        atol: sim.atol,
-        divergence_limit: sim.divergence_limit,
     }
 }
