@@ -12,7 +12,9 @@
 //!   ẋ = [q̇; aba(q, q̇, τ − D q̇)]          (true dynamics, gravity included)
 //! ```
 //!
-//! so that ẋ = A(x)x + B(x)τ − B(x)g(q) exactly (paper eq. 7 with g_r = −B g).
+//! so that ẋ = A(x)x + B(x)τ − B(x)g(q) exactly (paper eq. 7 with g_r = −B g). The pair is
+//! controllable at every state (`[B, AB]` is nonsingular because M is), so the controllers skip
+//! their per-step rank test on arms ([`Plant::controllable_by_structure`]).
 //!
 //! D is the model's damping (`LoadOptions::damping`: the URDF's by default, or none, or given
 //! values) unless replaced with [`ArmPlant::set_damping`]. Note that Pinocchio's `aba` ignores
@@ -175,6 +177,12 @@ impl Plant for ArmPlant {
     }
     fn dof(&self) -> usize {
         self.nv
+    }
+    // A = [[0, I], [0, −M⁻¹(C + D)]], B = [[0], [M⁻¹]] with M ≻ 0: [B, AB] =
+    // [[0, M⁻¹], [M⁻¹, −M⁻¹(C + D)M⁻¹]] has determinant ±det(M)⁻² ≠ 0, so the pair is
+    // controllable at every state (already by its first two Krylov blocks)
+    fn controllable_by_structure(&self) -> bool {
+        true
     }
     fn sdc(
         &mut self,

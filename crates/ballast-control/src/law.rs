@@ -343,6 +343,11 @@ impl Core {
                 state: at.as_slice().to_vec(),
             });
         }
+        if plant.controllable_by_structure() {
+            self.diag.controllable = true;
+            self.diag.controllable_rank = self.n;
+            return Ok(());
+        }
         self.check_ctrb(t, at)
     }
 

@@ -61,6 +61,14 @@ pub trait Plant {
     ) -> Result<bool, ControlError> {
         Ok(false)
     }
+    /// Whether (A(x), B(x)) of [`Plant::sdc`] is controllable at every x by construction
+    /// (default false). When true, the per-step controllability rank test of the controllers
+    /// (`CommonOptions::check_controllability`) is skipped for the SDC pair and reports rank n:
+    /// it could only confirm what the structure proves (an arm: `B = [0; M⁻¹]`, see
+    /// [`crate::arm::ArmPlant`]). Discretised pairs are still tested.
+    fn controllable_by_structure(&self) -> bool {
+        false
+    }
     /// Number of generalized coordinates (state is [q; q̇] for mechanical plants); default n/2.
     fn dof(&self) -> usize {
         self.state_dim() / 2
