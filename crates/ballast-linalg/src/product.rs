@@ -142,8 +142,9 @@ pub(crate) unsafe fn gemm_ptr(
     unsafe { gemm_impl::<false>(m, n, k, alpha, a, lda, op, b, ldb, beta, c, ldc) };
 }
 
-/// `m · n · k` from which [`gemm_ptr`] hands the product to faer's `matmul` (one thread):
-/// faer's packed kernels win from there on, ours (no packing of `B`, 8 x 4 register tile) below
+/// `m · n · k` from which the product kernels ([`gemm`] and the rest) hand the product to
+/// faer's `matmul` (one thread): faer's packed kernels win from there on, ours (no packing of
+/// `B`, 8 x 4 register tile) below
 /// (measured, `benches/kernels.rs`; numbers in `docs/performance/riccati.md`).
 pub const FAER_MIN_FLOPS: usize = 32 * 32 * 32;
 

@@ -50,7 +50,9 @@ fn system(
 
 #[test]
 fn fixed_shape_solves_do_not_allocate() {
-    for &(n, m) in &[(6usize, 3usize), (12, 6), (14, 2)] {
+    // (40, 20): the doubling's 80 x 80 products and LU take the blocked kernels and faer's
+    // matmul (m·n·k ≥ FAER_MIN_FLOPS), which must not allocate either
+    for &(n, m) in &[(6usize, 3usize), (12, 6), (14, 2), (40, 20)] {
         let (a, b, q, r, s) = system(n, m);
         let ad = &a * 0.2;
         let f = DMatrix::identity(n, n) * 2.0;
