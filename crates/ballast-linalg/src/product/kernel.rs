@@ -1,91 +1,12 @@
-//! Matrix products and elementwise helpers on column-major slices (`a[i + j * ld]`).
+//! The product kernels behind [`super::gemm`] and [`super::gemm_tn`]: `C = βC + α·op(A)·B` on
+//! raw column-major pointers.
 //!
-//! [`gemm`] is register blocked (8×4 micro-kernel; AVX2/FMA selected at run time, portable
-//! fallback); no workspace, no allocation.
-
-use nalgebra::DMatrix;
-
-/// `C = beta C + alpha A B`, `A` m x k (ld `lda`), `B` k x n (ld `ldb`), `C` m x n (ld `ldc`).
-#[allow(clippy::too_many_arguments)]
-pub fn gemm(
-    m: usize,
-    n: usize,
-    k: usize,
-    alpha: f64,
-    a: &[f64],
-    lda: usize,
-    b: &[f64],
-    ldb: usize,
-    beta: f64,
-    c: &mut [f64],
-    ldc: usize,
-) {
-    gemm_checked(m, n, k, alpha, a, lda, Op::N, b, ldb, beta, c, ldc);
-}
-
-/// `C = beta C + alpha Aᵀ B`: `a` holds the k x m matrix `A` (ld `lda ≥ k`), `B` k x n (ld
-/// `ldb`), `C` m x n (ld `ldc`). Same kernels as [`gemm`] (the transpose is packed, no
-/// workspace).
-#[allow(clippy::too_many_arguments)]
-pub fn gemm_tn(
-    m: usize,
-    n: usize,
-    k: usize,
-    alpha: f64,
-    a: &[f64],
-    lda: usize,
-    b: &[f64],
-    ldb: usize,
-    beta: f64,
-    c: &mut [f64],
-    ldc: usize,
-) {
-    gemm_checked(m, n, k, alpha, a, lda, Op::T, b, ldb, beta, c, ldc);
-}
-
-/// [`gemm_ptr`] on slices, with the bounds checked.
-#[allow(clippy::too_many_arguments)]
-fn gemm_checked(
-    m: usize,
-    n: usize,
-    k: usize,
-    alpha: f64,
-    a: &[f64],
-    lda: usize,
-    op: Op,
-    b: &[f64],
-    ldb: usize,
-    beta: f64,
-    c: &mut [f64],
-    ldc: usize,
-) {
-    if m == 0 || n == 0 {
-        return;
-    }
-    // op(A) is m x k: stored m x k (N) or k x m (T)
-    let (rows, cols) = if op == Op::N { (m, k) } else { (k, m) };
-    assert!(lda >= rows && ldc >= m && ldb >= k);
-    assert!(k == 0 || a.len() >= lda * (cols - 1) + rows);
-    assert!(k == 0 || b.len() >= ldb * (n - 1) + k);
-    assert!(c.len() >= ldc * (n - 1) + m);
-    // SAFETY: bounds asserted above; `c` is a unique borrow, so it overlaps neither `a` nor `b`.
-    unsafe {
-        gemm_ptr(
-            m,
-            n,
-            k,
-            alpha,
-            a.as_ptr(),
-            lda,
-            op,
-            b.as_ptr(),
-            ldb,
-            beta,
-            c.as_mut_ptr(),
-            ldc,
-        )
-    };
-}
+//! Dispatch by size: from `m·n·k ≥ FAER_MIN_FLOPS` faer's `matmul` (one thread); below it
+//! an 8 x 4 register-blocked micro-kernel (AVX2/FMA selected at run time, portable fallback),
+//! run straight from the operands for small `op(A)` (`sweep`, `sweep_tn`) or from `MC x KC`
+//! blocks of `op(A)` packed on the stack (`packed`, kept out of line so that only its callers
+//! carry its 128 KB frame). Every entry of `C` is one fused multiply-add chain over the inner
+//! index from zero, then `c ← α·acc + c`, whichever path computes it (for `k ≤ KC`).
 
 /// Whether the left factor of [`gemm_ptr`] is used as stored or transposed.
 #[derive(Clone, Copy, PartialEq, Eq, Debug)]
@@ -142,7 +63,7 @@ pub(crate) unsafe fn gemm_ptr(
     unsafe { gemm_impl::<false>(m, n, k, alpha, a, lda, op, b, ldb, beta, c, ldc) };
 }
 
-/// `m · n · k` from which the product kernels ([`gemm`] and the rest) hand the product to
+/// `m · n · k` from which the product kernels ([`super::gemm`] and the rest) hand the product to
 /// faer's `matmul` (one thread): faer's packed kernels win from there on, ours (no packing of
 /// `B`, 8 x 4 register tile) below
 /// (measured, `benches/kernels.rs`; numbers in `docs/performance/riccati.md`).
@@ -324,6 +245,110 @@ unsafe fn sweep<const F: bool>(
     }
 }
 
+/// Signature of the out-of-line packed kernels.
+type PackedFn =
+    unsafe fn(usize, usize, usize, f64, *const f64, usize, Op, *const f64, usize, *mut f64, usize);
+
+/// [`packed`] with AVX2/FMA, out of line (see [`packed_outlined`]).
+///
+/// # Safety
+/// As [`packed`], on a CPU with avx2 and fma.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+#[inline(never)]
+#[allow(clippy::too_many_arguments)]
+unsafe fn packed_fma(
+    m: usize,
+    n: usize,
+    k: usize,
+    alpha: f64,
+    a: *const f64,
+    lda: usize,
+    op: Op,
+    b: *const f64,
+    ldb: usize,
+    c: *mut f64,
+    ldc: usize,
+) {
+    packed::<true>(m, n, k, alpha, a, lda, op, b, ldb, c, ldc)
+}
+
+/// [`packed`] without FMA, out of line: its 128 KB stack buffer must not sit in the frame of
+/// every product. Inlined, it did, and the stack probe touched each of its pages on every
+/// call, small products included (a 6 x 6 product took 1.2 µs instead of ≈ 0.1 µs).
+///
+/// # Safety
+/// As [`packed`].
+#[inline(never)]
+#[allow(clippy::too_many_arguments)]
+unsafe fn packed_outlined(
+    m: usize,
+    n: usize,
+    k: usize,
+    alpha: f64,
+    a: *const f64,
+    lda: usize,
+    op: Op,
+    b: *const f64,
+    ldb: usize,
+    c: *mut f64,
+    ldc: usize,
+) {
+    packed::<false>(m, n, k, alpha, a, lda, op, b, ldb, c, ldc)
+}
+
+/// All of `C[0..m, 0..n] += alpha Aᵀ B` for a small `A` stored k x m (column stride `lda`),
+/// straight from the operands: each entry a dot product of two contiguous columns, four
+/// entries of a column of `C` at a time. Same arithmetic as [`packed`] for `k ≤ KC` (one
+/// fused multiply-add chain over `p` from zero, then `c ← α·acc + c`), so bit for bit the same.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+unsafe fn sweep_tn<const F: bool>(
+    m: usize,
+    n: usize,
+    k: usize,
+    alpha: f64,
+    a: *const f64,
+    lda: usize,
+    b: *const f64,
+    ldb: usize,
+    c: *mut f64,
+    ldc: usize,
+) {
+    for j in 0..n {
+        let (bj, cj) = (b.add(j * ldb), c.add(j * ldc));
+        let mut i = 0;
+        while i + 4 <= m {
+            let ai = [
+                a.add(i * lda),
+                a.add((i + 1) * lda),
+                a.add((i + 2) * lda),
+                a.add((i + 3) * lda),
+            ];
+            let mut acc = [0.0f64; 4];
+            for p in 0..k {
+                let bv = *bj.add(p);
+                for (s, ap) in acc.iter_mut().zip(&ai) {
+                    *s = fmadd::<F>(*ap.add(p), bv, *s);
+                }
+            }
+            for (t, s) in acc.iter().enumerate() {
+                *cj.add(i + t) = fmadd::<F>(alpha, *s, *cj.add(i + t));
+            }
+            i += 4;
+        }
+        while i < m {
+            let ap = a.add(i * lda);
+            let mut acc = 0.0f64;
+            for p in 0..k {
+                acc = fmadd::<F>(*ap.add(p), *bj.add(p), acc);
+            }
+            *cj.add(i) = fmadd::<F>(alpha, acc, *cj.add(i));
+            i += 1;
+        }
+    }
+}
+
 /// The packed path: `op(A)` in blocks of `MC x KC` copied to a stack buffer as 8-row panels
 /// (`buf[panel · 8 KC + ii + 8 p]`, zero padded), each block swept against all of `B`.
 #[inline(always)]
@@ -425,149 +450,94 @@ unsafe fn gemm_impl<const F: bool>(
     // ones, and every transposed one, from packed blocks of op(A)
     if op == Op::N && m <= MC && k <= KC && m * k <= 2048 {
         sweep::<F>(m, n, k, alpha, a, lda, b, ldb, c, ldc);
+    } else if op == Op::T && k <= KC && m * k <= 2048 {
+        sweep_tn::<F>(m, n, k, alpha, a, lda, b, ldb, c, ldc);
     } else {
-        packed::<F>(m, n, k, alpha, a, lda, op, b, ldb, c, ldc);
-    }
-}
-
-/// Square `n x n` product `C = beta C + alpha A B` (all ld = n).
-pub fn mm(n: usize, alpha: f64, a: &[f64], b: &[f64], beta: f64, c: &mut [f64]) {
-    gemm(n, n, n, alpha, a, n, b, n, beta, c, n);
-}
-
-/// `out = Aᵀ` for `a` of `rows x cols` (out is `cols x rows`).
-pub fn transpose(rows: usize, cols: usize, a: &[f64], out: &mut [f64]) {
-    for j in 0..cols {
-        for i in 0..rows {
-            out[j + i * cols] = a[i + j * rows];
+        // out of line (see `packed_outlined`): only this path pays for the packing buffer
+        #[cfg(target_arch = "x86_64")]
+        if F {
+            // through an opaque pointer: LLVM inlines the `#[target_feature]` function into
+            // this one (same features) despite `#[inline(never)]`, buffer and probe included
+            let f: PackedFn = std::hint::black_box(packed_fma);
+            f(m, n, k, alpha, a, lda, op, b, ldb, c, ldc);
+            return;
         }
+        let f: PackedFn = std::hint::black_box(packed_outlined);
+        f(m, n, k, alpha, a, lda, op, b, ldb, c, ldc);
     }
 }
 
-/// `a = (a + aᵀ)/2` in place (n x n).
-pub fn symmetrize(n: usize, a: &mut [f64]) {
-    for j in 0..n {
-        for i in (j + 1)..n {
-            let v = 0.5 * (a[i + j * n] + a[j + i * n]);
-            a[i + j * n] = v;
-            a[j + i * n] = v;
-        }
-    }
-}
+#[cfg(test)]
+mod tests {
+    use super::*;
 
-/// Frobenius norm by the scaled sum of squares (LAPACK's `dnrm2` idea: no overflow or
-/// underflow, a division per entry). [`fro_fast`] is the same norm at a few times the speed,
-/// rounded differently.
-pub fn fro(a: &[f64]) -> f64 {
-    fro_scaled(a)
-}
+    fn data(len: usize, seed: u64) -> Vec<f64> {
+        let mut s = seed;
+        (0..len)
+            .map(|_| {
+                s = s
+                    .wrapping_mul(6364136223846793005)
+                    .wrapping_add(1442695040888963407);
+                ((s >> 11) as f64 / (1u64 << 53) as f64) - 0.5
+            })
+            .collect()
+    }
 
-/// Frobenius norm: the plain sum of squares (four accumulators) when it is safely inside the
-/// floating-point range (`1e-200 < Σ v² < ∞`; squares that underflow then change the sum by
-/// less than `len · 1e-308`, relative `< 1e-100`), else the scaled sum of squares of [`fro`].
-/// For hot paths whose decisions do not hinge on the last bits of a norm.
-pub fn fro_fast(a: &[f64]) -> f64 {
-    let mut acc = [0.0f64; 4];
-    let mut chunks = a.chunks_exact(4);
-    for c in &mut chunks {
-        acc[0] += c[0] * c[0];
-        acc[1] += c[1] * c[1];
-        acc[2] += c[2] * c[2];
-        acc[3] += c[3] * c[3];
-    }
-    for (k, &v) in chunks.remainder().iter().enumerate() {
-        acc[k] += v * v;
-    }
-    let ssq = (acc[0] + acc[1]) + (acc[2] + acc[3]);
-    if ssq > 1e-200 && ssq.is_finite() {
-        return ssq.sqrt();
-    }
-    fro_scaled(a)
-}
-
-/// Frobenius norm by the scaled sum of squares (no overflow or underflow).
-fn fro_scaled(a: &[f64]) -> f64 {
-    let mut scale = 0.0f64;
-    let mut ssq = 1.0f64;
-    for &v in a {
-        if v != 0.0 {
-            let av = v.abs();
-            if scale < av {
-                ssq = 1.0 + ssq * (scale / av) * (scale / av);
-                scale = av;
-            } else {
-                ssq += (av / scale) * (av / scale);
+    /// The direct small paths and the packed path agree bit for bit (the contract in the module
+    /// doc), with and without FMA, for `op(A) = A` and `Aᵀ`, around the 8 x 4 tile edges.
+    #[test]
+    fn small_paths_equal_the_packed_path_bit_for_bit() {
+        for &(m, n, k) in &[
+            (1, 1, 1),
+            (6, 6, 6),
+            (7, 3, 5),
+            (14, 14, 14),
+            (9, 13, 24),
+            (32, 5, 64),
+        ] {
+            let (lda_n, lda_t) = (m + 1, k + 2);
+            let a_n = data(lda_n * k, 1);
+            let a_t = data(lda_t * m, 2);
+            let b = data((k + 3) * n, 3);
+            let c0 = data((m + 4) * n, 4);
+            let (ldb, ldc) = (k + 3, m + 4);
+            let run = |path: u8, op: Op, fma: bool| {
+                let (a, lda) = if op == Op::N {
+                    (&a_n, lda_n)
+                } else {
+                    (&a_t, lda_t)
+                };
+                let mut c = c0.clone();
+                let (a, b, cp) = (a.as_ptr(), b.as_ptr(), c.as_mut_ptr());
+                // SAFETY: the buffers hold the shapes and leading dimensions given.
+                unsafe {
+                    match (path, op, fma) {
+                        (0, Op::N, false) => sweep::<false>(m, n, k, -1.5, a, lda, b, ldb, cp, ldc),
+                        (0, Op::N, true) => sweep::<true>(m, n, k, -1.5, a, lda, b, ldb, cp, ldc),
+                        (0, Op::T, false) => {
+                            sweep_tn::<false>(m, n, k, -1.5, a, lda, b, ldb, cp, ldc)
+                        }
+                        (0, Op::T, true) => {
+                            sweep_tn::<true>(m, n, k, -1.5, a, lda, b, ldb, cp, ldc)
+                        }
+                        (_, op, false) => {
+                            packed::<false>(m, n, k, -1.5, a, lda, op, b, ldb, cp, ldc)
+                        }
+                        (_, op, true) => packed::<true>(m, n, k, -1.5, a, lda, op, b, ldb, cp, ldc),
+                    }
+                }
+                c
+            };
+            for op in [Op::N, Op::T] {
+                for fma in [false, true] {
+                    let (direct, packed) = (run(0, op, fma), run(1, op, fma));
+                    let same = direct
+                        .iter()
+                        .zip(&packed)
+                        .all(|(x, y)| x.to_bits() == y.to_bits());
+                    assert!(same, "{m}x{n}x{k} {op:?} fma={fma}");
+                }
             }
-        }
-    }
-    scale * ssq.sqrt()
-}
-
-/// Set `a` (n x n) to the identity.
-pub fn set_identity(n: usize, a: &mut [f64]) {
-    a[..n * n].fill(0.0);
-    for i in 0..n {
-        a[i + i * n] = 1.0;
-    }
-}
-
-/// `X ← sym(X + D)` for n x n column-major `X`, `D` (a Newton correction).
-pub fn add_symmetric(n: usize, x: &mut [f64], d: &[f64]) {
-    for (x, d) in x.iter_mut().zip(d) {
-        *x += d;
-    }
-    symmetrize(n, x);
-}
-
-/// `C ← α·op(A)·B + β·C` on `DMatrix` with `op(A) = A` ([`gemm`]) or `Aᵀ` (dot products of
-/// columns), never allocating (nalgebra's own product allocates packing buffers from size 5).
-/// Panics if the shapes do not match (a programming error, not user input).
-pub fn mul(
-    c: &mut DMatrix<f64>,
-    alpha: f64,
-    a: &DMatrix<f64>,
-    transpose_a: bool,
-    b: &DMatrix<f64>,
-    beta: f64,
-) {
-    let (rows, inner) = if transpose_a {
-        (a.ncols(), a.nrows())
-    } else {
-        (a.nrows(), a.ncols())
-    };
-    let cols = b.ncols();
-    assert_eq!(b.nrows(), inner, "mul: inner dimensions");
-    assert_eq!((c.nrows(), c.ncols()), (rows, cols), "mul: output shape");
-    if !transpose_a {
-        gemm(
-            rows,
-            cols,
-            inner,
-            alpha,
-            a.as_slice(),
-            rows.max(1),
-            b.as_slice(),
-            inner.max(1),
-            beta,
-            c.as_mut_slice(),
-            rows.max(1),
-        );
-        return;
-    }
-    let (av, bv, an) = (a.as_slice(), b.as_slice(), a.nrows());
-    let cv = c.as_mut_slice();
-    for j in 0..cols {
-        let cj = &mut cv[j * rows..(j + 1) * rows];
-        if beta == 0.0 {
-            cj.fill(0.0);
-        } else if beta != 1.0 {
-            cj.iter_mut().for_each(|v| *v *= beta);
-        }
-        let bj = &bv[j * inner..(j + 1) * inner];
-        for (i, ci) in cj.iter_mut().enumerate() {
-            let ai = &av[i * an..(i + 1) * an];
-            let dot: f64 = ai.iter().zip(bj).map(|(x, y)| x * y).sum();
-            *ci += alpha * dot;
         }
     }
 }
