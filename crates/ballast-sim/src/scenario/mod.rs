@@ -21,6 +21,7 @@ mod schema;
 mod settings;
 mod state;
 mod text;
+mod truth;
 mod value;
 mod vehicle;
 mod warn;
@@ -174,13 +175,10 @@ impl Scenario {
         plant.finish(file, "plant")?;
         let plant = spec;
         let vehicle = matches!(plant, PlantSpec::Vehicle { .. });
-        let truth = match raw.truth {
-            None => None,
-            Some(t) => {
-                let t = schema::truth_table(t.get(file, "truth")?);
-                Some(crate::truth::TruthSpec::parse(file, &t, vehicle)?)
-            }
-        };
+        let truth = raw
+            .truth
+            .map(|t| truth::read(file, t, vehicle))
+            .transpose()?;
         let controller = controller.get(file, "controller")?;
         let mut warnings = warn::inert_keys(&controller.value, vehicle);
         let controller = controller::build(file, controller)?;

@@ -11,9 +11,8 @@ use super::controller::RawController;
 use super::plant::RawPlant;
 use super::settings::SimSettings;
 use super::state::{RawInitial, RawTarget};
-use super::value::{
-    fields, from_value, unwrap_datetimes, wrap_datetimes, Lazy, Section, Tbl, Text,
-};
+use super::truth::RawTruth;
+use super::value::{fields, from_value, wrap_datetimes, Lazy, Section, Text};
 use crate::SimError;
 use serde::Deserialize;
 use toml::{Table, Value};
@@ -28,18 +27,8 @@ pub(super) struct RawScenario {
     pub initial: Option<Lazy<Section<RawInitial>>>,
     pub target: Option<Lazy<Section<RawTarget>>>,
     pub sim: Option<Lazy<Section<SimSettings>>>,
-    /// Read by `crate::truth::TruthSpec::parse` (its keys depend on the plant family).
-    pub truth: Option<Lazy<Tbl<Table>>>,
-}
-
-/// `[truth]` as written (its datetimes restored), for `crate::truth::TruthSpec::parse`.
-pub(super) fn truth_table(t: Tbl<Table>) -> Table {
-    let mut v = Value::Table(t.0);
-    unwrap_datetimes(&mut v);
-    match v {
-        Value::Table(t) => t,
-        _ => Table::new(),
-    }
+    /// Its schema is the plant family's (`super::truth::read`).
+    pub truth: Option<Lazy<RawTruth>>,
 }
 
 /// `table` read into the schema (the tables themselves are read when the caller asks, in the
@@ -60,11 +49,6 @@ pub(super) fn read(file: &str, table: Table) -> Result<Section<RawScenario>, Sim
 /// `("target", …)`, `("sim", …)` and `("truth", …)` (arm keys, then vehicle keys), each in
 /// declaration order.
 pub fn schema_keys() -> Vec<(&'static str, Vec<&'static str>)> {
-    let truth = crate::truth::ARM_KEYS
-        .iter()
-        .chain(crate::truth::VEHICLE_KEYS.iter())
-        .copied()
-        .collect();
     vec![
         ("", fields::<RawScenario>().to_vec()),
         ("plant", fields::<RawPlant>().to_vec()),
@@ -72,6 +56,6 @@ pub fn schema_keys() -> Vec<(&'static str, Vec<&'static str>)> {
         ("initial", fields::<RawInitial>().to_vec()),
         ("target", fields::<RawTarget>().to_vec()),
         ("sim", fields::<SimSettings>().to_vec()),
-        ("truth", truth),
+        ("truth", super::truth::keys()),
     ]
 }

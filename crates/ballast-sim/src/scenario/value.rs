@@ -81,11 +81,11 @@ pub(super) fn from_value<T: DeserializeOwned>(v: Value) -> Result<T, (String, St
 
 /// The private key of a TOML datetime carried through serde (which would read it as a plain
 /// string): [`wrap_datetimes`] stores each as the table `{ KEY = "<text>" }` before the schema
-/// reads the document, [`type_name`] names it `datetime`, [`unwrap_datetimes`] restores it.
+/// reads the document, and [`type_name`] names it `datetime`.
 const DATETIME: &str = "\u{1f}datetime";
 
 /// Whether `v` is a datetime wrapped by [`wrap_datetimes`].
-fn is_datetime(v: &Value) -> bool {
+pub(super) fn is_datetime(v: &Value) -> bool {
     matches!(v, Value::Table(t) if t.len() == 1 && t.get(DATETIME).is_some_and(Value::is_str))
 }
 
@@ -99,25 +99,6 @@ pub(super) fn wrap_datetimes(v: &mut Value) {
         }
         Value::Array(a) => a.iter_mut().for_each(wrap_datetimes),
         Value::Table(t) => t.iter_mut().for_each(|(_, v)| wrap_datetimes(v)),
-        _ => {}
-    }
-}
-
-/// Undoes [`wrap_datetimes`] below `v`.
-pub(super) fn unwrap_datetimes(v: &mut Value) {
-    if is_datetime(v) {
-        if let Some(d) = v
-            .get(DATETIME)
-            .and_then(Value::as_str)
-            .and_then(|s| s.parse().ok())
-        {
-            *v = Value::Datetime(d);
-        }
-        return;
-    }
-    match v {
-        Value::Array(a) => a.iter_mut().for_each(unwrap_datetimes),
-        Value::Table(t) => t.iter_mut().for_each(|(_, v)| unwrap_datetimes(v)),
         _ => {}
     }
 }
@@ -137,13 +118,18 @@ pub(super) fn type_error(what: &str, v: &Value) -> String {
     format!("expected {what}, got {}", type_name(v))
 }
 
+/// A TOML integer or float as a number (`expected a number, got …` otherwise).
+pub(super) fn number(v: &Value) -> Result<f64, String> {
+    match v {
+        Value::Float(f) => Ok(*f),
+        Value::Integer(i) => Ok(*i as f64),
+        other => Err(type_error("a number", other)),
+    }
+}
+
 /// A finite number from a TOML integer or float.
 pub(super) fn num(v: &Value) -> Result<f64, String> {
-    let x = match v {
-        Value::Float(f) => *f,
-        Value::Integer(i) => *i as f64,
-        other => return Err(type_error("a number", other)),
-    };
+    let x = number(v)?;
     if !x.is_finite() {
         return Err(format!("value is {x}; only finite numbers are allowed"));
     }
@@ -319,6 +305,12 @@ impl<'de, T> Deserialize<'de> for Lazy<T> {
 }
 
 impl<T> Lazy<T> {
+    /// The value as written, for a table whose schema another table chooses (`[truth]`: the
+    /// plant family's, `super::truth::read`).
+    pub fn into_value(self) -> Value {
+        self.0
+    }
+
     /// `expected a table, got …` naming `key` in `file` unless the value is a table.
     pub fn expect_table(&self, file: &str, key: &str) -> Result<(), crate::SimError> {
         if self.0.is_table() && !is_datetime(&self.0) {
@@ -448,8 +440,6 @@ mod tests {
         wrap_datetimes(&mut b);
         let e = from_value::<Tbl<toml::Table>>(b.clone()).unwrap_err();
         assert_eq!(e.1, "expected a table, got datetime");
-        unwrap_datetimes(&mut b);
-        assert_eq!(b, t["b"]);
         let e = from_value::<Vector>(t["c"].clone()).unwrap_err();
         assert_eq!(
             e,

@@ -35,9 +35,10 @@
 //! (pd-gravity) or M(q_des) kp (computed-torque). Coulomb friction and the delay do not enter
 //! (static friction makes the rest point a set, a delay does not move it).
 //!
-//! Files: `spec` (the `[truth]` table), `builder` (the truth arm's model spec), `arm_actuator` (the
-//! actuator flying the truth arm), `offset` (the predicted rest offset); here the truth arm is
-//! assembled from them.
+//! Files: `spec` (the values of the `[truth]` table, read by the scenario schema's
+//! `scenario/truth.rs`), `builder` (the truth arm's model spec), `arm_actuator` (the actuator
+//! flying the truth arm), `offset` (the predicted rest offset); here the truth arm is assembled
+//! from them.
 
 mod arm_actuator;
 mod builder;
@@ -49,7 +50,7 @@ use spec::err;
 pub use arm_actuator::{ArmTruthActuator, COULOMB_EPS};
 pub use builder::truth_builder;
 pub use offset::{arm_predicted_offset, predicted_offset, target_position_gain};
-pub use spec::{LinkScale, Payload, TruthSpec, ARM_KEYS, VEHICLE_KEYS};
+pub use spec::{LinkScale, Payload, TruthSpec};
 
 use crate::actuator::Actuator;
 use crate::SimError;
