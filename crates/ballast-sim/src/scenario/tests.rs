@@ -195,8 +195,8 @@ fn doc_keys(doc: &str, heading: &str) -> Vec<String> {
     keys
 }
 
-/// docs/scenarios.md (and, for `[truth]`, docs/robustness.md) list exactly the keys of the
-/// schema, table by table: the schema is the one source of the key tables.
+/// docs/scenarios.md (and, for `[truth]`, docs/robustness.md as well) list exactly the keys
+/// of the schema, table by table: the schema is the one source of the key tables.
 #[test]
 fn docs_key_tables_are_the_schema() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../docs");
@@ -224,7 +224,15 @@ fn docs_key_tables_are_the_schema() {
                 got.sort();
                 got
             }
-            "truth" => doc_keys(&rob, "## Keys"),
+            "truth" => {
+                // docs/robustness.md (the equations) lists them too
+                let rob = doc_keys(&rob, "## Keys");
+                assert_eq!(
+                    rob, want,
+                    "docs/robustness.md key table of [truth] vs the schema"
+                );
+                doc_keys(&scen, "## `[truth]` (optional)")
+            }
             t => doc_keys(&scen, &format!("## `[{t}]`")),
         };
         assert_eq!(got, want, "docs key table of [{table}] vs the schema");
