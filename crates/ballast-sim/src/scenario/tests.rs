@@ -240,3 +240,59 @@ fn docs_key_tables_are_the_schema() {
     }
     assert!(checked > 50, "only {checked} keys checked");
 }
+
+/// The scenario names of the controller kinds and integrators, as serde reads them and as
+/// `ControllerKind::{ALL, parse, name}` and `IntegratorKind::as_str` spell them.
+#[test]
+fn option_names_are_the_scenario_spellings() {
+    let names: Vec<&str> = ControllerKind::ALL.iter().map(|(n, _)| *n).collect();
+    let want = [
+        "lqr",
+        "dlqr",
+        "sdre",
+        "sddre",
+        "dsdre",
+        "pd-gravity",
+        "computed-torque",
+    ];
+    assert_eq!(names, want);
+    for (n, k) in ControllerKind::ALL {
+        assert_eq!((ControllerKind::parse(n), k.name()), (Some(k), n));
+        let s = parse(&ISSUE_EXAMPLE.replace("\"sdre\"", &format!("{n:?}"))).unwrap();
+        assert_eq!(s.controller.kind, k);
+    }
+    for bad in ["SDRE", "PdGravity", "pd_gravity", " lqr", ""] {
+        assert_eq!(ControllerKind::parse(bad), None, "{bad:?}");
+    }
+    match parse(&ISSUE_EXAMPLE.replace("\"sdre\"", "\"mpc\"")) {
+        Err(SimError::Scenario { key, reason, .. }) => assert_eq!(
+            (key.as_str(), reason.as_str()),
+            (
+                "controller.kind",
+                "unknown kind \"mpc\" (expected one of: lqr, dlqr, sdre, sddre, dsdre, \
+                 pd-gravity, computed-torque)"
+            )
+        ),
+        other => panic!("{other:?}"),
+    }
+    for (n, k) in [
+        ("rk4", IntegratorKind::Rk4),
+        ("dopri5", IntegratorKind::Dopri5),
+        ("implicit", IntegratorKind::Implicit),
+        ("auto", IntegratorKind::Auto),
+    ] {
+        assert_eq!(k.as_str(), n);
+        let s = parse(&ISSUE_EXAMPLE.replace("\"rk4\"", &format!("{n:?}"))).unwrap();
+        assert_eq!(s.sim.integrator, k);
+    }
+    match parse(&ISSUE_EXAMPLE.replace("\"rk4\"", "\"Rk4\"")) {
+        Err(SimError::Scenario { key, reason, .. }) => assert_eq!(
+            (key.as_str(), reason.as_str()),
+            (
+                "sim.integrator",
+                "unknown \"Rk4\" (expected auto, rk4, dopri5 or implicit)"
+            )
+        ),
+        other => panic!("{other:?}"),
+    }
+}
