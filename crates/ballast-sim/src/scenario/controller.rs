@@ -14,56 +14,63 @@ use serde::de::{self, Deserializer};
 use serde::Deserialize;
 use toml::Value;
 
-/// Controller families (the `controller.kind` key).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+/// Controller families (the `controller.kind` key). The scenario names are the variants' in
+/// kebab case (`"pd-gravity"`), one spelling for serde and for strum's `parse`/`name`/[`ALL`](Self::ALL).
+#[derive(
+    Debug,
+    Clone,
+    Copy,
+    PartialEq,
+    Eq,
+    Deserialize,
+    strum::EnumString,
+    strum::IntoStaticStr,
+    strum::VariantNames,
+    strum::VariantArray,
+    strum::EnumCount,
+)]
+#[serde(rename_all = "kebab-case")]
+#[strum(serialize_all = "kebab-case")]
 pub enum ControllerKind {
     /// Continuous LQR linearized at the target.
-    #[serde(rename = "lqr")]
     Lqr,
     /// Discrete LQR (ZOH model at the target).
-    #[serde(rename = "dlqr")]
     Dlqr,
     /// Infinite-horizon SDRE (a CARE per evaluation).
-    #[serde(rename = "sdre")]
     Sdre,
     /// Finite-horizon SDDRE (eq. 15).
-    #[serde(rename = "sddre")]
     Sddre,
     /// Discrete finite-horizon SDRE (eqs. 24–33).
-    #[serde(rename = "dsdre")]
     Dsdre,
     /// PD plus gravity.
-    #[serde(rename = "pd-gravity")]
     PdGravity,
     /// Computed torque (feedback linearization).
-    #[serde(rename = "computed-torque")]
     ComputedTorque,
 }
 
 impl ControllerKind {
-    /// All kinds with their scenario names.
-    pub const ALL: [(&'static str, ControllerKind); 7] = [
-        ("lqr", ControllerKind::Lqr),
-        ("dlqr", ControllerKind::Dlqr),
-        ("sdre", ControllerKind::Sdre),
-        ("sddre", ControllerKind::Sddre),
-        ("dsdre", ControllerKind::Dsdre),
-        ("pd-gravity", ControllerKind::PdGravity),
-        ("computed-torque", ControllerKind::ComputedTorque),
-    ];
+    /// All kinds with their scenario names, in declaration order (derived: strum's names and
+    /// variants, paired).
+    pub const ALL: [(&'static str, ControllerKind); <ControllerKind as strum::EnumCount>::COUNT] = {
+        let names = <ControllerKind as strum::VariantNames>::VARIANTS;
+        let kinds = <ControllerKind as strum::VariantArray>::VARIANTS;
+        let mut all = [("", ControllerKind::Lqr); <ControllerKind as strum::EnumCount>::COUNT];
+        let mut i = 0;
+        while i < all.len() {
+            all[i] = (names[i], kinds[i]);
+            i += 1;
+        }
+        all
+    };
 
     /// Parses a scenario name (`"sdre"`, `"pd-gravity"`, ...).
     pub fn parse(s: &str) -> Option<Self> {
-        Self::ALL.iter().find(|(n, _)| *n == s).map(|(_, k)| *k)
+        s.parse().ok()
     }
 
     /// The scenario name.
     pub fn name(self) -> &'static str {
-        Self::ALL
-            .iter()
-            .find(|(_, k)| *k == self)
-            .map(|(n, _)| *n)
-            .unwrap_or("?")
+        self.into()
     }
 }
 

@@ -12,34 +12,28 @@ use super::value::{de_named, de_num, de_opt_num, Choice};
 use crate::SimError;
 use serde::Deserialize;
 
-/// Integrator choice (`sim.integrator`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+/// Integrator choice (`sim.integrator`); the scenario names are the variants' in lower case,
+/// one spelling for serde and for [`IntegratorKind::as_str`] (strum).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, strum::IntoStaticStr)]
+#[serde(rename_all = "lowercase")]
+#[strum(serialize_all = "lowercase")]
 pub enum IntegratorKind {
     /// Fixed-step RK4.
-    #[serde(rename = "rk4")]
     Rk4,
     /// Adaptive Dormand–Prince 5(4).
-    #[serde(rename = "dopri5")]
     Dopri5,
     /// Fixed-step linearly implicit Rosenbrock ROS2 (order 2, L-stable; `ode::Ros2`).
-    #[serde(rename = "implicit")]
     Implicit,
     /// The default when the key is absent: RK4 when every mode of the plant's stiff Jacobian at
     /// the initial state lies inside RK4's stability region at `sim.step` with a 25 % margin,
     /// else `Implicit` (`sim::resolve_integrator`).
-    #[serde(rename = "auto")]
     Auto,
 }
 
 impl IntegratorKind {
     /// The scenario spelling (`"rk4"`, `"dopri5"`, `"implicit"`, `"auto"`).
     pub fn as_str(self) -> &'static str {
-        match self {
-            IntegratorKind::Rk4 => "rk4",
-            IntegratorKind::Dopri5 => "dopri5",
-            IntegratorKind::Implicit => "implicit",
-            IntegratorKind::Auto => "auto",
-        }
+        self.into()
     }
 }
 
