@@ -16,7 +16,7 @@
 
 use crate::plot::{line_chart, path_3d, LineFigure, Path3dFigure, Series};
 use crate::record::Recorder;
-use crate::scenario::ControllerSpec;
+use crate::scenario::{ControllerKind, ControllerSpec};
 use crate::setup::pieces::{PlantInfo, Setup};
 use crate::sim::SimOutcome;
 use crate::SimError;
@@ -32,10 +32,10 @@ pub use summary::{summarize, tip_position, RunSummary};
 /// The controller and gravity setting as a figure title reads it: `SDRE + GC`,
 /// `PD, no GC`, `computed torque + GC`.
 pub fn controller_title(spec: &ControllerSpec) -> String {
-    let kind = match spec.kind.name() {
-        "pd-gravity" => "PD".to_string(),
-        "computed-torque" => "computed torque".to_string(),
-        k => k.to_uppercase(),
+    let kind = match spec.kind {
+        ControllerKind::PdGravity => "PD".to_string(),
+        ControllerKind::ComputedTorque => "computed torque".to_string(),
+        k => k.name().to_uppercase(),
     };
     if spec.gravity_compensation {
         format!("{kind} + GC")
