@@ -323,6 +323,17 @@ impl Care {
         &self.acl
     }
 
+    /// Refactor the warm path's anchor at the closed loop of the last solution
+    /// ([`Care::acl_slice`]) and keep it for the next warm solve, whose simplified Newton steps
+    /// then start from a one-solve-old preconditioner (consecutive problems close together, as
+    /// in the SDDRE's closed form); returns that Schur form (`Acl = U T Uᵀ`, the operator
+    /// `Aclᵀ X + X Acl`), or `None` (nothing kept) if the QR iteration failed. Only after a
+    /// successful solve.
+    pub(crate) fn anchor_at_solution(&mut self) -> Option<&SchurLyap> {
+        self.anchor_kept = self.factor_anchor().is_some();
+        self.anchor_kept.then_some(&self.ws)
+    }
+
     /// Validate and fold data without solving (for the Riccati differential equation).
     pub(crate) fn load_only(
         &mut self,

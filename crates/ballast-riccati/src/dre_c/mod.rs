@@ -26,12 +26,12 @@ use crate::lyap::SchurLyap;
 use crate::validate::{check_finite, check_shape, check_symmetric};
 use crate::RiccatiError;
 use ballast_linalg::ode::{Dopri, DopriError, DopriOptions};
-use ballast_linalg::{
-    chol_lsolve, chol_ltsolve, cholesky, gemm, lu_factor, lu_solve, mm, set_identity, symmetrize,
-    transpose,
-};
+use ballast_linalg::{gemm, lu_factor, lu_solve, mm, set_identity, symmetrize, transpose};
 use nalgebra::DMatrix;
 use std::convert::Infallible;
+
+mod tv;
+pub use tv::dre_c_time_varying;
 
 /// Which route [`dre_c`] takes.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -136,19 +136,23 @@ impl FiniteHorizonCare {
         let sol = self.care.solve(a, b, q, r, s)?;
         self.kss.copy_from(&sol.x);
         self.kss_valid = true;
-        self.prepare_rest(f)
+        self.prepare_rest(f, false)
     }
 
-    /// Route (a) preparation after the CARE: `P0 = F − Kss` and `W∞`.
-    fn prepare_rest(&mut self, f: &DMatrix<f64>) -> Result<(), RiccatiError> {
+    /// Route (a) preparation after the CARE: `P0 = F − Kss` and `W∞`. With `factored`, `lw`
+    /// already holds the Schur form of `Aclᵀ` (the transposed view of the CARE's anchor,
+    /// refactored at this solution); otherwise `Aclᵀ` is factored here.
+    fn prepare_rest(&mut self, f: &DMatrix<f64>, factored: bool) -> Result<(), RiccatiError> {
         let n = self.n;
         for i in 0..n * n {
             self.p0[i] = f.as_slice()[i] - self.kss.as_slice()[i];
         }
         symmetrize(n, &mut self.p0);
         // Acl W + W Aclᵀ + G = 0: Mᵀ X + X M = C with M = Aclᵀ, C = −G
-        transpose(n, n, self.care.acl_slice(), &mut self.t1);
-        self.lw.factor(&self.t1)?;
+        if !factored {
+            transpose(n, n, self.care.acl_slice(), &mut self.t1);
+            self.lw.factor(&self.t1)?;
+        }
         for (d, g) in self.t2.iter_mut().zip(self.care.g_slice()) {
             *d = -g;
         }
@@ -245,19 +249,66 @@ impl FiniteHorizonCare {
         f: &DMatrix<f64>,
         tau: f64,
     ) -> Result<&DMatrix<f64>, RiccatiError> {
+        self.warm_from(a, b, f, tau, None)
+    }
+
+    /// As [`FiniteHorizonCare::closed_form_warm`], the CARE warm-started from `x0` (n x n, e.g.
+    /// a prediction from the last two solutions, see [`FiniteHorizonCare::kss`]) instead of the
+    /// previous solution. Only the start changes: the warm CARE checks `x0` like any start (a
+    /// non-stabilizing or non-finite one costs iterations or falls back to the cold path), so
+    /// the result has the same guarantee. Without a previous successful solution (first call,
+    /// after a failure or [`FiniteHorizonCare::reset_warm_start`]) the CARE is solved cold and
+    /// `x0` is ignored.
+    pub fn closed_form_warm_from(
+        &mut self,
+        a: &DMatrix<f64>,
+        b: &DMatrix<f64>,
+        f: &DMatrix<f64>,
+        tau: f64,
+        x0: &DMatrix<f64>,
+    ) -> Result<&DMatrix<f64>, RiccatiError> {
+        self.warm_from(a, b, f, tau, Some(x0))
+    }
+
+    /// The stabilizing CARE solution `Kss` of the last successful closed-form call (`None`
+    /// after a failure, before the first call and after [`FiniteHorizonCare::reset_warm_start`]).
+    pub fn kss(&self) -> Option<&DMatrix<f64>> {
+        self.kss_valid.then_some(&self.kss)
+    }
+
+    /// Body of the warm entry points: start `x0`, or the previous `Kss` when `None`.
+    fn warm_from(
+        &mut self,
+        a: &DMatrix<f64>,
+        b: &DMatrix<f64>,
+        f: &DMatrix<f64>,
+        tau: f64,
+        x0: Option<&DMatrix<f64>>,
+    ) -> Result<&DMatrix<f64>, RiccatiError> {
         check_tau(tau)?;
         check_terminal(self.n, f)?;
         let warm = std::mem::replace(&mut self.kss_valid, false);
         self.last_warm = false;
         let sol = if warm {
-            self.care.solve_warm_ab(a, b, &self.kss)?
+            self.care.solve_warm_ab(a, b, x0.unwrap_or(&self.kss))?
         } else {
             self.care.solve_ab(a, b)?
         };
         self.kss.copy_from(&sol.x);
         self.kss_valid = true;
         self.last_warm = warm && self.care.last_solve_warm();
-        self.prepare_rest(f)?;
+        // One Schur form of this solution's closed loop serves twice: W∞ (through its
+        // transposed view) and the next update's warm CARE (its anchor, one update old instead
+        // of kept until the contraction slows: 2.0 instead of 3.5 Newton steps per update on
+        // the paper arm's run with the predicted start)
+        let factored = match self.care.anchor_at_solution() {
+            Some(ws) => {
+                self.lw.transpose_of(ws);
+                true
+            }
+            None => false,
+        };
+        self.prepare_rest(f, factored)?;
         self.eval(tau)?;
         Ok(&self.k)
     }
@@ -437,118 +488,6 @@ pub fn dre_c(
             )
         }
     }
-}
-
-/// K(t) at each of `times` (ascending, ≤ tf) for time-varying `A(t)`, `B(t)` written by
-/// `ab(t, A, B)` into n x n and n x m buffers (n from `Q`, m from `R`), by adaptive backward
-/// integration to relative tolerance `rtol`.
-#[allow(clippy::too_many_arguments)]
-pub fn dre_c_time_varying(
-    mut ab: impl FnMut(f64, &mut DMatrix<f64>, &mut DMatrix<f64>),
-    q: &DMatrix<f64>,
-    r: &DMatrix<f64>,
-    s: Option<&DMatrix<f64>>,
-    f: &DMatrix<f64>,
-    tf: f64,
-    times: &[f64],
-    rtol: f64,
-) -> Result<Vec<DMatrix<f64>>, RiccatiError> {
-    check_times(tf, times)?;
-    check_rtol(rtol)?;
-    let n = q.nrows();
-    let m = r.nrows();
-    check_shape("Q", q, n, n)?;
-    check_shape("R", r, m, m)?;
-    check_finite("Q", q)?;
-    check_finite("R", r)?;
-    check_symmetric("Q", q)?;
-    check_symmetric("R", r)?;
-    check_terminal(n, f)?;
-    let zero_s = DMatrix::zeros(n, m);
-    let s = s.unwrap_or(&zero_s);
-    check_shape("S", s, n, m)?;
-    check_finite("S", s)?;
-    let mut rl = r.clone();
-    symmetrize(m, rl.as_mut_slice());
-    if !cholesky(m, rl.as_mut_slice(), 1e-14) {
-        return Err(RiccatiError::InvalidR {
-            reason: "R is not (numerically) positive definite".into(),
-        });
-    }
-    // R⁻¹ Sᵀ (m x n) and Qr = Q − S R⁻¹ Sᵀ
-    let mut rst = s.transpose();
-    chol_lsolve(m, rl.as_slice(), rst.as_mut_slice(), n);
-    chol_ltsolve(m, rl.as_slice(), rst.as_mut_slice(), n);
-    let mut qr = q - s * &rst;
-    symmetrize(n, qr.as_mut_slice());
-    let mut amat = DMatrix::zeros(n, n);
-    let mut bmat = DMatrix::zeros(n, m);
-    let mut ar = vec![0.0; n * n];
-    let mut g = vec![0.0; n * n];
-    let mut rbt = DMatrix::zeros(m, n);
-    let mut bad: Option<RiccatiError> = None;
-    let mut ode = Dopri::new(n * n, DopriOptions::mixed_max(rtol, MAX_STEPS));
-    let mut kk = f.as_slice().to_vec();
-    symmetrize(n, &mut kk);
-    let (mut t1, mut t2) = (vec![0.0; n * n], vec![0.0; n * n]);
-    let mut out: Vec<DMatrix<f64>> = vec![DMatrix::zeros(n, n); times.len()];
-    let mut tau_prev = 0.0;
-    for (idx, &t) in times.iter().enumerate().rev() {
-        let tau = tf - t;
-        let res = {
-            let rhs = |tt: f64, k: &[f64], dk: &mut [f64]| -> Result<(), Infallible> {
-                ab(tf - tt, &mut amat, &mut bmat);
-                if !(amat.iter().all(|v| v.is_finite()) && bmat.iter().all(|v| v.is_finite())) {
-                    bad = Some(RiccatiError::NonFinite {
-                        matrix: "A(t) or B(t)",
-                    });
-                }
-                transpose(n, m, bmat.as_slice(), rbt.as_mut_slice());
-                chol_lsolve(m, rl.as_slice(), rbt.as_mut_slice(), n);
-                chol_ltsolve(m, rl.as_slice(), rbt.as_mut_slice(), n);
-                gemm(
-                    n,
-                    n,
-                    m,
-                    1.0,
-                    bmat.as_slice(),
-                    n,
-                    rbt.as_slice(),
-                    m,
-                    0.0,
-                    &mut g,
-                    n,
-                );
-                symmetrize(n, &mut g);
-                ar.copy_from_slice(amat.as_slice());
-                gemm(
-                    n,
-                    n,
-                    m,
-                    -1.0,
-                    bmat.as_slice(),
-                    n,
-                    rst.as_slice(),
-                    m,
-                    1.0,
-                    &mut ar,
-                    n,
-                );
-                riccati_rhs(n, &ar, &g, qr.as_slice(), k, dk, &mut t1, &mut t2);
-                Ok(())
-            };
-            ode.integrate(&mut kk, tau_prev, tau, 0.0, rhs)
-        };
-        // A non-finite A(t) or B(t) is named first (it is what made K non-finite).
-        if let Some(e) = bad.take() {
-            return Err(e);
-        }
-        res.map_err(ode_error)?;
-        symmetrize(n, &mut kk);
-        tau_prev = tau;
-        out[idx].as_mut_slice().copy_from_slice(&kk);
-    }
-    Ok(out)
 }
 
 #[cfg(test)]

@@ -83,6 +83,39 @@ impl SchurLyap {
         Ok(())
     }
 
+    /// The real Schur form of `Mᵀ` from `other`'s of `M` (`M = U T Uᵀ`), without a new
+    /// factorization: `Mᵀ = (U J)(J Tᵀ J)(U J)ᵀ` with `J` the reversal permutation, and
+    /// `J Tᵀ J` is again upper quasi-triangular (the diagonal blocks in reverse order, each
+    /// transposed and reversed). O(n²) copies; then `solve_continuous_sym` solves
+    /// `M X + X Mᵀ = C` with `other`'s factorization. Only the quasi-triangle of `other.t`
+    /// is read (the entries below it are written as zeros).
+    pub(crate) fn transpose_of(&mut self, other: &SchurLyap) {
+        let n = self.n;
+        debug_assert_eq!(other.n, n);
+        let t = &other.t;
+        for c in 0..n {
+            for r in 0..n {
+                // T'(r, c) = T(n−1−c, n−1−r); inside the quasi-triangle of T' iff r ≤ c + 1
+                self.t[r + c * n] = if r <= c + 1 {
+                    t[(n - 1 - c) + (n - 1 - r) * n]
+                } else {
+                    0.0
+                };
+            }
+        }
+        for c in 0..n {
+            let src = &other.u[(n - 1 - c) * n..(n - c) * n];
+            self.u[c * n..(c + 1) * n].copy_from_slice(src);
+        }
+        transpose(n, n, &self.u, &mut self.ut);
+        for i in 0..n {
+            self.wr[i] = other.wr[n - 1 - i];
+            self.wi[i] = other.wi[n - 1 - i];
+        }
+        self.tnorm = other.tnorm;
+        self.tdiag = other.tdiag;
+    }
+
     /// Eigenvalues only (no Schur vectors) of `m`; results in `wr`, `wi`. The factorization of
     /// the last [`SchurLyap::factor`] stays usable by the solvers.
     pub(crate) fn eigenvalues(&mut self, m: &[f64]) -> Result<(), RiccatiError> {
@@ -496,6 +529,33 @@ mod tests {
             assert!(d < 1e-13, "n={n}: {d:e}");
             let r = m.transpose() * &x1 * &m - &x1 - &c;
             assert!(r.norm() < 1e-13 * x1.norm(), "n={n}: {:e}", r.norm());
+        }
+    }
+
+    /// The transposed view of a Schur form (complex pairs, non-normal `M`) solves
+    /// `M X + X Mᵀ = C` to 1e-13 relative, as a factorization of `Mᵀ` itself does.
+    #[test]
+    fn transposed_view_solves_the_adjoint_equation() {
+        for n in [1usize, 2, 5, 6, 9] {
+            let m = DMatrix::from_fn(n, n, |i, j| {
+                ((3 * i + 5 * j) as f64 * 0.71).sin()
+                    + if i == j { -2.5 } else { 0.0 }
+                    + if j == i + 1 { 1.5 } else { 0.0 }
+            });
+            let c = DMatrix::from_fn(n, n, |i, j| ((i + j) as f64 * 0.3).cos() - 2.0);
+            let (mut ws, mut wt) = (SchurLyap::new(n), SchurLyap::new(n));
+            ws.factor(m.as_slice()).unwrap();
+            assert!(
+                n < 5 || ws.wi.iter().any(|v| *v != 0.0),
+                "n={n}: test needs a complex pair"
+            );
+            wt.transpose_of(&ws);
+            let mut x = DMatrix::zeros(n, n);
+            wt.solve_continuous_sym(c.as_slice(), x.as_mut_slice())
+                .unwrap();
+            let r = &m * &x + &x * m.transpose() - &c;
+            let scale = 2.0 * m.norm() * x.norm() + c.norm();
+            assert!(r.norm() < 1e-13 * scale, "n={n}: {:e}", r.norm() / scale);
         }
     }
 
