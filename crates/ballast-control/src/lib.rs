@@ -48,6 +48,7 @@ mod error;
 mod law;
 mod lqr;
 mod plant;
+mod sddre;
 mod sdre;
 
 use nalgebra::DVector;
@@ -67,7 +68,8 @@ pub use crate::law::{
 };
 pub use crate::lqr::{Dlqr, DlqrConfig, Lqr, LqrConfig};
 pub use crate::plant::{LinearPlant, Pendulum, Plant, PointMass};
-pub use crate::sdre::{Sddre, SddreConfig, SddreRoute, Sdre, SdreConfig};
+pub use crate::sddre::{Sddre, SddreConfig, SddreRoute};
+pub use crate::sdre::{Sdre, SdreConfig};
 
 /// A feedback controller.
 ///
