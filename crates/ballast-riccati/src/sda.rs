@@ -12,6 +12,9 @@ pub(crate) const SDA_E_SMALL: f64 = 1e-6;
 /// minimum of ‖E_k‖ after which it counts as stalled at the rounding floor (see [`doubling`]).
 pub(crate) const SDA_E_STALL: f64 = 1e-4;
 pub(crate) const SDA_STALL: usize = 8;
+/// Predicted relative change of H below which the next doubling step is not taken (a tenth of
+/// the `1e-15` stop on the change actually made; see [`doubling`]).
+pub(crate) const SDA_SKIP_BELOW: f64 = 1e-16;
 
 /// Doubling iteration (SSF-1 form): with `W = I + G H`,
 /// `E ← E W⁻¹ E`, `G ← G + E W⁻¹ G Eᵀ`, `H ← H + Eᵀ H W⁻¹ E`; `H → X`.
@@ -31,6 +34,7 @@ pub(crate) fn doubling(
     let nn = n * n;
     let mut prev_delta = f64::INFINITY;
     let (mut min_e, mut since_min) = (f64::INFINITY, 0usize);
+    let mut prev_e = fro_fast(e);
     for it in 1..=MAX_SDA {
         // W = I + G H
         mm(n, 1.0, gk, hk, 0.0, w);
@@ -71,20 +75,34 @@ pub(crate) fn doubling(
                     .into(),
             });
         }
+        let ne = fro_fast(e);
         // Converged when H stops changing at rounding level. A stalled change (delta no longer
         // halving) counts only once E is small too: ρ(E_k) = ρ₀^(2^k) ≤ ‖E_k‖, so ‖E_k‖ ≤ 1e-6
         // says the slow phase is over. Near-axis eigenvalues (CAREX 2.8: ρ₀ = 1 − 4e-13) give a
         // long plateau where H barely moves but is still far from X (about 45 steps there).
         if delta <= 1e-15 * hn
-            || (delta <= 1e-9 * hn && delta >= 0.5 * prev_delta && fro_fast(e) <= SDA_E_SMALL)
+            || (delta <= 1e-9 * hn && delta >= 0.5 * prev_delta && ne <= SDA_E_SMALL)
         {
             return Ok(it);
         }
+        // The next step would change H by below its rounding: that change is
+        // `E₊ᵀ H₊ W₊⁻¹ E₊`, this one's `Eᵀ H W⁻¹ E` (`delta`), and past the slow phase (‖E₊‖ ≤
+        // 1e-6, contracting) `H W⁻¹` has settled, so the next change is ≈ `delta (‖E₊‖/‖E‖)²`
+        // (quadratic convergence; the random n = 6 / 14 / 24 references: predicted 1.2e-28 /
+        // 1.8e-18 / 3.6e-20 relative, taken 1.1e-28 / 1.7e-18 / 4.2e-20). Below
+        // [`SDA_SKIP_BELOW`] ‖H‖ that confirming step is skipped (Newton and the final checks
+        // follow as after any stop).
+        if ne <= SDA_E_SMALL
+            && ne <= 0.5 * prev_e
+            && delta * (ne / prev_e).powi(2) <= SDA_SKIP_BELOW * hn
+        {
+            return Ok(it);
+        }
+        prev_e = ne;
         // Rounding floor: E has decayed (past any plateau) but stopped decreasing for
         // SDA_STALL steps, so H changes only by noise (CAREX 2.5 with ε = 1e-7: nearly
         // defective pairs −ε ± i, E stalls at 2e-6). H is then as accurate as doubling can make
         // it; Newton and the final checks take over.
-        let ne = fro_fast(e);
         if ne < min_e {
             min_e = ne;
             since_min = 0;
