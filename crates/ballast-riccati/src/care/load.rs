@@ -90,6 +90,30 @@ impl Care {
         }
         transpose(n, n, &self.a, &mut self.at);
         self.b.copy_from_slice(b.as_slice());
+        if self.r_diag && self.s.iter().all(|v| *v == 0.0) {
+            // diagonal R, no cross term (the SDRE's usual weights): `R⁻¹Bᵀ` by divisions and
+            // `Ar = A`, `Qr = Q` directly, without the Cholesky solves of the general folding
+            for j in 0..n {
+                for k in 0..m {
+                    self.mn[k + j * m] = self.b[j + k * n] / self.r_copy[k + k * m];
+                }
+            }
+            gemm(n, n, m, 1.0, &self.b, n, &self.mn, m, 0.0, &mut self.g, n);
+            symmetrize(n, &mut self.g);
+            self.mn2.fill(0.0);
+            self.ar.copy_from_slice(&self.a);
+            self.qr.copy_from_slice(&self.q);
+        } else {
+            self.fold();
+        }
+        let (na, ng, nq) = (fro_fast(&self.ar), fro_fast(&self.g), fro_fast(&self.qr));
+        self.hnorm = na + (ng * nq).sqrt();
+        self.sol.iterations = 0;
+    }
+
+    /// The cross-term folding of the loaded data ([`fold_cross_term`]).
+    fn fold(&mut self) {
+        let (n, m) = (self.n, self.m);
         fold_cross_term(
             n,
             m,
@@ -104,9 +128,6 @@ impl Care {
             &mut self.g,
             &mut self.qr,
         );
-        let (na, ng, nq) = (fro_fast(&self.ar), fro_fast(&self.g), fro_fast(&self.qr));
-        self.hnorm = na + (ng * nq).sqrt();
-        self.sol.iterations = 0;
     }
 }
 
