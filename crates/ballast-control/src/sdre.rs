@@ -70,13 +70,16 @@ pub struct Sdre {
     /// Steps whose CARE solution came from a cold solve, including fallbacks inside
     /// `Care::solve_warm` and the first step (since construction or `reset`).
     pub riccati_cold_steps: usize,
-    /// The solution of the step before the last one and the times of the last two solves,
-    /// for the linear predictor of the warm start (see [`Sdre::warm_guess`]).
+    /// The solutions of the two steps before the last one and the times of the last three
+    /// solves, `consecutive` (≤ 2) of them consecutive solves before the last one, for the
+    /// predictor of the warm start (see [`Sdre::warm_guess`]).
     k_prev: DMatrix<f64>,
+    k_prev2: DMatrix<f64>,
     guess: DMatrix<f64>,
+    t_prev2: f64,
     t_prev: f64,
     t_last: f64,
-    prev_valid: bool,
+    consecutive: u8,
 }
 
 impl Sdre {
@@ -103,10 +106,12 @@ impl Sdre {
             riccati_warm_steps: 0,
             riccati_cold_steps: 0,
             k_prev: DMatrix::zeros(core.n, core.n),
+            k_prev2: DMatrix::zeros(core.n, core.n),
             guess: DMatrix::zeros(core.n, core.n),
+            t_prev2: f64::NAN,
             t_prev: f64::NAN,
             t_last: f64::NAN,
-            prev_valid: false,
+            consecutive: 0,
             core,
         })
     }
@@ -116,23 +121,30 @@ impl Sdre {
         self.core.set_target(x_des)
     }
 
-    /// Linear predictor of the warm start: `guess = K_k + θ (K_k − K_{k−1})`,
-    /// `θ = (t − t_k)/(t_k − t_{k−1})`, from the last two solutions when they were consecutive
-    /// solves and `0 < θ ≤ 1.5` (a uniform hold gives θ = 1). Along a smooth trajectory it removes
-    /// the first-order change of K, so the warm iteration starts about `‖ΔK‖/‖K‖` closer (one
-    /// or two Newton corrections fewer). The warm solve checks its start like any other (a
-    /// non-stabilizing guess falls back to the cold path). Returns whether `guess` was set.
+    /// Predictor of the warm start from the last solutions when they were consecutive solves
+    /// and `0 < θ = (t − t_k)/(t_k − t_{k−1}) ≤ 1.5` (a uniform hold gives θ = 1): from three
+    /// (earlier spacing within 2x of the last) the quadratic Lagrange extrapolation
+    /// `c₀K_k + c₁K_{k−1} + c₂K_{k−2}` (uniform: `c = (3, −3, 1)`), else the linear one
+    /// `K_k + θ (K_k − K_{k−1})`. They remove the first- (and second-) order change of K along
+    /// a smooth trajectory: the warm iteration's first, full Newton step lands at the rounding
+    /// level more often (Panda run: 1.38 Lyapunov solves per step linear, 1.10 quadratic).
     fn warm_guess(&mut self, t: f64) -> bool {
-        if !self.prev_valid {
+        let (t0, t1, t2) = (self.t_last, self.t_prev, self.t_prev2);
+        let theta = (t - t0) / (t0 - t1);
+        if self.consecutive == 0 || !(theta > 0.0 && theta <= 1.5) {
             return false;
         }
-        let theta = (t - self.t_last) / (self.t_last - self.t_prev);
-        if !(theta > 0.0 && theta <= 1.5) {
-            return false;
-        }
-        let k = &self.core.diag.gain;
-        for ((g, kk), kp) in self.guess.iter_mut().zip(k.iter()).zip(self.k_prev.iter()) {
-            *g = kk + theta * (kk - kp);
+        let (k, kp, kq) = (&self.core.diag.gain, &self.k_prev, &self.k_prev2);
+        let spacing = (t1 - t2) / (t0 - t1);
+        let c = if self.consecutive == 2 && (0.5..=2.0).contains(&spacing) {
+            let c0 = (t - t1) * (t - t2) / ((t0 - t1) * (t0 - t2));
+            let c1 = (t - t0) * (t - t2) / ((t1 - t0) * (t1 - t2));
+            [c0, c1, (t - t0) * (t - t1) / ((t2 - t0) * (t2 - t1))]
+        } else {
+            [1.0 + theta, -theta, 0.0]
+        };
+        for (i, g) in self.guess.iter_mut().enumerate() {
+            *g = c[0] * k[i] + c[1] * kp[i] + c[2] * kq[i];
         }
         true
     }
@@ -146,10 +158,11 @@ impl Sdre {
         self.core.diag.riccati_warm = None;
         self.core.sdc(Some(t), x, plant)?;
         let predicted = self.warm && self.core.l_valid && self.warm_guess(t);
-        self.prev_valid = false; // set again only by a successful solve below
+        let was = std::mem::replace(&mut self.consecutive, 0); // set again on success below
         let c = &mut self.core;
         let had_k = c.l_valid;
         if had_k {
+            std::mem::swap(&mut self.k_prev, &mut self.k_prev2);
             self.k_prev.copy_from(&c.diag.gain);
         }
         let x0 = if predicted { &self.guess } else { &c.diag.gain };
@@ -190,7 +203,8 @@ impl Sdre {
             }
         }
         c.l_valid = true;
-        self.prev_valid = had_k;
+        self.consecutive = if had_k { 1 + u8::from(was > 0) } else { 0 };
+        self.t_prev2 = self.t_prev;
         self.t_prev = self.t_last;
         self.t_last = t;
         let warm = warm_result && self.care.last_solve_warm();
@@ -239,7 +253,7 @@ impl Controller for Sdre {
         self.cold_fallbacks = 0;
         self.riccati_warm_steps = 0;
         self.riccati_cold_steps = 0;
-        self.prev_valid = false;
+        self.consecutive = 0;
     }
     fn diagnostics(&self) -> &Diagnostics {
         &self.core.diag
