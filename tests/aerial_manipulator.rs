@@ -4,9 +4,11 @@
 //! rad) with at most 5 % of the control steps saturated; without it the vehicle sinks and its
 //! rotors are asked for negative ω² (clipped), the failure reported as for the hexacopter.
 
+use ballast_control::ControlError;
 use ballast_integration_tests::repo_root;
 use ballast_sim::scenario::Scenario;
 use ballast_sim::setup::{run_scenario, RunSummary};
+use ballast_sim::SimError;
 
 fn run(set: &[&str]) -> RunSummary {
     let p = repo_root().join("scenarios/aerial-manipulator.toml");
@@ -60,26 +62,68 @@ fn gravity_compensated_dsdre_holds_the_body_while_the_arm_moves() {
 
 #[test]
 fn without_gravity_compensation_the_vehicle_sinks_and_saturates() {
+    // The paper's point: without gravity compensation the regulation fails. The vehicle sinks
+    // (its rotors are asked for negative ω² from the first update on and clipped), saturates,
+    // and then falls and tumbles. That late trajectory (rotors at their bounds, attitude near
+    // ±π/2) is chaotic: rounding-level changes in the gains (e.g. the product order of the
+    // discrete sweep) change how it ends — the run completes far below its target, or stops on
+    // divergence or on a Riccati solve that fails at a tumbling state. Each ending is the
+    // regulation failing, so each is accepted; what is asserted holds on every one of them, on
+    // the part of the run before any failure: the body falls more than 100 mm below its target
+    // height, more than 5 % of the control steps saturate, negative ω² is asked for at t = 0.
+    // A failure is only accepted after the fall, and only a divergence or a failed Riccati solve.
+    let p = repo_root().join("scenarios/aerial-manipulator.toml");
     for kind in ["sdre", "dsdre"] {
-        let sum = run(&[
-            &format!("controller.kind={kind}"),
-            "controller.gravity_compensation=false",
-            "controller.horizon=2.0",
-            "controller.sample_time=0.01",
-            "controller.after_horizon=receding",
-        ]);
-        let pos = sum.position_error_mm.unwrap();
+        let set: Vec<String> = [
+            format!("controller.kind={kind}"),
+            "controller.gravity_compensation=false".into(),
+            "controller.horizon=2.0".into(),
+            "controller.sample_time=0.01".into(),
+            "controller.after_horizon=receding".into(),
+        ]
+        .into();
+        let s = Scenario::from_file(&p, &set).unwrap();
+        let (setup, out, sum) = run_scenario(&s).unwrap();
+        let z_des = setup.x_des[2];
+        let (t, z) = (
+            out.record.column_by_name("t"),
+            out.record.column_by_name("z"),
+        );
+        // first recorded time the body is 100 mm below its target height
+        let t_sunk = t
+            .iter()
+            .zip(&z)
+            .find(|(_, z)| **z < z_des - 0.1)
+            .map(|(t, _)| *t);
         let frac = sum.saturated_steps as f64 / sum.control_steps as f64;
         let r = sum.rotors.as_ref().unwrap();
-        // Falls (far below the 5 mm of the compensated run) and saturates beyond the 5 % budget,
-        // asking for negative ω² from the first update on.
-        assert!(pos > 100.0, "{kind}: {pos} mm");
+        let t_sunk = t_sunk.unwrap_or_else(|| panic!("{kind}: never 100 mm below the target"));
         assert!(frac > 0.05, "{kind}: saturated {frac}");
         assert_eq!(r.first_negative_omega_sq_s, Some(0.0), "{kind}");
-        assert!(
-            sum.final_joint_error_rad[2] < -0.1,
-            "{kind}: the body ends below its target"
-        );
+        match &out.failure {
+            None => {
+                // completed: it ends far below its target
+                let pos = sum.position_error_mm.unwrap();
+                assert!(pos > 100.0, "{kind}: {pos} mm");
+                assert!(
+                    sum.final_joint_error_rad[2] < -0.1,
+                    "{kind}: the body ends below its target"
+                );
+            }
+            Some(e) => {
+                let tf = sum.failure_time_s.unwrap();
+                assert!(t_sunk < tf, "{kind}: failed at {tf} s before sinking: {e}");
+                let riccati = matches!(
+                    e,
+                    SimError::Control { source, .. }
+                        if matches!(**source, ControlError::Riccati { .. })
+                );
+                assert!(
+                    riccati || matches!(e, SimError::Diverged { .. }),
+                    "{kind}: {e}"
+                );
+            }
+        }
     }
 }
 
