@@ -5,47 +5,77 @@
 //! `K_k = AᵀKA + Q − (AᵀKB + S) L_k` (eq. 33), with constant or per-step `(A_k, B_k)`.
 //! `BᵀK_{k+1}B + R` must be nonsingular at every step (LU with partial pivoting; else
 //! [`RiccatiError::InvalidR`]).
+//!
+//! Per step (K symmetric: `K_N` and every `K_k` are symmetric by construction), with `G =
+//! AᵀKB + S` (whose transpose is `BᵀKA + Sᵀ`) and `W = BᵀKB + R`, four products:
+//! `K [A B]`, `[A B]ᵀ (KB)` plus `[S; R]` (`G` and `W` at once), `Lᵀ = G W⁻¹` (`W` symmetric;
+//! `W⁻¹` from its LU: m right-hand sides instead of n) and `K_k = Q + [Aᵀ G] [KA; −L]` (depth n + m), whose lower
+//! triangle only is formed (by column blocks) and mirrored. At n = 12, m = 6 that is 6048
+//! multiply-adds per step against 7344 for the textbook order (`BᵀKA` formed, `L` by an
+//! n-column solve); the rounding differs from it (see the reference tests for the agreement).
 use crate::validate::{check_finite, check_shape, check_symmetric};
 use crate::RiccatiError;
-use ballast_linalg::{gemm, lu_factor, lu_solve, symmetrize, transpose};
+use ballast_linalg::{gemm, lu_factor, lu_solve, set_identity, symmetrize, transpose};
 use nalgebra::DMatrix;
+
+/// Up to this n the new `K_k` is formed by [`LOWER_BLOCK`]-column blocks of its lower triangle
+/// (beyond it each block would be a large product of its own; the full product is taken).
+const LOWER_BLOCKED_MAX_N: usize = 32;
+/// Width of those column blocks (that of the product kernel's register tile).
+const LOWER_BLOCK: usize = 4;
 
 /// Preallocated backward sweep (no allocation per sweep).
 pub struct DiscreteRiccatiSweep {
-    n: usize,
-    m: usize,
     k: Vec<DMatrix<f64>>,
     l: Vec<DMatrix<f64>>,
-    a: DMatrix<f64>,
-    b: DMatrix<f64>,
-    kb: Vec<f64>,
-    ka: Vec<f64>,
-    w: Vec<f64>,
-    bt: Vec<f64>,
-    at: Vec<f64>,
-    akb: Vec<f64>,
-    piv: Vec<usize>,
+    ws: StepWork,
     /// recursion steps performed by the last sweep
     last_steps: usize,
+}
+
+/// The workspace of one recursion step ([`StepWork::step`]); `p = n + m`, all column-major.
+struct StepWork {
+    n: usize,
+    m: usize,
+    a: DMatrix<f64>,
+    b: DMatrix<f64>,
+    /// `[A B]`, n x p
+    ab: Vec<f64>,
+    /// p x p, ld p: `[Aᵀ G; Bᵀ W]` (the first n columns `[A B]ᵀ`)
+    y: Vec<f64>,
+    /// p x p, ld p: `[KA KB; −L ·]`
+    z: Vec<f64>,
+    /// `[S; R]`, p x m (`S = 0` when absent), set once per sweep
+    sr: Vec<f64>,
+    /// `W`, then its LU, m x m
+    w: Vec<f64>,
+    /// `W⁻¹`, m x m
+    winv: Vec<f64>,
+    /// `Lᵀ = G W⁻¹`, n x m
+    lt: Vec<f64>,
+    piv: Vec<usize>,
 }
 
 impl DiscreteRiccatiSweep {
     /// Workspace for n states, m inputs, N steps.
     pub fn new(n: usize, m: usize, steps: usize) -> Self {
         DiscreteRiccatiSweep {
-            n,
-            m,
             k: (0..=steps).map(|_| DMatrix::zeros(n, n)).collect(),
             l: (0..steps).map(|_| DMatrix::zeros(m, n)).collect(),
-            a: DMatrix::zeros(n, n),
-            b: DMatrix::zeros(n, m),
-            kb: vec![0.0; n * m],
-            ka: vec![0.0; n * n],
-            w: vec![0.0; m * m],
-            bt: vec![0.0; m * n],
-            at: vec![0.0; n * n],
-            akb: vec![0.0; n * m],
-            piv: vec![0; m],
+            ws: StepWork {
+                n,
+                m,
+                a: DMatrix::zeros(n, n),
+                b: DMatrix::zeros(n, m),
+                ab: vec![0.0; n * (n + m)],
+                y: vec![0.0; (n + m) * (n + m)],
+                z: vec![0.0; (n + m) * (n + m)],
+                sr: vec![0.0; (n + m) * m],
+                w: vec![0.0; m * m],
+                winv: vec![0.0; m * m],
+                lt: vec![0.0; n * m],
+                piv: vec![0; m],
+            },
             last_steps: 0,
         }
     }
@@ -91,7 +121,7 @@ impl DiscreteRiccatiSweep {
         s: Option<&DMatrix<f64>>,
         f: &DMatrix<f64>,
     ) -> Result<(), RiccatiError> {
-        let (n, m) = (self.n, self.m);
+        let (n, m) = (self.ws.n, self.ws.m);
         check_shape("Q", q, n, n)?;
         check_shape("R", r, m, m)?;
         check_shape("F", f, n, n)?;
@@ -114,67 +144,40 @@ impl DiscreteRiccatiSweep {
         }
         self.k[steps].copy_from(f);
         symmetrize(n, self.k[steps].as_mut_slice());
+        let p = n + m;
+        for j in 0..m {
+            let col = &mut self.ws.sr[j * p..(j + 1) * p];
+            match s {
+                Some(s) => col[..n].copy_from_slice(&s.as_slice()[j * n..(j + 1) * n]),
+                None => col[..n].fill(0.0),
+            }
+            col[n..].copy_from_slice(&r.as_slice()[j * m..(j + 1) * m]);
+        }
         self.last_steps = 0;
         for k in (first..steps).rev() {
             self.last_steps += 1;
             if !constant || k + 1 == steps {
-                ab(k, &mut self.a, &mut self.b);
-                if !(self.a.iter().all(|v| v.is_finite()) && self.b.iter().all(|v| v.is_finite())) {
+                let ws = &mut self.ws;
+                ab(k, &mut ws.a, &mut ws.b);
+                if !(ws.a.iter().all(|v| v.is_finite()) && ws.b.iter().all(|v| v.is_finite())) {
                     return Err(RiccatiError::NonFinite {
                         matrix: "A_k or B_k",
                     });
                 }
-                transpose(n, m, self.b.as_slice(), &mut self.bt);
-                transpose(n, n, self.a.as_slice(), &mut self.at);
+                ws.ab[..n * n].copy_from_slice(ws.a.as_slice());
+                ws.ab[n * n..].copy_from_slice(ws.b.as_slice());
+                transpose(n, n + m, &ws.ab, &mut ws.y[..(n + m) * n]);
             }
             let (lo, hi) = self.k.split_at_mut(k + 1);
-            let kn = hi[0].as_slice();
-            let kk = lo[k].as_mut_slice();
-            let a = self.a.as_slice();
-            let b = self.b.as_slice();
-            // kb = K B, ka = K A
-            gemm(n, m, n, 1.0, kn, n, b, n, 0.0, &mut self.kb, n);
-            gemm(n, n, n, 1.0, kn, n, a, n, 0.0, &mut self.ka, n);
-            // w = Bᵀ K B + R
-            self.w.copy_from_slice(r.as_slice());
-            gemm(m, m, n, 1.0, &self.bt, m, &self.kb, n, 1.0, &mut self.w, m);
-            symmetrize(m, &mut self.w);
-            // L = w⁻¹ (Bᵀ K A + Sᵀ)
             let l = self.l[k].as_mut_slice();
-            match s {
-                Some(s) => transpose(n, m, s.as_slice(), l),
-                None => l.fill(0.0),
-            }
-            gemm(m, n, n, 1.0, &self.bt, m, &self.ka, n, 1.0, l, m);
-            if !(lu_factor(m, &mut self.w, &mut self.piv) > 1e-15) {
-                return Err(RiccatiError::InvalidR {
-                    reason: format!("BᵀK_{{k+1}}B + R is singular at step k = {k}"),
-                });
-            }
-            lu_solve(m, &self.w, &self.piv, l, n);
-            // K_k = Aᵀ K A + Q − (Aᵀ K B + S) L
-            kk.copy_from_slice(q.as_slice());
-            gemm(n, n, n, 1.0, &self.at, n, &self.ka, n, 1.0, kk, n);
-            match s {
-                Some(s) => self.akb.copy_from_slice(s.as_slice()),
-                None => self.akb.fill(0.0),
-            }
-            gemm(
-                n,
-                m,
-                n,
-                1.0,
-                &self.at,
-                n,
-                &self.kb,
-                n,
-                1.0,
-                &mut self.akb,
-                n,
-            );
-            gemm(n, n, m, -1.0, &self.akb, n, l, m, 1.0, kk, n);
-            symmetrize(n, kk);
-            if !kk.iter().all(|v| v.is_finite()) {
+            self.ws
+                .step(k, hi[0].as_slice(), lo[k].as_mut_slice(), l, q)?;
+            // (a non-short-circuit fold: vectorized)
+            if !lo[k]
+                .as_slice()
+                .iter()
+                .fold(true, |ok, v| ok & v.is_finite())
+            {
                 return Err(RiccatiError::NoConvergence {
                     iterations: steps - k,
                     reason: "Riccati recursion overflowed".into(),
@@ -212,8 +215,8 @@ impl DiscreteRiccatiSweep {
         s: Option<&DMatrix<f64>>,
         f: &DMatrix<f64>,
     ) -> Result<(), RiccatiError> {
-        check_shape("A", a, self.n, self.n)?;
-        check_shape("B", b, self.n, self.m)?;
+        check_shape("A", a, self.ws.n, self.ws.n)?;
+        check_shape("B", b, self.ws.n, self.ws.m)?;
         check_finite("A", a)?;
         check_finite("B", b)?;
         self.sweep_from(
@@ -257,4 +260,90 @@ pub fn dre_d(
     let mut sw = DiscreteRiccatiSweep::new(a.nrows(), b.ncols(), steps);
     sw.sweep_constant(a, b, q, r, s, f)?;
     Ok((sw.k, sw.l))
+}
+
+impl StepWork {
+    /// One step of eqs. 32–33 (the products of the module doc) from `kn = K_{k+1}` (symmetric)
+    /// into `kk = K_k` and `l = L_k`, with `[A B]` in `ab` and `[A B]ᵀ` in the first n columns
+    /// of `y`.
+    #[allow(clippy::too_many_arguments)]
+    fn step(
+        &mut self,
+        k: usize,
+        kn: &[f64],
+        kk: &mut [f64],
+        l: &mut [f64],
+        q: &DMatrix<f64>,
+    ) -> Result<(), RiccatiError> {
+        let (n, m) = (self.n, self.m);
+        let p = n + m;
+        // z[0..n, :] = K [A B]
+        gemm(n, p, n, 1.0, kn, n, &self.ab, n, 0.0, &mut self.z, p);
+        // y[:, n..p] = [S; R] + [A B]ᵀ (K B) = [G; W]
+        let (abt, gw) = self.y.split_at_mut(p * n);
+        gw.copy_from_slice(&self.sr);
+        gemm(p, m, n, 1.0, abt, p, &self.z[n * p..], p, 1.0, gw, p);
+        for (j, wj) in self.w.chunks_exact_mut(m.max(1)).enumerate().take(m) {
+            wj.copy_from_slice(&gw[j * p + n..(j + 1) * p]);
+        }
+        symmetrize(m, &mut self.w);
+        self.inverse_w(k)?;
+        let z = &mut self.z;
+        let gw = &self.y[p * n..];
+        // Lᵀ = G W⁻¹; L_k = (Lᵀ)ᵀ and z[n..p, 0..n] = −L
+        gemm(n, m, m, 1.0, gw, p, &self.winv, m, 0.0, &mut self.lt, n);
+        for (i, lti) in self.lt.chunks_exact(n.max(1)).enumerate().take(m) {
+            for (j, &v) in lti.iter().enumerate() {
+                l[i + j * m] = v;
+                z[n + i + j * p] = -v;
+            }
+        }
+        // K_k = Q + [Aᵀ G] [KA; −L] (depth p, ld p both): lower triangle by column blocks,
+        // then mirrored
+        kk.copy_from_slice(q.as_slice());
+        let y = &self.y;
+        if n <= LOWER_BLOCKED_MAX_N {
+            let mut j0 = 0;
+            while j0 < n {
+                let w = LOWER_BLOCK.min(n - j0);
+                gemm(
+                    n - j0,
+                    w,
+                    p,
+                    1.0,
+                    &y[j0..],
+                    p,
+                    &z[j0 * p..],
+                    p,
+                    1.0,
+                    &mut kk[j0 + j0 * n..],
+                    n,
+                );
+                j0 += w;
+            }
+            for j in 0..n {
+                for i in (j + 1)..n {
+                    kk[j + i * n] = kk[i + j * n];
+                }
+            }
+        } else {
+            gemm(n, n, p, 1.0, y, p, z, p, 1.0, kk, n);
+            symmetrize(n, kk);
+        }
+        Ok(())
+    }
+
+    /// `winv = W⁻¹` from the LU with partial pivoting of `W` in `w` (overwritten);
+    /// [`RiccatiError::InvalidR`] if its smallest `|u_jj|` is at most `1e-15` of its largest.
+    fn inverse_w(&mut self, k: usize) -> Result<(), RiccatiError> {
+        let m = self.m;
+        if !(lu_factor(m, &mut self.w, &mut self.piv) > 1e-15) {
+            return Err(RiccatiError::InvalidR {
+                reason: format!("BᵀK_{{k+1}}B + R is singular at step k = {k}"),
+            });
+        }
+        set_identity(m, &mut self.winv);
+        lu_solve(m, &self.w, &self.piv, &mut self.winv, m);
+        Ok(())
+    }
 }
