@@ -7,8 +7,10 @@
 use ballast_control::ControlError;
 use ballast_integration_tests::repo_root;
 use ballast_sim::scenario::Scenario;
-use ballast_sim::setup::{run_scenario, RunSummary};
+use ballast_sim::setup::{run_scenario, RunSummary, Setup};
+use ballast_sim::sim::SimOutcome;
 use ballast_sim::SimError;
+use std::path::Path;
 
 fn run(set: &[&str]) -> RunSummary {
     let p = repo_root().join("scenarios/aerial-manipulator.toml");
@@ -17,6 +19,20 @@ fn run(set: &[&str]) -> RunSummary {
     let (_, out, sum) = run_scenario(&s).unwrap();
     assert!(out.failure.is_none(), "{:?}", out.failure);
     sum
+}
+
+/// Runs the scenario at `p` under `kind` with a 2 s horizon, 0.01 s samples and a receding
+/// horizon after it (the discrete settings; the continuous SDRE ignores them), plus `extra`.
+fn run_kind(p: &Path, kind: &str, extra: &[&str]) -> (Setup, SimOutcome, RunSummary) {
+    let mut set: Vec<String> = vec![
+        format!("controller.kind={kind}"),
+        "controller.horizon=2.0".into(),
+        "controller.sample_time=0.01".into(),
+        "controller.after_horizon=receding".into(),
+    ];
+    set.extend(extra.iter().map(|s| s.to_string()));
+    let s = Scenario::from_file(p, &set).unwrap();
+    run_scenario(&s).unwrap()
 }
 
 fn check_gc(sum: &RunSummary) {
@@ -74,16 +90,7 @@ fn without_gravity_compensation_the_vehicle_sinks_and_saturates() {
     // A failure is only accepted after the fall, and only a divergence or a failed Riccati solve.
     let p = repo_root().join("scenarios/aerial-manipulator.toml");
     for kind in ["sdre", "dsdre"] {
-        let set: Vec<String> = [
-            format!("controller.kind={kind}"),
-            "controller.gravity_compensation=false".into(),
-            "controller.horizon=2.0".into(),
-            "controller.sample_time=0.01".into(),
-            "controller.after_horizon=receding".into(),
-        ]
-        .into();
-        let s = Scenario::from_file(&p, &set).unwrap();
-        let (setup, out, sum) = run_scenario(&s).unwrap();
+        let (setup, out, sum) = run_kind(&p, kind, &["controller.gravity_compensation=false"]);
         let z_des = setup.x_des[2];
         let (t, z) = (
             out.record.column_by_name("t"),
@@ -135,15 +142,7 @@ fn the_same_controller_regulates_hextilt_flying_arm_5() {
     // 0.0024 mm, arm 2.9e-7 / 1.5e-6 rad, no saturated step.
     let p = repo_root().join("tests/data/aerial/hextilt-scenario.toml");
     for kind in ["sdre", "dsdre"] {
-        let set: Vec<String> = [
-            format!("controller.kind={kind}"),
-            "controller.horizon=2.0".into(),
-            "controller.sample_time=0.01".into(),
-            "controller.after_horizon=receding".into(),
-        ]
-        .into();
-        let s = Scenario::from_file(&p, &set).unwrap();
-        let (setup, out, sum) = run_scenario(&s).unwrap();
+        let (setup, out, sum) = run_kind(&p, kind, &[]);
         assert!(out.failure.is_none(), "{kind}: {:?}", out.failure);
         assert_eq!(setup.x0.len(), 22, "6 base + 5 arm coordinates and rates");
         let pos = sum.position_error_mm.unwrap();
