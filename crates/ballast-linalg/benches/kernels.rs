@@ -4,9 +4,16 @@
 //! (Hessenberg + Francis QR; the Newton step's Schur form is the same work plus vectors).
 //! Both sides get preallocated workspaces (faer's `MemBuffer`), so no allocation is timed on
 //! our side and only faer's own internal ones on its side.
+//! `schur` (opt-in: `KERNEL_BENCH=schur`): the Hessenberg reduction with `Q` alone
+//! (`hess_blocked`: scratch of `hessenberg_scratch(n)`, the panel kernel from
+//! `HESS_BLOCKED_MIN`; `hess_unblocked`: scratch of n, one reflector at a time) and the full real
+//! Schur form with vectors (`schur_blocked`, `schur_unblocked`: the same reductions, then
+//! `schur_hqr` with Z), the Newton step's factorization.
 //! `KERNEL_N=6,14,24,50,100,200` chooses the sizes, `KERNEL_BENCH=gemm,lu,eig` the groups.
 //! Run: `taskset -c 1 cargo bench -p ballast-linalg --bench kernels`.
-use ballast_linalg::{gemm, lu_factor, lu_solve, Eigenvalues};
+use ballast_linalg::{
+    gemm, hessenberg, hessenberg_scratch, lu_factor, lu_solve, schur_hqr, Eigenvalues,
+};
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::lu::partial_pivoting::{factor as faer_lu, solve as faer_solve};
@@ -139,6 +146,37 @@ fn benches(c: &mut Criterion) {
             g.bench_with_input(BenchmarkId::new("faer", n), &n, |bch, _| {
                 bch.iter(|| black_box(fa.eigenvalues().map(|v| v.len()).unwrap_or(0)))
             });
+        }
+        g.finish();
+    }
+    if std::env::var("KERNEL_BENCH").is_ok_and(|v| v.split(',').any(|g| g == "schur")) {
+        let mut g = c.benchmark_group("schur");
+        g.sample_size(10);
+        for n in sizes() {
+            let a = data(n, n, 7);
+            let (mut h, mut q) = (vec![0.0; n * n], vec![0.0; n * n]);
+            let (mut wr, mut wi) = (vec![0.0; n], vec![0.0; n]);
+            for (name, len) in [("blocked", hessenberg_scratch(n)), ("unblocked", n)] {
+                let (mut v, mut w) = (vec![0.0; len], vec![0.0; len]);
+                g.bench_with_input(BenchmarkId::new(format!("hess_{name}"), n), &n, |bch, _| {
+                    bch.iter(|| {
+                        h.copy_from_slice(&a);
+                        hessenberg(n, &mut h, Some(&mut q), &mut v, &mut w);
+                        black_box(h[n])
+                    })
+                });
+                g.bench_with_input(
+                    BenchmarkId::new(format!("schur_{name}"), n),
+                    &n,
+                    |bch, _| {
+                        bch.iter(|| {
+                            h.copy_from_slice(&a);
+                            hessenberg(n, &mut h, Some(&mut q), &mut v, &mut w);
+                            black_box(schur_hqr(n, &mut h, Some(&mut q), &mut wr, &mut wi))
+                        })
+                    },
+                );
+            }
         }
         g.finish();
     }

@@ -1,98 +1,15 @@
-//! Householder reduction to upper Hessenberg form and the Francis double-shift QR iteration to
-//! a real Schur form `A = Z T Zᵀ` (quasi upper triangular `T`, 1×1 and 2×2 diagonal blocks),
-//! plus [`Eigenvalues`], a workspace for the eigenvalues of a real matrix (balancing +
-//! Hessenberg + QR). Scratch: [`hessenberg_scratch`]; no allocation.
-
-use crate::product::{fro, set_identity};
-use nalgebra::DMatrix;
-
-/// Length of each of the two scratch vectors `v`, `w` that [`hessenberg`] needs.
-pub const fn hessenberg_scratch(n: usize) -> usize {
-    n
-}
-/// Householder reduction of `a` (n x n) to upper Hessenberg form `H = Qᵀ A Q`; `q` (if given)
-/// receives `Q`. `v` and `w` are scratch of length n.
-pub fn hessenberg(
-    n: usize,
-    a: &mut [f64],
-    mut q: Option<&mut [f64]>,
-    v: &mut [f64],
-    w: &mut [f64],
-) {
-    if let Some(q) = q.as_deref_mut() {
-        set_identity(n, q);
-    }
-    if n < 3 {
-        return;
-    }
-    for k in 0..n - 2 {
-        // Householder vector for a[k+1.., k]
-        let alpha = fro(&a[k + 1 + k * n..n + k * n]);
-        if alpha == 0.0 {
-            continue;
-        }
-        let x0 = a[k + 1 + k * n];
-        let beta = if x0 >= 0.0 { -alpha } else { alpha };
-        for i in (k + 1)..n {
-            v[i] = a[i + k * n];
-        }
-        v[k + 1] -= beta;
-        let vnorm2: f64 = v[k + 1..n].iter().map(|x| x * x).sum();
-        if vnorm2 == 0.0 {
-            continue;
-        }
-        let tau = 2.0 / vnorm2;
-        // left: rows k+1.., columns k..n
-        a[k + 1 + k * n] = beta;
-        for i in (k + 2)..n {
-            a[i + k * n] = 0.0;
-        }
-        for j in (k + 1)..n {
-            let col = &mut a[j * n..j * n + n];
-            let mut s = 0.0;
-            for i in (k + 1)..n {
-                s += v[i] * col[i];
-            }
-            let s = s * tau;
-            for i in (k + 1)..n {
-                col[i] -= s * v[i];
-            }
-        }
-        // right: all rows, columns k+1..n:  A -= (A v) tau vᵀ
-        w[..n].fill(0.0);
-        for j in (k + 1)..n {
-            let vj = v[j];
-            let col = &a[j * n..j * n + n];
-            for i in 0..n {
-                w[i] += col[i] * vj;
-            }
-        }
-        for j in (k + 1)..n {
-            let f = tau * v[j];
-            let col = &mut a[j * n..j * n + n];
-            for i in 0..n {
-                col[i] -= w[i] * f;
-            }
-        }
-        if let Some(q) = q.as_deref_mut() {
-            w[..n].fill(0.0);
-            for j in (k + 1)..n {
-                let vj = v[j];
-                let col = &q[j * n..j * n + n];
-                for i in 0..n {
-                    w[i] += col[i] * vj;
-                }
-            }
-            for j in (k + 1)..n {
-                let f = tau * v[j];
-                let col = &mut q[j * n..j * n + n];
-                for i in 0..n {
-                    col[i] -= w[i] * f;
-                }
-            }
-        }
-    }
-}
+//! The Francis double-shift QR iteration on an upper Hessenberg matrix: real Schur form
+//! `T = Zᵀ H Z`, or the eigenvalues only.
+//!
+//! From [`QR_DELAY_MIN`] on, a sweep that computes `T` and `Z` applies each 3x3 reflector at
+//! once only inside the active window (rows and columns `l..=nu`, all the sweep itself reads)
+//! and collects up to [`QR_DELAY_KB`] of them; the parts outside the window (`H` right of it,
+//! `H` above it, `Z`) get them later in one pass each: column by column (right of the window,
+//! four columns interleaved) and in blocks of rows (above it and `Z`, AVX2 when the CPU has
+//! it), so the data stays in L1 across the reflectors instead of streaming all of `H` and `Z`
+//! through the cache once per reflector. Every entry receives the same operations in the same
+//! order as with the immediate updates (the window never reads outside itself; the blocks are
+//! disjoint and each sees the reflectors in their order): the result is the same bit for bit.
 
 /// Francis double-shift QR on an upper Hessenberg `h` (n x n), giving the real Schur form
 /// `T = Zᵀ H Z` (quasi upper triangular, 1x1 and 2x2 diagonal blocks; every subdiagonal entry
@@ -105,15 +22,42 @@ pub fn hessenberg(
 pub fn schur_hqr(
     n: usize,
     h: &mut [f64],
+    z: Option<&mut [f64]>,
+    wr: &mut [f64],
+    wi: &mut [f64],
+) -> bool {
+    hqr(n, h, z, wr, wi, n >= QR_DELAY_MIN)
+}
+
+/// Smallest n whose Schur sweeps delay the updates outside the active window.
+pub const QR_DELAY_MIN: usize = 64;
+/// Reflectors collected before the delayed updates are applied.
+pub const QR_DELAY_KB: usize = 32;
+/// Rows per block of the delayed right-hand updates (`H` above the window, `Z`).
+const QR_DELAY_RB: usize = 64;
+
+/// [`schur_hqr`] with the delayed updates on (`delay`, used only with `z`) or off.
+fn hqr(
+    n: usize,
+    h: &mut [f64],
     mut z: Option<&mut [f64]>,
     wr: &mut [f64],
     wi: &mut [f64],
+    delay: bool,
 ) -> bool {
     let idx = |i: usize, j: usize| i + j * n;
     if n == 0 {
         return true;
     }
     let want_t = z.is_some();
+    let delay = delay && want_t;
+    // immediate updates of the whole rows and columns
+    let full = want_t && !delay;
+    let mut pend = Pending {
+        k: [0; QR_DELAY_KB],
+        c: [[0.0; 5]; QR_DELAY_KB],
+        len: 0,
+    };
     // clean below the subdiagonal
     for j in 0..n {
         for i in (j + 2)..n {
@@ -258,7 +202,7 @@ pub fn schur_hqr(
                 r /= p;
                 let last = k == nu - 1;
                 // row modification (all columns to the right; the window's only without T)
-                let jend = if want_t { n } else { nu + 1 };
+                let jend = if full { n } else { nu + 1 };
                 let cols = h[k * n..jend * n].chunks_exact_mut(n);
                 if last {
                     for col in cols {
@@ -278,13 +222,25 @@ pub fn schur_hqr(
                 }
                 // column modification (all rows above; the window's only without T)
                 let mmin = nu.min(k + 3);
-                let ibeg = if want_t { 0 } else { l };
+                let ibeg = if full { 0 } else { l };
                 reflect_columns(h, n, k, ibeg, mmin + 1, last, [xx, yy, zz], [q, r]);
-                if let Some(z) = z.as_deref_mut() {
+                if delay {
+                    pend.k[pend.len] = k;
+                    pend.c[pend.len] = [xx, yy, zz, q, r];
+                    pend.len += 1;
+                    if pend.len == QR_DELAY_KB {
+                        flush(n, h, z.as_deref_mut(), l, nu, &pend);
+                        pend.len = 0;
+                    }
+                } else if let Some(z) = z.as_deref_mut() {
                     reflect_columns(z, n, k, 0, n, last, [xx, yy, zz], [q, r]);
                 }
             }
             k += 1;
+        }
+        if pend.len > 0 {
+            flush(n, h, z.as_deref_mut(), l, nu, &pend);
+            pend.len = 0;
         }
     }
     // zero everything below the subdiagonal that the sweeps may have left
@@ -301,7 +257,7 @@ pub fn schur_hqr(
 /// `p = x·a_k + y·a_{k+1} (+ z·a_{k+2})`, `a_k −= p`, `a_{k+1} −= p·q`, `a_{k+2} −= p·r`.
 /// The columns are split into disjoint slices so that the row loop vectorizes.
 #[allow(clippy::too_many_arguments)]
-#[inline]
+#[inline(always)]
 fn reflect_columns(
     a: &mut [f64],
     n: usize,
@@ -332,138 +288,130 @@ fn reflect_columns(
     }
 }
 
-/// Eigenvalues of a real square matrix without allocation after [`Eigenvalues::new`].
-///
-/// Method: diagonal balancing by powers of two (Parlett–Reinsch, exact), Householder reduction
-/// to upper Hessenberg form ([`hessenberg`]), then the Francis double-shift QR iteration with
-/// exceptional shifts ([`schur_hqr`], no Schur vectors). Cost ≈ 10 n³ flops.
-#[derive(Clone, Debug)]
-pub struct Eigenvalues {
+/// Reflectors of one sweep waiting for the updates outside the window: position `k` (the
+/// reflector acts on rows/columns `k, k+1(, k+2)`; two only at the window's last row `nu − 1`)
+/// and `[xx, yy, zz, q, r]` as in the sweep.
+struct Pending {
+    k: [usize; QR_DELAY_KB],
+    c: [[f64; 5]; QR_DELAY_KB],
+    len: usize,
+}
+
+/// Apply the pending reflectors of a sweep on the window `l..=nu` to `H` right of the window
+/// (from the left), to `H` above it and to `Z` (from the right), in their order.
+fn flush(n: usize, h: &mut [f64], z: Option<&mut [f64]>, l: usize, nu: usize, pend: &Pending) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
+        {
+            // SAFETY: the CPU supports avx2 and fma (checked at run time).
+            unsafe { flush_avx2(n, h, z, l, nu, pend) };
+            return;
+        }
+    }
+    flush_impl(n, h, z, l, nu, pend);
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn flush_avx2(
     n: usize,
-    h: Vec<f64>,
-    v: Vec<f64>,
-    w: Vec<f64>,
-    wr: Vec<f64>,
-    wi: Vec<f64>,
+    h: &mut [f64],
+    z: Option<&mut [f64]>,
+    l: usize,
+    nu: usize,
+    pend: &Pending,
+) {
+    flush_impl(n, h, z, l, nu, pend);
 }
 
-impl Eigenvalues {
-    /// Workspace for n × n matrices.
-    pub fn new(n: usize) -> Self {
-        Eigenvalues {
-            n,
-            h: vec![0.0; n * n],
-            v: vec![0.0; hessenberg_scratch(n)],
-            w: vec![0.0; hessenberg_scratch(n)],
-            wr: vec![0.0; n],
-            wi: vec![0.0; n],
+#[inline(always)]
+fn flush_impl(n: usize, h: &mut [f64], z: Option<&mut [f64]>, l: usize, nu: usize, pend: &Pending) {
+    let refl = &pend.c[..pend.len];
+    let ks = &pend.k[..pend.len];
+    // right of the window: each column gets all reflectors, four columns interleaved
+    let mut j = nu + 1;
+    while j + 4 <= n {
+        let base = [j * n, (j + 1) * n, (j + 2) * n, (j + 3) * n];
+        for (&k, &[xx, yy, zz, q, r]) in ks.iter().zip(refl) {
+            if k + 1 == nu {
+                for b in base {
+                    let (c0, c1) = (h[b + k], h[b + k + 1]);
+                    let pp = c0 + q * c1;
+                    h[b + k + 1] = c1 - pp * yy;
+                    h[b + k] = c0 - pp * xx;
+                }
+            } else {
+                for b in base {
+                    let (c0, c1, c2) = (h[b + k], h[b + k + 1], h[b + k + 2]);
+                    let pp = c0 + q * c1 + r * c2;
+                    h[b + k + 2] = c2 - pp * zz;
+                    h[b + k + 1] = c1 - pp * yy;
+                    h[b + k] = c0 - pp * xx;
+                }
+            }
+        }
+        j += 4;
+    }
+    for j in j..n {
+        let col = &mut h[j * n..(j + 1) * n];
+        for (&k, &[xx, yy, zz, q, r]) in ks.iter().zip(refl) {
+            if k + 1 == nu {
+                let pp = col[k] + q * col[k + 1];
+                col[k + 1] -= pp * yy;
+                col[k] -= pp * xx;
+            } else {
+                let pp = col[k] + q * col[k + 1] + r * col[k + 2];
+                col[k + 2] -= pp * zz;
+                col[k + 1] -= pp * yy;
+                col[k] -= pp * xx;
+            }
         }
     }
-
-    /// Size this workspace was made for.
-    pub fn dim(&self) -> usize {
-        self.n
-    }
-
-    /// Real parts of the last computed eigenvalues.
-    pub fn real(&self) -> &[f64] {
-        &self.wr
-    }
-
-    /// Imaginary parts of the last computed eigenvalues.
-    pub fn imag(&self) -> &[f64] {
-        &self.wi
-    }
-
-    /// Compute the eigenvalues of `a` (n × n). Returns false if `a` has the wrong shape, is not
-    /// finite, or the QR iteration did not converge (the outputs are then unspecified).
-    pub fn compute(&mut self, a: &DMatrix<f64>) -> bool {
-        if a.nrows() != self.n || a.ncols() != self.n {
-            return false;
+    // above the window (rows 0..l) and Z (all rows), in blocks of rows
+    let blocks = |a: &mut [f64], rows: usize| {
+        let mut i0 = 0;
+        while i0 < rows {
+            let i1 = (i0 + QR_DELAY_RB).min(rows);
+            for (&k, &[xx, yy, zz, q, r]) in ks.iter().zip(refl) {
+                reflect_columns(a, n, k, i0, i1, k + 1 == nu, [xx, yy, zz], [q, r]);
+            }
+            i0 = i1;
         }
-        self.compute_slice(a.as_slice())
-    }
-
-    /// [`Eigenvalues::compute`] on a column-major n × n slice.
-    pub fn compute_slice(&mut self, a: &[f64]) -> bool {
-        let n = self.n;
-        if a.len() != n * n {
-            return false;
-        }
-        if n == 0 {
-            return true;
-        }
-        if a.iter().any(|v| !v.is_finite()) {
-            return false;
-        }
-        self.h.copy_from_slice(a);
-        balance(n, &mut self.h);
-        hessenberg(n, &mut self.h, None, &mut self.v, &mut self.w);
-        schur_hqr(n, &mut self.h, None, &mut self.wr, &mut self.wi)
-    }
-
-    /// Take eigenvalues computed elsewhere (e.g. from a real Schur form a solver already has),
-    /// so that [`Eigenvalues::real`] / [`Eigenvalues::imag`] report them without recomputing.
-    /// Returns false (and changes nothing) if the lengths are not n.
-    pub fn set(&mut self, wr: &[f64], wi: &[f64]) -> bool {
-        if wr.len() != self.n || wi.len() != self.n {
-            return false;
-        }
-        self.wr.copy_from_slice(wr);
-        self.wi.copy_from_slice(wi);
-        true
-    }
-}
-
-// Column-major, 1-based access into the n × n buffer.
-macro_rules! at {
-    ($h:ident, $n:expr, $i:expr, $j:expr) => {
-        $h[($i - 1) + ($j - 1) * $n]
     };
+    blocks(h, l);
+    if let Some(z) = z {
+        blocks(z, n);
+    }
 }
 
-/// Parlett–Reinsch balancing by powers of two, in place (a similarity, exact).
-fn balance(n: usize, h: &mut [f64]) {
-    const RADIX: f64 = 2.0;
-    let sqrdx = RADIX * RADIX;
-    for _sweep in 0..100 {
-        let mut done = true;
-        for i in 1..=n {
-            let mut r = 0.0;
-            let mut c = 0.0;
-            for j in 1..=n {
-                if j != i {
-                    c += at!(h, n, j, i).abs();
-                    r += at!(h, n, i, j).abs();
-                }
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::schur::hessenberg;
+
+    #[test]
+    fn delayed_updates_change_no_bit() {
+        let mut seed = 41u64;
+        for &n in &[QR_DELAY_MIN, 90, 150] {
+            let a: Vec<f64> = (0..n * n)
+                .map(|_| {
+                    seed ^= seed << 13;
+                    seed ^= seed >> 7;
+                    seed ^= seed << 17;
+                    (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+                })
+                .collect();
+            let mut out = Vec::new();
+            for delay in [false, true] {
+                let (mut h, mut q) = (a.clone(), vec![0.0; n * n]);
+                let (mut v, mut w) = (vec![0.0; n], vec![0.0; n]);
+                hessenberg(n, &mut h, Some(&mut q), &mut v, &mut w);
+                let (mut wr, mut wi) = (vec![0.0; n], vec![0.0; n]);
+                assert!(hqr(n, &mut h, Some(&mut q), &mut wr, &mut wi, delay));
+                out.push((h, q, wr, wi));
             }
-            if c != 0.0 && r != 0.0 {
-                let mut g = r / RADIX;
-                let mut f = 1.0;
-                let s = c + r;
-                while c < g {
-                    f *= RADIX;
-                    c *= sqrdx;
-                }
-                g = r * RADIX;
-                while c > g {
-                    f /= RADIX;
-                    c /= sqrdx;
-                }
-                if (c + r) / f < 0.95 * s {
-                    done = false;
-                    let gi = 1.0 / f;
-                    for j in 1..=n {
-                        at!(h, n, i, j) *= gi;
-                    }
-                    for j in 1..=n {
-                        at!(h, n, j, i) *= f;
-                    }
-                }
-            }
-        }
-        if done {
-            break;
+            assert!(out[0] == out[1], "n={n}");
         }
     }
 }

@@ -1,0 +1,148 @@
+//! Householder reduction to upper Hessenberg form and the Francis double-shift QR iteration to
+//! a real Schur form `A = Z T Zᵀ` (quasi upper triangular `T`, 1×1 and 2×2 diagonal blocks),
+//! plus [`Eigenvalues`], a workspace for the eigenvalues of a real matrix (balancing +
+//! Hessenberg + QR). Scratch: [`hessenberg_scratch`]; no allocation.
+
+use nalgebra::DMatrix;
+
+mod hessenberg;
+mod qr;
+
+pub use hessenberg::{hessenberg, hessenberg_scratch, HESS_BLOCKED_MIN, HESS_NB, HESS_NX};
+pub use qr::schur_hqr;
+
+/// Eigenvalues of a real square matrix without allocation after [`Eigenvalues::new`].
+///
+/// Method: diagonal balancing by powers of two (Parlett–Reinsch, exact), Householder reduction
+/// to upper Hessenberg form ([`hessenberg`]), then the Francis double-shift QR iteration with
+/// exceptional shifts ([`schur_hqr`], no Schur vectors). Cost ≈ 10 n³ flops.
+#[derive(Clone, Debug)]
+pub struct Eigenvalues {
+    n: usize,
+    h: Vec<f64>,
+    v: Vec<f64>,
+    w: Vec<f64>,
+    wr: Vec<f64>,
+    wi: Vec<f64>,
+}
+
+impl Eigenvalues {
+    /// Workspace for n × n matrices.
+    pub fn new(n: usize) -> Self {
+        Eigenvalues {
+            n,
+            h: vec![0.0; n * n],
+            v: vec![0.0; hessenberg_scratch(n)],
+            w: vec![0.0; hessenberg_scratch(n)],
+            wr: vec![0.0; n],
+            wi: vec![0.0; n],
+        }
+    }
+
+    /// Size this workspace was made for.
+    pub fn dim(&self) -> usize {
+        self.n
+    }
+
+    /// Real parts of the last computed eigenvalues.
+    pub fn real(&self) -> &[f64] {
+        &self.wr
+    }
+
+    /// Imaginary parts of the last computed eigenvalues.
+    pub fn imag(&self) -> &[f64] {
+        &self.wi
+    }
+
+    /// Compute the eigenvalues of `a` (n × n). Returns false if `a` has the wrong shape, is not
+    /// finite, or the QR iteration did not converge (the outputs are then unspecified).
+    pub fn compute(&mut self, a: &DMatrix<f64>) -> bool {
+        if a.nrows() != self.n || a.ncols() != self.n {
+            return false;
+        }
+        self.compute_slice(a.as_slice())
+    }
+
+    /// [`Eigenvalues::compute`] on a column-major n × n slice.
+    pub fn compute_slice(&mut self, a: &[f64]) -> bool {
+        let n = self.n;
+        if a.len() != n * n {
+            return false;
+        }
+        if n == 0 {
+            return true;
+        }
+        if a.iter().any(|v| !v.is_finite()) {
+            return false;
+        }
+        self.h.copy_from_slice(a);
+        balance(n, &mut self.h);
+        hessenberg(n, &mut self.h, None, &mut self.v, &mut self.w);
+        schur_hqr(n, &mut self.h, None, &mut self.wr, &mut self.wi)
+    }
+
+    /// Take eigenvalues computed elsewhere (e.g. from a real Schur form a solver already has),
+    /// so that [`Eigenvalues::real`] / [`Eigenvalues::imag`] report them without recomputing.
+    /// Returns false (and changes nothing) if the lengths are not n.
+    pub fn set(&mut self, wr: &[f64], wi: &[f64]) -> bool {
+        if wr.len() != self.n || wi.len() != self.n {
+            return false;
+        }
+        self.wr.copy_from_slice(wr);
+        self.wi.copy_from_slice(wi);
+        true
+    }
+}
+
+// Column-major, 1-based access into the n × n buffer.
+macro_rules! at {
+    ($h:ident, $n:expr, $i:expr, $j:expr) => {
+        $h[($i - 1) + ($j - 1) * $n]
+    };
+}
+
+/// Parlett–Reinsch balancing by powers of two, in place (a similarity, exact).
+fn balance(n: usize, h: &mut [f64]) {
+    const RADIX: f64 = 2.0;
+    let sqrdx = RADIX * RADIX;
+    for _sweep in 0..100 {
+        let mut done = true;
+        for i in 1..=n {
+            let mut r = 0.0;
+            let mut c = 0.0;
+            for j in 1..=n {
+                if j != i {
+                    c += at!(h, n, j, i).abs();
+                    r += at!(h, n, i, j).abs();
+                }
+            }
+            if c != 0.0 && r != 0.0 {
+                let mut g = r / RADIX;
+                let mut f = 1.0;
+                let s = c + r;
+                while c < g {
+                    f *= RADIX;
+                    c *= sqrdx;
+                }
+                g = r * RADIX;
+                while c > g {
+                    f /= RADIX;
+                    c /= sqrdx;
+                }
+                if (c + r) / f < 0.95 * s {
+                    done = false;
+                    let gi = 1.0 / f;
+                    for j in 1..=n {
+                        at!(h, n, i, j) *= gi;
+                    }
+                    for j in 1..=n {
+                        at!(h, n, j, i) *= f;
+                    }
+                }
+            }
+        }
+        if done {
+            break;
+        }
+    }
+}
