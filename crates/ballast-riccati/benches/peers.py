@@ -97,8 +97,8 @@ def large_dare(n, m):
 
 
 def run_large(sizes, m=10):
-    """One timed call per routine (PEERS_LARGE_OD=0 skips SB02OD, 5x slower than SB02MD at
-    n = 500); `res` = ||A'XA - X - A'XB (R + B'XB)^-1 B'XA + Q||_F / ||X||_F."""
+    """One timed call per routine (wall, and CPU time of the process; PEERS_LARGE_OD=0 skips
+    SB02OD, 5x slower than SB02MD at n = 500); `res` = ||A'XA - X - A'XB (R + B'XB)^-1 B'XA + Q||_F / ||X||_F."""
     with_od = os.environ.get("PEERS_LARGE_OD", "1") != "0"
     for n in sizes:
         A, B, Q, R = large_dare(n, m)
@@ -108,9 +108,11 @@ def run_large(sizes, m=10):
         G = B @ B.T
         for hinv, sort in (("D", "U"), ("I", "S")):
             h = lambda: slycot.sb02md(n, A.copy(), G.copy(), Q.copy(), "D", hinv=hinv, sort=sort)[0]
-            t0 = time.perf_counter(); Xm = h(); t_md = time.perf_counter() - t0
-            print(f"dare_large n={n:4d} m={m}: sb02md_{hinv} {t_md*1e3:10.1f} ms (res {res(Xm):.1e})",
-                  flush=True)
+            t0, c0 = time.perf_counter(), time.process_time()
+            Xm = h()
+            t_md, c_md = time.perf_counter() - t0, time.process_time() - c0
+            print(f"dare_large n={n:4d} m={m}: sb02md_{hinv} {t_md*1e3:10.1f} ms "
+                  f"(cpu {c_md*1e3:.1f} ms, res {res(Xm):.1e})", flush=True)
         if with_od:
             g = lambda: slycot.sb02od(n, m, A, B, Q, R, "D", L=S, fact="N")[0]
             t0 = time.perf_counter(); Xr = g(); t_od = time.perf_counter() - t0
