@@ -1,15 +1,17 @@
 //! The Francis double-shift QR iteration on an upper Hessenberg matrix: real Schur form
 //! `T = Zᵀ H Z`, or the eigenvalues only.
 //!
-//! From [`QR_DELAY_MIN`] on, a sweep that computes `T` and `Z` applies each 3x3 reflector at
-//! once only inside the active window (rows and columns `l..=nu`, all the sweep itself reads)
-//! and collects up to [`QR_DELAY_KB`] of them; the parts outside the window (`H` right of it,
-//! `H` above it, `Z`) get them later in one pass each: column by column (right of the window,
-//! four columns interleaved) and in blocks of rows (above it and `Z`, AVX2 when the CPU has
-//! it), so the data stays in L1 across the reflectors instead of streaming all of `H` and `Z`
-//! through the cache once per reflector. Every entry receives the same operations in the same
-//! order as with the immediate updates (the window never reads outside itself; the blocks are
-//! disjoint and each sees the reflectors in their order): the result is the same bit for bit.
+//! From [`QR_DELAY_MIN`] on, a sweep that computes `T` and `Z` works on chunks of
+//! [`QR_DELAY_KB`] consecutive reflector positions `k0..k0+KB`: each 3x3 reflector is applied at
+//! once only to the chunk's diagonal block (rows `k0..`, columns `..=kend`, `kend = min(nu, k0 +
+//! KB + 1)`: all the sweep reads), and the rest, `H` right of the block (rows `k..k+3`, from the
+//! left), `H` above it (rows `0..k0`, from the right) and `Z`, gets the chunk's reflectors later in
+//! one pass each: column by column (four columns interleaved) and in blocks of rows (AVX2 when
+//! the CPU has it), so the data stays in L1 across the reflectors instead of streaming all of `H`
+//! and `Z` through the cache once per reflector (the small-bulge idea of LAPACK's `dlaqr5` with
+//! one bulge and without its products). Every entry receives the same operations in the same
+//! order as with the immediate updates (the parts are disjoint and each sees the reflectors in
+//! their order): the result is the same bit for bit.
 
 /// Francis double-shift QR on an upper Hessenberg `h` (n x n), giving the real Schur form
 /// `T = Zᵀ H Z` (quasi upper triangular, 1x1 and 2x2 diagonal blocks; every subdiagonal entry
@@ -58,6 +60,8 @@ fn hqr(
         c: [[0.0; 5]; QR_DELAY_KB],
         len: 0,
     };
+    // first reflector position of the pending chunk
+    let mut k0 = 0;
     // clean below the subdiagonal
     for j in 0..n {
         for i in (j + 2)..n {
@@ -202,7 +206,16 @@ fn hqr(
                 r /= p;
                 let last = k == nu - 1;
                 // row modification (all columns to the right; the window's only without T)
-                let jend = if full { n } else { nu + 1 };
+                if delay && pend.len == 0 {
+                    k0 = k;
+                }
+                let jend = if full {
+                    n
+                } else if delay {
+                    nu.min(k0 + QR_DELAY_KB + 1) + 1
+                } else {
+                    nu + 1
+                };
                 let cols = h[k * n..jend * n].chunks_exact_mut(n);
                 if last {
                     for col in cols {
@@ -222,24 +235,31 @@ fn hqr(
                 }
                 // column modification (all rows above; the window's only without T)
                 let mmin = nu.min(k + 3);
-                let ibeg = if full { 0 } else { l };
+                let ibeg = if full {
+                    0
+                } else if delay {
+                    k0
+                } else {
+                    l
+                };
                 reflect_columns(h, n, k, ibeg, mmin + 1, last, [xx, yy, zz], [q, r]);
                 if delay {
                     pend.k[pend.len] = k;
                     pend.c[pend.len] = [xx, yy, zz, q, r];
                     pend.len += 1;
-                    if pend.len == QR_DELAY_KB {
-                        flush(n, h, z.as_deref_mut(), l, nu, &pend);
-                        pend.len = 0;
-                    }
                 } else if let Some(z) = z.as_deref_mut() {
                     reflect_columns(z, n, k, 0, n, last, [xx, yy, zz], [q, r]);
                 }
             }
+            // the chunk's positions k0..k0+KB are done (some may have had no reflector)
+            if pend.len > 0 && k + 1 - k0 >= QR_DELAY_KB {
+                flush(n, h, z.as_deref_mut(), k0, nu, &pend);
+                pend.len = 0;
+            }
             k += 1;
         }
         if pend.len > 0 {
-            flush(n, h, z.as_deref_mut(), l, nu, &pend);
+            flush(n, h, z.as_deref_mut(), k0, nu, &pend);
             pend.len = 0;
         }
     }
@@ -288,28 +308,29 @@ fn reflect_columns(
     }
 }
 
-/// Reflectors of one sweep waiting for the updates outside the window: position `k` (the
-/// reflector acts on rows/columns `k, k+1(, k+2)`; two only at the window's last row `nu − 1`)
-/// and `[xx, yy, zz, q, r]` as in the sweep.
+/// Reflectors of one chunk of a sweep waiting for the updates outside the chunk's diagonal
+/// block: position `k` (the reflector acts on rows/columns `k, k+1(, k+2)`; two only at the
+/// window's last row `nu − 1`) and `[xx, yy, zz, q, r]` as in the sweep.
 struct Pending {
     k: [usize; QR_DELAY_KB],
     c: [[f64; 5]; QR_DELAY_KB],
     len: usize,
 }
 
-/// Apply the pending reflectors of a sweep on the window `l..=nu` to `H` right of the window
-/// (from the left), to `H` above it and to `Z` (from the right), in their order.
-fn flush(n: usize, h: &mut [f64], z: Option<&mut [f64]>, l: usize, nu: usize, pend: &Pending) {
+/// Apply the pending reflectors of the chunk starting at `k0` (window ending at `nu`) to `H`
+/// right of the chunk's block (from the left), to `H` above it and to `Z` (from the right), in
+/// their order.
+fn flush(n: usize, h: &mut [f64], z: Option<&mut [f64]>, k0: usize, nu: usize, pend: &Pending) {
     #[cfg(target_arch = "x86_64")]
     {
         if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
         {
             // SAFETY: the CPU supports avx2 and fma (checked at run time).
-            unsafe { flush_avx2(n, h, z, l, nu, pend) };
+            unsafe { flush_avx2(n, h, z, k0, nu, pend) };
             return;
         }
     }
-    flush_impl(n, h, z, l, nu, pend);
+    flush_impl(n, h, z, k0, nu, pend);
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -318,19 +339,26 @@ unsafe fn flush_avx2(
     n: usize,
     h: &mut [f64],
     z: Option<&mut [f64]>,
-    l: usize,
+    k0: usize,
     nu: usize,
     pend: &Pending,
 ) {
-    flush_impl(n, h, z, l, nu, pend);
+    flush_impl(n, h, z, k0, nu, pend);
 }
 
 #[inline(always)]
-fn flush_impl(n: usize, h: &mut [f64], z: Option<&mut [f64]>, l: usize, nu: usize, pend: &Pending) {
+fn flush_impl(
+    n: usize,
+    h: &mut [f64],
+    z: Option<&mut [f64]>,
+    k0: usize,
+    nu: usize,
+    pend: &Pending,
+) {
     let refl = &pend.c[..pend.len];
     let ks = &pend.k[..pend.len];
-    // right of the window: each column gets all reflectors, four columns interleaved
-    let mut j = nu + 1;
+    // right of the chunk's block: each column gets all reflectors, four columns interleaved
+    let mut j = nu.min(k0 + QR_DELAY_KB + 1) + 1;
     while j + 4 <= n {
         let base = [j * n, (j + 1) * n, (j + 2) * n, (j + 3) * n];
         for (&k, &[xx, yy, zz, q, r]) in ks.iter().zip(refl) {
@@ -368,7 +396,7 @@ fn flush_impl(n: usize, h: &mut [f64], z: Option<&mut [f64]>, l: usize, nu: usiz
             }
         }
     }
-    // above the window (rows 0..l) and Z (all rows), in blocks of rows
+    // above the chunk's block (rows 0..k0) and Z (all rows), in blocks of rows
     let blocks = |a: &mut [f64], rows: usize| {
         let mut i0 = 0;
         while i0 < rows {
@@ -379,7 +407,7 @@ fn flush_impl(n: usize, h: &mut [f64], z: Option<&mut [f64]>, l: usize, nu: usiz
             i0 = i1;
         }
     };
-    blocks(h, l);
+    blocks(h, k0);
     if let Some(z) = z {
         blocks(z, n);
     }
