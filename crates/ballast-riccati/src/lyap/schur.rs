@@ -5,7 +5,7 @@
 use super::small::{block_size, small_solve};
 use super::stein::{quasi_stein_sym, stein_scratch};
 use crate::RiccatiError;
-use ballast_linalg::{fro, hessenberg, mm, schur_hqr, transpose};
+use ballast_linalg::{fro, hessenberg, hessenberg_scratch, mm, schur_hqr, transpose};
 
 /// Workspace of the Schur-based solvers for `Mᵀ X + X M = C` and `Mᵀ X M − X = C`.
 pub(crate) struct SchurLyap {
@@ -40,8 +40,9 @@ impl SchurLyap {
             c: vec![0.0; n * n],
             tmp: vec![0.0; n * n],
             wrow: vec![0.0; (n * n).max(stein_scratch(n))],
-            v: vec![0.0; n],
-            w: vec![0.0; n],
+            // the blocked Hessenberg reduction's scratch from n = 128 (n below)
+            v: vec![0.0; hessenberg_scratch(n)],
+            w: vec![0.0; hessenberg_scratch(n)],
             wr: vec![0.0; n],
             wi: vec![0.0; n],
             tnorm: 0.0,
