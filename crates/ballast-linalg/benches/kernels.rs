@@ -10,7 +10,8 @@
 //! Schur form with vectors (`schur_blocked`, `schur_unblocked`: the same reductions, then
 //! `schur_hqr` with Z), the Newton step's factorization.
 //! `KERNEL_N=6,14,24,50,100,200` chooses the sizes, `KERNEL_BENCH=gemm,lu,eig` the groups.
-//! Run: `taskset -c 1 cargo bench -p ballast-linalg --bench kernels`.
+//! Run: `taskset -c 1 cargo bench -p ballast-linalg --bench kernels`. `KERNEL_COUNT=iters`
+//! replaces criterion by plain call loops for callgrind (see [`count_mode`]).
 use ballast_linalg::{
     gemm, hessenberg, hessenberg_scratch, lu_factor, lu_solve, schur_hqr, Eigenvalues,
 };
@@ -186,5 +187,67 @@ fn default<T: Default>() -> T {
     T::default()
 }
 
+/// `KERNEL_COUNT=iters`: no criterion; `iters` calls of the real Schur form with vectors
+/// (Hessenberg + QR, n-long scratch as in the Riccati solvers) and of [`Eigenvalues`] per size,
+/// each inside its own non-inlined function, for instruction counts:
+/// `valgrind --tool=callgrind --toggle-collect='kernels::count_*' target/release/deps/kernels-*`.
+fn count_mode(iters: usize) {
+    for n in sizes() {
+        let a = data(n, n, 7);
+        let (mut h, mut q) = (vec![0.0; n * n], vec![0.0; n * n]);
+        let (mut wr, mut wi) = (vec![0.0; n], vec![0.0; n]);
+        let (mut v, mut w) = (vec![0.0; n], vec![0.0; n]);
+        let ok = count_schur(
+            iters, n, &a, &mut h, &mut q, &mut v, &mut w, &mut wr, &mut wi,
+        );
+        let mut e = Eigenvalues::new(n);
+        let ok2 = count_eig(iters, &a, &mut e);
+        println!("n={n}: {iters} Schur forms with vectors ({ok}), {iters} eigenvalue sets ({ok2})");
+    }
+}
+
+#[inline(never)]
+#[allow(clippy::too_many_arguments)]
+fn count_schur(
+    iters: usize,
+    n: usize,
+    a: &[f64],
+    h: &mut [f64],
+    q: &mut [f64],
+    v: &mut [f64],
+    w: &mut [f64],
+    wr: &mut [f64],
+    wi: &mut [f64],
+) -> bool {
+    let mut ok = true;
+    for _ in 0..iters {
+        h.copy_from_slice(a);
+        hessenberg(n, h, Some(q), v, w);
+        ok &= schur_hqr(n, h, Some(q), wr, wi);
+        black_box(&h);
+    }
+    ok
+}
+
+#[inline(never)]
+fn count_eig(iters: usize, a: &[f64], e: &mut Eigenvalues) -> bool {
+    let mut ok = true;
+    for _ in 0..iters {
+        ok &= black_box(e.compute_slice(a));
+    }
+    ok
+}
+
 criterion_group!(kernels, benches);
-criterion_main!(kernels);
+
+fn main() {
+    if let Some(iters) = std::env::var("KERNEL_COUNT")
+        .ok()
+        .and_then(|v| v.parse().ok())
+    {
+        count_mode(iters);
+        return;
+    }
+    kernels();
+    Criterion::default().configure_from_args().final_summary();
+}

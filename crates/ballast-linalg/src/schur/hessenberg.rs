@@ -59,8 +59,43 @@ pub fn hessenberg(
     unblocked(n, k0, a, q, v, w);
 }
 
-/// One reflector at a time from column `k0` on (the columns before it already reduced).
+/// One reflector at a time from column `k0` on (the columns before it already reduced);
+/// compiled for AVX2 when the CPU has it (no FMA contraction: the same result bit for bit).
 fn unblocked(
+    n: usize,
+    k0: usize,
+    a: &mut [f64],
+    q: Option<&mut [f64]>,
+    v: &mut [f64],
+    w: &mut [f64],
+) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
+        {
+            // SAFETY: the CPU supports avx2 and fma (checked at run time).
+            unsafe { unblocked_avx2(n, k0, a, q, v, w) };
+            return;
+        }
+    }
+    unblocked_impl(n, k0, a, q, v, w);
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn unblocked_avx2(
+    n: usize,
+    k0: usize,
+    a: &mut [f64],
+    q: Option<&mut [f64]>,
+    v: &mut [f64],
+    w: &mut [f64],
+) {
+    unblocked_impl(n, k0, a, q, v, w);
+}
+
+#[inline(always)]
+fn unblocked_impl(
     n: usize,
     k0: usize,
     a: &mut [f64],

@@ -20,6 +20,8 @@
 /// Without `z` only the eigenvalues are wanted: each sweep updates the active diagonal window
 /// only (LAPACK's `wantt = false`), so `h` is left block-reduced, not a Schur form; the
 /// eigenvalues are those of the full form (the window never reads outside itself).
+/// Shifts: the eigenvalues of the trailing 2x2 block when complex; when real, both at the one
+/// closer to `h(nu, nu)` (LAPACK's `dlahqr`); exceptional shifts after 10 and 20 sweeps.
 /// Returns false if the iteration did not converge (30 n sweeps).
 pub fn schur_hqr(
     n: usize,
@@ -38,8 +40,43 @@ pub const QR_DELAY_KB: usize = 32;
 /// Rows per block of the delayed right-hand updates (`H` above the window, `Z`).
 const QR_DELAY_RB: usize = 64;
 
-/// [`schur_hqr`] with the delayed updates on (`delay`, used only with `z`) or off.
+/// [`schur_hqr`] with the delayed updates on (`delay`, used only with `z`) or off; compiled for
+/// AVX2 when the CPU has it (the row loops of the column updates four wide; no FMA contraction,
+/// so the same result bit for bit).
 fn hqr(
+    n: usize,
+    h: &mut [f64],
+    z: Option<&mut [f64]>,
+    wr: &mut [f64],
+    wi: &mut [f64],
+    delay: bool,
+) -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
+        {
+            // SAFETY: the CPU supports avx2 and fma (checked at run time).
+            return unsafe { hqr_avx2(n, h, z, wr, wi, delay) };
+        }
+    }
+    hqr_impl(n, h, z, wr, wi, delay)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn hqr_avx2(
+    n: usize,
+    h: &mut [f64],
+    z: Option<&mut [f64]>,
+    wr: &mut [f64],
+    wi: &mut [f64],
+    delay: bool,
+) -> bool {
+    hqr_impl(n, h, z, wr, wi, delay)
+}
+
+#[inline(always)]
+fn hqr_impl(
     n: usize,
     h: &mut [f64],
     mut z: Option<&mut [f64]>,
@@ -137,6 +174,24 @@ fn hqr(
             x = h[idx(nu, nu)] + 0.75 * s;
             y = x;
             w = -0.4375 * s * s;
+        }
+        if its != 10 && its != 20 {
+            // real eigenvalues of the trailing 2x2: both shifts at the one closer to h(nu, nu)
+            // (LAPACK's dlahqr), σ = x − w / (p ± √(p² + w))
+            let p = 0.5 * (y - x);
+            let qq = p * p + w;
+            if qq >= 0.0 {
+                let d = if p >= 0.0 {
+                    p + qq.sqrt()
+                } else {
+                    p - qq.sqrt()
+                };
+                if d != 0.0 {
+                    x -= w / d;
+                    y = x;
+                    w = 0.0;
+                }
+            }
         }
         its += 1;
         total += 1;
