@@ -15,7 +15,7 @@
 use ballast_linalg::{
     gemm, hessenberg, hessenberg_scratch, lu_factor, lu_solve, schur_hqr, Eigenvalues,
 };
-use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
+use criterion::{criterion_group, BenchmarkId, Criterion};
 use dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::lu::partial_pivoting::{factor as faer_lu, solve as faer_solve};
 use faer::{Accum, Mat, Par};
