@@ -4,7 +4,8 @@
 //! `cp docs/performance/dsweep_rust.rs crates/ballast-riccati/tests/ &&
 //!  taskset -c 1 cargo test --release -p ballast-riccati --test dsweep_rust -- --nocapture`
 //! (then remove the copy); see the "Discrete sweep vs NumPy" section of
-//! docs/performance/riccati.md.
+//! docs/performance/riccati.md. `DSWEEP_REPS` / `DSWEEP_ROUNDS` (default 2000 / 5) shorten it for
+//! callgrind (`DSWEEP_REPS=200 DSWEEP_ROUNDS=1`).
 use ballast_riccati::{DiscreteRiccatiSweep, Zoh};
 use nalgebra::DMatrix;
 use std::time::Instant;
@@ -19,8 +20,9 @@ fn sweep_timing() {
     let mut z = Zoh::new(n, m);
     let (ad, bd) = { let (x, y) = z.discretize(&a, &b, 10.0 / 48.0).unwrap(); (x.clone(), y.clone()) };
     let mut sw = DiscreteRiccatiSweep::new(n, m, 48);
-    for round in 0..5 {
-        let reps = 2000;
+    let env = |k: &str, d: usize| std::env::var(k).ok().and_then(|v| v.parse().ok()).unwrap_or(d);
+    let (reps, rounds) = (env("DSWEEP_REPS", 2000), env("DSWEEP_ROUNDS", 5));
+    for round in 0..rounds {
         let t0 = Instant::now();
         for _ in 0..reps { sw.sweep_constant(&ad, &bd, &q, &r, None, &f).unwrap(); }
         let ts = t0.elapsed().as_secs_f64() / reps as f64 * 1e6;

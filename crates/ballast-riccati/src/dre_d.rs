@@ -15,7 +15,9 @@
 //! n-column solve); the rounding differs from it (see the reference tests for the agreement).
 use crate::validate::{check_finite, check_shape, check_symmetric};
 use crate::RiccatiError;
-use ballast_linalg::{gemm, lu_factor, lu_solve, set_identity, symmetrize, transpose};
+use ballast_linalg::{
+    chol_right_solve, cholesky, gemm, lu_factor, lu_solve, set_identity, symmetrize, transpose,
+};
 use nalgebra::DMatrix;
 
 /// Up to this n the new `K_k` is formed by [`LOWER_BLOCK`]-column blocks of its lower triangle
@@ -23,6 +25,9 @@ use nalgebra::DMatrix;
 const LOWER_BLOCKED_MAX_N: usize = 32;
 /// Width of those column blocks (that of the product kernel's register tile).
 const LOWER_BLOCK: usize = 4;
+/// `W = BᵀKB + R` is solved with by its Cholesky factor when every pivot exceeds this fraction
+/// of its largest diagonal entry (condition below about 1e12); otherwise by its LU.
+const CHOLESKY_TOL: f64 = 1e-12;
 
 /// Preallocated backward sweep (no allocation per sweep).
 pub struct DiscreteRiccatiSweep {
@@ -283,15 +288,23 @@ impl StepWork {
         let (abt, gw) = self.y.split_at_mut(p * n);
         gw.copy_from_slice(&self.sr);
         gemm(p, m, n, 1.0, abt, p, &self.z[n * p..], p, 1.0, gw, p);
-        for (j, wj) in self.w.chunks_exact_mut(m.max(1)).enumerate().take(m) {
-            wj.copy_from_slice(&gw[j * p + n..(j + 1) * p]);
+        // Lᵀ = G W⁻¹: by the Cholesky factor of W (lower triangle) when W is safely positive
+        // definite (R ≻ 0, K ⪰ 0: the rule), else from the LU of W (which judges singularity)
+        self.copy_w();
+        for (j, ltj) in self.lt.chunks_exact_mut(n.max(1)).enumerate().take(m) {
+            ltj.copy_from_slice(&self.y[p * n + j * p..p * n + j * p + n]);
         }
-        symmetrize(m, &mut self.w);
-        self.inverse_w(k)?;
+        if cholesky(m, &mut self.w, CHOLESKY_TOL) {
+            chol_right_solve(n, m, &self.w, &mut self.lt, n);
+        } else {
+            self.copy_w();
+            symmetrize(m, &mut self.w);
+            self.inverse_w(k)?;
+            let gw = &self.y[p * n..];
+            gemm(n, m, m, 1.0, gw, p, &self.winv, m, 0.0, &mut self.lt, n);
+        }
         let z = &mut self.z;
-        let gw = &self.y[p * n..];
-        // Lᵀ = G W⁻¹; L_k = (Lᵀ)ᵀ and z[n..p, 0..n] = −L
-        gemm(n, m, m, 1.0, gw, p, &self.winv, m, 0.0, &mut self.lt, n);
+        // L_k = (Lᵀ)ᵀ and z[n..p, 0..n] = −L
         for (i, lti) in self.lt.chunks_exact(n.max(1)).enumerate().take(m) {
             for (j, &v) in lti.iter().enumerate() {
                 l[i + j * m] = v;
@@ -331,6 +344,15 @@ impl StepWork {
             symmetrize(n, kk);
         }
         Ok(())
+    }
+
+    /// `w = W` (m x m) from the last m rows of the `[G; W]` columns of `y`.
+    fn copy_w(&mut self) {
+        let (n, m) = (self.n, self.m);
+        let p = n + m;
+        for (j, wj) in self.w.chunks_exact_mut(m.max(1)).enumerate().take(m) {
+            wj.copy_from_slice(&self.y[p * n + j * p + n..p * n + (j + 1) * p]);
+        }
     }
 
     /// `winv = W⁻¹` from the LU with partial pivoting of `W` in `w` (overwritten);
