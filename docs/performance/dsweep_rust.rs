@@ -29,6 +29,15 @@ fn sweep_timing() {
         let t0 = Instant::now();
         for _ in 0..reps { let _ = z.discretize(&a, &b, 10.0 / 48.0).unwrap(); sw.sweep_constant(&ad, &bd, &q, &r, None, &f).unwrap(); }
         let tz = t0.elapsed().as_secs_f64() / reps as f64 * 1e6;
-        println!("round {round}: full 48-step sweep {ts:.1} us; ZOH + sweep {tz:.1} us");
+        // the discrete SDRE's pattern: sample k sweeps the N − k remaining steps, per call with
+        // the weights checked again (`sweep_constant_remaining`) or kept (`..._kept`)
+        let t0 = Instant::now();
+        for _ in 0..reps / 10 { for k in 0..48 { sw.sweep_constant_remaining(k, &ad, &bd, &q, &r, None, &f).unwrap(); } }
+        let tr = t0.elapsed().as_secs_f64() / (reps / 10).max(1) as f64 * 1e6;
+        sw.set_weights(&q, &r, None, &f).unwrap();
+        let t0 = Instant::now();
+        for _ in 0..reps / 10 { for k in 0..48 { sw.sweep_constant_remaining_kept(k, &ad, &bd).unwrap(); } }
+        let tk = t0.elapsed().as_secs_f64() / (reps / 10).max(1) as f64 * 1e6;
+        println!("round {round}: full 48-step sweep {ts:.1} us; ZOH + sweep {tz:.1} us; 48 remaining sweeps (SDRE run) {tr:.1} us, weights kept {tk:.1} us");
     }
 }

@@ -178,7 +178,8 @@ impl DiscreteSdreConfig {
 /// With the model frozen, sweeping N − k steps from F gives the K_k, L_k of a full N-step sweep
 /// bit for bit, so each sample sweeps only the remaining N − k steps and reads index k (cost
 /// N − k steps per sample, O(N²/2) per run instead of O(N²); the receding mode after the
-/// horizon sweeps all N).
+/// horizon sweeps all N). The weights (and `K_N = F`) are checked and set in the sweep once,
+/// not per sample.
 ///
 /// `riccati_residual`: relative residual ‖K_k − RHS₃₃(K_{k+1})‖_F / ‖K_k‖_F of eq. 33 at the
 /// applied step, recomputed independently of the sweep.
@@ -203,6 +204,8 @@ pub struct DiscreteSdre {
     zm: DMatrix<f64>,
     rhs: DMatrix<f64>,
     step_index: usize,
+    /// whether the sweep holds Q, R, S, F ([`DiscreteRiccatiSweep::set_weights`])
+    weights_kept: bool,
 }
 
 impl DiscreteSdre {
@@ -236,6 +239,7 @@ impl DiscreteSdre {
             zm: DMatrix::zeros(m, n),
             rhs: DMatrix::zeros(n, n),
             step_index: 0,
+            weights_kept: false,
         })
     }
 
@@ -296,8 +300,17 @@ impl DiscreteSdre {
         c.a.copy_from(ad);
         c.b.copy_from(bd);
         c.check_ctrb(Some(t), x)?;
+        // Q, R, S, F (their checks, K_N = F, [S; R]) are set in the sweep once, at the first
+        // sample (where the per-sample call used to reject them); each sample then sweeps its
+        // N − k remaining steps only.
+        if !self.weights_kept {
+            self.sweep
+                .set_weights(&self.q, &self.r, self.s.as_ref(), &self.f)
+                .map_err(|e| riccati_err(t, x, e))?;
+            self.weights_kept = true;
+        }
         self.sweep
-            .sweep_constant_remaining(k, &c.a, &c.b, &self.q, &self.r, self.s.as_ref(), &self.f)
+            .sweep_constant_remaining_kept(k, &c.a, &c.b)
             .map_err(|e| riccati_err(t, x, e))?;
         self.step_index = k;
         c.diag.gain.copy_from(self.sweep.k(k));

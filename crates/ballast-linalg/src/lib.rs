@@ -9,7 +9,7 @@
 //! | [`product`] | `C = βC + αAB` ([`gemm`]) and `C = βC + αAᵀB` ([`gemm_tn`]): register blocked, cache blocked with `op(A)` packed on the stack, AVX2/FMA at run time; [`mm`], [`mul`] (`DMatrix`, `op(A) = A, Aᵀ`), transpose, symmetrize, Frobenius norm |
 //! | [`lu`] | `PA = LU` with partial pivoting (blocked, panels of [`lu::NB`] columns), solves with `A` and `Aᵀ` for many right-hand sides (blocked triangular solves, updates by [`gemm`]) |
 //! | [`cholesky`](mod@cholesky) | `A = LLᵀ` (lower), triangular solves |
-//! | [`right_solve`] | `X ← X W⁻¹` for a small SPD `W = LLᵀ`, column axpys ([`chol_right_solve`]) |
+//! | [`right_solve`] | `X ← X W⁻¹` for a small SPD `W = LLᵀ` ([`spd_right_solve`] factors first; [`chol_right_solve`]), rows in SIMD lanes |
 //! | [`schur`] | Householder Hessenberg `H = QᵀAQ`, Francis double-shift QR to the real Schur form `T = ZᵀAZ`, [`Eigenvalues`] (balancing + both) |
 //! | [`controllability`] | staircase rank of `[B, AB, …]` ([`ControllabilityTest`]) |
 //! | [`dd`] | double-double: TwoSum, FMA products, compensated products and gain refinement |
@@ -53,7 +53,7 @@ pub use ode::{Dopri, DopriError, DopriOptions};
 pub use product::{
     add_symmetric, fro, fro_fast, gemm, gemm_tn, mm, mul, set_identity, symmetrize, transpose,
 };
-pub use right_solve::chol_right_solve;
+pub use right_solve::{chol_right_solve, spd_right_solve};
 pub use scaling::{balance_scaling, scale_problem, solution_scaling, unscale_solution};
 pub use schur::{hessenberg, hessenberg_scratch, schur_hqr, Eigenvalues};
 

@@ -1,9 +1,9 @@
 //! Solves from the right with a small symmetric positive definite matrix: `X ← X W⁻¹` for
-//! `W = C Cᵀ` (C lower, from [`crate::cholesky`]) and `X` r x m, by the two triangular
+//! `W = C Cᵀ` (C lower, from [`crate::cholesky`] or [`spd_right_solve`], which factors first) and `X` r x m, by the two triangular
 //! systems `Y Cᵀ = X`, then `X C = Y`, column by column:
 //! `y_j = (x_j − Σ_{i<j} c_ji y_i) / c_jj` (j = 0, …, m−1), then
 //! `x_j = (y_j − Σ_{i>j} c_ij x_i) / c_jj` (j = m−1, …, 0).
-//! The rows of `X` are independent and are taken four at a time (one SIMD lane each);
+//! The rows of `X` are independent and are taken eight or four at a time (one SIMD lane each);
 //! `m² r` multiply-adds and `2 m r` divisions, no workspace, no allocation.
 //! (The finite-horizon discrete Riccati sweep's gain `Lᵀ = G W⁻¹`, `W = BᵀKB + R`, is the use:
 //! r = n rows, m = inputs; [`crate::chol_solve`] goes one right-hand side at a time, down the
@@ -11,35 +11,188 @@
 
 /// `X ← X (C Cᵀ)⁻¹` in place: `c` the m x m lower Cholesky factor (ld m; the strict upper
 /// triangle is not read), `x` r x m with leading dimension `ldx ≥ r`. Rows are independent
-/// (each row `ξ` of `X` becomes `ξ W⁻¹`): they are taken four at a time, one lane each (AVX2/FMA
-/// selected at run time, portable fallback). Panics if the slices are shorter than the shapes
-/// (a caller's programming error).
+/// (each row `ξ` of `X` becomes `ξ W⁻¹`): they are taken eight or four at a time, one SIMD lane
+/// each (AVX2/FMA selected at run time, portable fallback). Panics if the slices are shorter
+/// than the shapes (a caller's programming error).
 pub fn chol_right_solve(r: usize, m: usize, c: &[f64], x: &mut [f64], ldx: usize) {
     if r == 0 || m == 0 {
         return;
     }
     assert!(ldx >= r && c.len() >= m * m && x.len() >= ldx * (m - 1) + r);
+    // SAFETY: the bounds are asserted above; `c` is only read (factor = false).
+    unsafe {
+        dispatch(
+            false,
+            r,
+            m,
+            c.as_ptr() as *mut f64,
+            x.as_mut_ptr(),
+            ldx,
+            0.0,
+        )
+    };
+}
+
+/// `W = C Cᵀ` in place (m x m, ld m, lower triangle read and written, the strict upper
+/// triangle not touched), then `X ← X W⁻¹` as [`chol_right_solve`]; false (and `X` untouched)
+/// if a pivot `w_jj − Σ c_jk²` is not above `tol · max_i w_ii` or not finite. The factorization
+/// is [`crate::cholesky`]'s, operation for operation (the same factor, bit for bit), without its
+/// bounds checks; for m ≤ 8 factor and solve are compiled for the fixed m (fully unrolled:
+/// the loop overhead dominated at m = 6).
+pub fn spd_right_solve(
+    r: usize,
+    m: usize,
+    w: &mut [f64],
+    x: &mut [f64],
+    ldx: usize,
+    tol: f64,
+) -> bool {
+    assert!(w.len() >= m * m);
+    if r == 0 || m == 0 {
+        // SAFETY: `w` holds m x m entries (asserted).
+        return unsafe { factor(m, w.as_mut_ptr(), tol) };
+    }
+    assert!(ldx >= r && x.len() >= ldx * (m - 1) + r);
+    // SAFETY: the bounds are asserted above; `w` is a unique borrow.
+    unsafe { dispatch(true, r, m, w.as_mut_ptr(), x.as_mut_ptr(), ldx, tol) }
+}
+
+/// [`run`] with the FMA choice made and m fixed for m ≤ 8.
+///
+/// # Safety
+/// As [`run`].
+unsafe fn dispatch(
+    fac: bool,
+    r: usize,
+    m: usize,
+    c: *mut f64,
+    x: *mut f64,
+    ldx: usize,
+    tol: f64,
+) -> bool {
     #[cfg(target_arch = "x86_64")]
     {
         if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
         {
-            // SAFETY: the CPU has avx2 and fma (checked); the bounds are asserted above.
-            unsafe { solve_fma(r, m, c.as_ptr(), x.as_mut_ptr(), ldx) };
-            return;
+            // SAFETY: the CPU has avx2 and fma (checked); the caller's contract.
+            return unsafe { dispatch_fma(fac, r, m, c, x, ldx, tol) };
         }
     }
-    // SAFETY: the bounds are asserted above.
-    unsafe { solve::<false>(r, m, c.as_ptr(), x.as_mut_ptr(), ldx) };
+    // SAFETY: the caller's contract.
+    unsafe { dispatch_m::<false>(fac, r, m, c, x, ldx, tol) }
 }
 
-/// [`solve`] with AVX2/FMA.
+/// [`dispatch_m`] with AVX2/FMA.
 ///
 /// # Safety
-/// As [`solve`], on a CPU with avx2 and fma.
+/// As [`run`], on a CPU with avx2 and fma.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
-unsafe fn solve_fma(r: usize, m: usize, c: *const f64, x: *mut f64, ldx: usize) {
-    solve::<true>(r, m, c, x, ldx)
+unsafe fn dispatch_fma(
+    fac: bool,
+    r: usize,
+    m: usize,
+    c: *mut f64,
+    x: *mut f64,
+    ldx: usize,
+    tol: f64,
+) -> bool {
+    dispatch_m::<true>(fac, r, m, c, x, ldx, tol)
+}
+
+/// [`run`] instantiated with a literal m for m ≤ 8 (constant-folded, unrolled), else generic.
+///
+/// # Safety
+/// As [`run`].
+#[inline(always)]
+unsafe fn dispatch_m<const F: bool>(
+    fac: bool,
+    r: usize,
+    m: usize,
+    c: *mut f64,
+    x: *mut f64,
+    ldx: usize,
+    tol: f64,
+) -> bool {
+    match m {
+        1 => run::<F>(fac, r, 1, c, x, ldx, tol),
+        2 => run::<F>(fac, r, 2, c, x, ldx, tol),
+        3 => run::<F>(fac, r, 3, c, x, ldx, tol),
+        4 => run::<F>(fac, r, 4, c, x, ldx, tol),
+        5 => run::<F>(fac, r, 5, c, x, ldx, tol),
+        6 => run::<F>(fac, r, 6, c, x, ldx, tol),
+        7 => run::<F>(fac, r, 7, c, x, ldx, tol),
+        8 => run::<F>(fac, r, 8, c, x, ldx, tol),
+        _ => run::<F>(fac, r, m, c, x, ldx, tol),
+    }
+}
+
+/// Factor `c` in place if `fac` (false if not positive definite), then solve.
+///
+/// # Safety
+/// `c` valid for m x m (ld m; written only if `fac`), `x` for r x m with leading dimension
+/// `ldx ≥ r`, not overlapping `c`.
+#[inline(always)]
+unsafe fn run<const F: bool>(
+    fac: bool,
+    r: usize,
+    m: usize,
+    c: *mut f64,
+    x: *mut f64,
+    ldx: usize,
+    tol: f64,
+) -> bool {
+    if fac && !factor(m, c, tol) {
+        return false;
+    }
+    let mut i0 = 0;
+    while i0 + 8 <= r {
+        rows::<8, F>(m, c, x.add(i0), ldx);
+        i0 += 8;
+    }
+    if i0 + 4 <= r {
+        rows::<4, F>(m, c, x.add(i0), ldx);
+        i0 += 4;
+    }
+    while i0 < r {
+        rows::<1, F>(m, c, x.add(i0), ldx);
+        i0 += 1;
+    }
+    true
+}
+
+/// Cholesky of the m x m `a` in place ([`crate::cholesky_checked`]'s operations).
+///
+/// # Safety
+/// `a` valid for m x m entries (every index is `i + j m`, i, j < m).
+#[inline(always)]
+unsafe fn factor(m: usize, a: *mut f64, tol: f64) -> bool {
+    unsafe {
+        let mut dmax = 0.0f64;
+        for i in 0..m {
+            dmax = dmax.max((*a.add(i + i * m)).abs());
+        }
+        for j in 0..m {
+            let mut d = *a.add(j + j * m);
+            for k in 0..j {
+                let l = *a.add(j + k * m);
+                d -= l * l;
+            }
+            if !(d > tol * dmax) || !d.is_finite() {
+                return false;
+            }
+            let l = d.sqrt();
+            *a.add(j + j * m) = l;
+            for i in (j + 1)..m {
+                let mut v = *a.add(i + j * m);
+                for k in 0..j {
+                    v -= *a.add(i + k * m) * *a.add(j + k * m);
+                }
+                *a.add(i + j * m) = v / l;
+            }
+        }
+    }
+    true
 }
 
 /// `v − a b`, fused with `F`.
@@ -52,37 +205,15 @@ fn nmadd<const F: bool>(a: f64, b: f64, v: f64) -> f64 {
     }
 }
 
-/// The two triangular solves on rows `0..r` of `X`, `L` rows at a time.
-///
-/// # Safety
-/// `c` valid for m x m (ld m), `x` for r x m with leading dimension `ldx ≥ r`.
-#[inline(always)]
-unsafe fn solve<const F: bool>(r: usize, m: usize, c: *const f64, x: *mut f64, ldx: usize) {
-    let mut i0 = 0;
-    while i0 + 4 <= r {
-        rows::<4, F>(m, c, x.add(i0), ldx);
-        i0 += 4;
-    }
-    while i0 < r {
-        rows::<1, F>(m, c, x.add(i0), ldx);
-        i0 += 1;
-    }
-}
-
 /// Rows `0..L` of `X` (`x` at the first of them): `Y Cᵀ = X` forward, then `X C = Y` backward,
 /// in place.
 ///
 /// # Safety
-/// As [`solve`], with `L` rows from `x`.
+/// As [`run`], with `L` rows from `x`.
 #[inline(always)]
 unsafe fn rows<const L: usize, const F: bool>(m: usize, c: *const f64, x: *mut f64, ldx: usize) {
-    let load = |j: usize| {
-        let mut v = [0.0f64; L];
-        for (t, vt) in v.iter_mut().enumerate() {
-            *vt = *x.add(t + j * ldx);
-        }
-        v
-    };
+    // one (vector) load of the L rows of column j
+    let load = |j: usize| (x.add(j * ldx) as *const [f64; L]).read_unaligned();
     for j in 0..m {
         let mut v = load(j);
         for i in 0..j {
@@ -93,9 +224,10 @@ unsafe fn rows<const L: usize, const F: bool>(m: usize, c: *const f64, x: *mut f
             }
         }
         let d = *c.add(j + j * m);
-        for (t, vt) in v.iter().enumerate() {
-            *x.add(t + j * ldx) = vt / d;
+        for vt in v.iter_mut() {
+            *vt /= d;
         }
+        (x.add(j * ldx) as *mut [f64; L]).write_unaligned(v);
     }
     for j in (0..m).rev() {
         let mut v = load(j);
@@ -107,9 +239,10 @@ unsafe fn rows<const L: usize, const F: bool>(m: usize, c: *const f64, x: *mut f
             }
         }
         let d = *c.add(j + j * m);
-        for (t, vt) in v.iter().enumerate() {
-            *x.add(t + j * ldx) = vt / d;
+        for vt in v.iter_mut() {
+            *vt /= d;
         }
+        (x.add(j * ldx) as *mut [f64; L]).write_unaligned(v);
     }
 }
 
@@ -148,6 +281,10 @@ mod tests {
             assert!(cholesky(m, &mut c, 0.0));
             let mut x = x0.clone();
             chol_right_solve(r, m, &c, &mut x, ldx);
+            let (mut c2, mut x2) = (w.clone(), x0.clone());
+            assert!(spd_right_solve(r, m, &mut c2, &mut x2, ldx, 0.0));
+            assert!(c2.iter().zip(&c).all(|(p, q)| p.to_bits() == q.to_bits()));
+            assert!(x2.iter().zip(&x).all(|(p, q)| p.to_bits() == q.to_bits()));
             let mut back = vec![0.0; ldx * m];
             gemm(r, m, m, 1.0, &x, ldx, &w, m, 0.0, &mut back, ldx);
             for j in 0..m {
@@ -161,5 +298,9 @@ mod tests {
                 }
             }
         }
+        // not positive definite: false, X untouched
+        let (mut w, mut x) = ([1.0, 2.0, 2.0, 1.0], [3.0, 4.0]);
+        assert!(!spd_right_solve(1, 2, &mut w, &mut x, 1, 0.0));
+        assert_eq!(x, [3.0, 4.0]);
     }
 }

@@ -3,20 +3,24 @@
 //! `K_N = F`, and for k = N−1, …, 0 with `K = K_{k+1}`:
 //! `L_k = (BᵀKB + R)⁻¹ (BᵀKA + Sᵀ)` (eq. 32, `u_k = −L_k x_k`),
 //! `K_k = AᵀKA + Q − (AᵀKB + S) L_k` (eq. 33), with constant or per-step `(A_k, B_k)`.
-//! `BᵀK_{k+1}B + R` must be nonsingular at every step (LU with partial pivoting; else
-//! [`RiccatiError::InvalidR`]).
+//! `BᵀK_{k+1}B + R` must be nonsingular at every step (else [`RiccatiError::InvalidR`]).
 //!
 //! Per step (K symmetric: `K_N` and every `K_k` are symmetric by construction), with `G =
 //! AᵀKB + S` (whose transpose is `BᵀKA + Sᵀ`) and `W = BᵀKB + R`, four products:
-//! `K [A B]`, `[A B]ᵀ (KB)` plus `[S; R]` (`G` and `W` at once), `Lᵀ = G W⁻¹` (`W` symmetric;
-//! `W⁻¹` from its LU: m right-hand sides instead of n) and `K_k = Q + [Aᵀ G] [KA; −L]` (depth n + m), whose lower
-//! triangle only is formed (by column blocks) and mirrored. At n = 12, m = 6 that is 6048
-//! multiply-adds per step against 7344 for the textbook order (`BᵀKA` formed, `L` by an
-//! n-column solve); the rounding differs from it (see the reference tests for the agreement).
+//! `K [A B]`, `[A B]ᵀ (KB)` plus `[S; R]` (`G` and `W` at once), `Lᵀ = G W⁻¹` and
+//! `K_k = Q + [Aᵀ G] [KA; −L]` (depth n + m), whose lower triangle only is formed (by column
+//! blocks) and mirrored. `Lᵀ = G W⁻¹` by the Cholesky factor `W = CCᵀ` (two triangular solves
+//! from the right, `Y Cᵀ = G`, `Lᵀ C = Y`; [`ballast_linalg::spd_right_solve`]) when every
+//! pivot exceeds `1e-12` of the largest diagonal entry (`R ≻ 0`, `K ⪰ 0`: the rule); otherwise
+//! `W⁻¹` from the LU of `W` with partial pivoting, which judges singularity (smallest `|u_jj|`
+//! at most `1e-15` of the largest). At n = 12, m = 6: 5616 multiply-adds in the products plus
+//! 35 in the Cholesky and 360 in the solves (6011) per step, against 7344 for the textbook
+//! order (`BᵀKA` formed, `L` by an n-column LU solve); the rounding differs from it (see the
+//! reference tests for the agreement).
 use crate::validate::{check_finite, check_shape, check_symmetric};
 use crate::RiccatiError;
 use ballast_linalg::{
-    chol_right_solve, cholesky, gemm, lu_factor, lu_solve, set_identity, symmetrize, transpose,
+    gemm, lu_factor, lu_solve, set_identity, spd_right_solve, symmetrize, transpose,
 };
 use nalgebra::DMatrix;
 
@@ -36,6 +40,8 @@ pub struct DiscreteRiccatiSweep {
     ws: StepWork,
     /// recursion steps performed by the last sweep
     last_steps: usize,
+    /// whether `Q`, `[S; R]` and `K_N = F` are set ([`Self::set_weights`])
+    weights: bool,
 }
 
 /// The workspace of one recursion step ([`StepWork::step`]); `p = n + m`, all column-major.
@@ -44,17 +50,19 @@ struct StepWork {
     m: usize,
     a: DMatrix<f64>,
     b: DMatrix<f64>,
+    /// `Q`, n x n (kept)
+    q: DMatrix<f64>,
     /// `[A B]`, n x p
     ab: Vec<f64>,
     /// p x p, ld p: `[Aᵀ G; Bᵀ W]` (the first n columns `[A B]ᵀ`)
     y: Vec<f64>,
     /// p x p, ld p: `[KA KB; −L ·]`
     z: Vec<f64>,
-    /// `[S; R]`, p x m (`S = 0` when absent), set once per sweep
+    /// `[S; R]`, p x m (`S = 0` when absent), set with the weights
     sr: Vec<f64>,
-    /// `W`, then its LU, m x m
+    /// `W`, then its Cholesky factor (or its LU), m x m
     w: Vec<f64>,
-    /// `W⁻¹`, m x m
+    /// `W⁻¹` (LU path only), m x m
     winv: Vec<f64>,
     /// `Lᵀ = G W⁻¹`, n x m
     lt: Vec<f64>,
@@ -72,6 +80,7 @@ impl DiscreteRiccatiSweep {
                 m,
                 a: DMatrix::zeros(n, n),
                 b: DMatrix::zeros(n, m),
+                q: DMatrix::zeros(n, n),
                 ab: vec![0.0; n * (n + m)],
                 y: vec![0.0; (n + m) * (n + m)],
                 z: vec![0.0; (n + m) * (n + m)],
@@ -82,6 +91,7 @@ impl DiscreteRiccatiSweep {
                 piv: vec![0; m],
             },
             last_steps: 0,
+            weights: false,
         }
     }
 
@@ -109,23 +119,17 @@ impl DiscreteRiccatiSweep {
         self.sweep_from(0, false, ab, q, r, s, f)
     }
 
-    /// The sweep for k = N−1 down to `first` only (`first ≤ N`): `K_first..K_N` and
-    /// `L_first..L_{N−1}` are written (the same values, bit for bit, as a full sweep's: the
-    /// recursion runs backward from `K_N = F`), the entries below `first` are left as they were.
-    /// Cost `N − first` steps: the discrete SDRE at sample `first` needs only these. With
-    /// `constant`, `ab` is called once (the same `(A, B)` at every step): its copy, finiteness
-    /// check and transposes are not repeated per step (same values, bit for bit).
-    #[allow(clippy::too_many_arguments)]
-    fn sweep_from(
+    /// Validate `Q`, `R`, `S`, `F` and keep them for [`Self::sweep_constant_remaining_kept`]:
+    /// `K_N = F` (symmetrized), `[S; R]` and `Q` are set here once (every sweep also sets them
+    /// from its own weights, which the kept ones then are). On an error no weights are kept.
+    pub fn set_weights(
         &mut self,
-        first: usize,
-        constant: bool,
-        mut ab: impl FnMut(usize, &mut DMatrix<f64>, &mut DMatrix<f64>),
         q: &DMatrix<f64>,
         r: &DMatrix<f64>,
         s: Option<&DMatrix<f64>>,
         f: &DMatrix<f64>,
     ) -> Result<(), RiccatiError> {
+        self.weights = false;
         let (n, m) = (self.ws.n, self.ws.m);
         check_shape("Q", q, n, n)?;
         check_shape("R", r, m, m)?;
@@ -141,12 +145,6 @@ impl DiscreteRiccatiSweep {
         check_symmetric("R", r)?;
         check_symmetric("F", f)?;
         let steps = self.l.len();
-        if first > steps {
-            return Err(RiccatiError::InvalidInput {
-                matrix: "first",
-                reason: format!("first step {first} is past the horizon of {steps} steps"),
-            });
-        }
         self.k[steps].copy_from(f);
         symmetrize(n, self.k[steps].as_mut_slice());
         let p = n + m;
@@ -157,6 +155,73 @@ impl DiscreteRiccatiSweep {
                 None => col[..n].fill(0.0),
             }
             col[n..].copy_from_slice(&r.as_slice()[j * m..(j + 1) * m]);
+        }
+        self.ws.q.copy_from(q);
+        self.weights = true;
+        Ok(())
+    }
+
+    /// [`Self::sweep_constant_remaining`] with the weights kept by [`Self::set_weights`] (or
+    /// the last sweep): only `A`, `B` are checked, nothing else is redone (the discrete SDRE's
+    /// per-sample call: its weights do not change). The same values, bit for bit.
+    /// [`RiccatiError::InvalidInput`] if no weights are kept.
+    pub fn sweep_constant_remaining_kept(
+        &mut self,
+        first: usize,
+        a: &DMatrix<f64>,
+        b: &DMatrix<f64>,
+    ) -> Result<(), RiccatiError> {
+        if !self.weights {
+            return Err(RiccatiError::InvalidInput {
+                matrix: "Q",
+                reason: "no weights kept (set_weights failed or was not called)".into(),
+            });
+        }
+        check_shape("A", a, self.ws.n, self.ws.n)?;
+        check_shape("B", b, self.ws.n, self.ws.m)?;
+        check_finite("A", a)?;
+        check_finite("B", b)?;
+        self.run(first, true, |_, ak, bk| {
+            ak.copy_from(a);
+            bk.copy_from(b);
+        })
+    }
+
+    /// The sweep for k = N−1 down to `first` only (`first ≤ N`): `K_first..K_N` and
+    /// `L_first..L_{N−1}` are written (the same values, bit for bit, as a full sweep's: the
+    /// recursion runs backward from `K_N = F`), the entries below `first` are left as they were.
+    /// Cost `N − first` steps: the discrete SDRE at sample `first` needs only these. With
+    /// `constant`, `ab` is called once (the same `(A, B)` at every step): its copy, finiteness
+    /// check and transposes are not repeated per step (same values, bit for bit).
+    #[allow(clippy::too_many_arguments)]
+    fn sweep_from(
+        &mut self,
+        first: usize,
+        constant: bool,
+        ab: impl FnMut(usize, &mut DMatrix<f64>, &mut DMatrix<f64>),
+        q: &DMatrix<f64>,
+        r: &DMatrix<f64>,
+        s: Option<&DMatrix<f64>>,
+        f: &DMatrix<f64>,
+    ) -> Result<(), RiccatiError> {
+        self.set_weights(q, r, s, f)?;
+        self.run(first, constant, ab)
+    }
+
+    /// The recursion of [`Self::sweep_from`] with the kept weights.
+    fn run(
+        &mut self,
+        first: usize,
+        constant: bool,
+        mut ab: impl FnMut(usize, &mut DMatrix<f64>, &mut DMatrix<f64>),
+    ) -> Result<(), RiccatiError> {
+        let (n, m) = (self.ws.n, self.ws.m);
+        let steps = self.l.len();
+        if first > steps {
+            return Err(RiccatiError::InvalidInput {
+                matrix: "first",
+                reason: format!("first step {first} is past the horizon of {steps} steps"),
+            });
         }
         self.last_steps = 0;
         for k in (first..steps).rev() {
@@ -175,14 +240,8 @@ impl DiscreteRiccatiSweep {
             }
             let (lo, hi) = self.k.split_at_mut(k + 1);
             let l = self.l[k].as_mut_slice();
-            self.ws
-                .step(k, hi[0].as_slice(), lo[k].as_mut_slice(), l, q)?;
-            // (a non-short-circuit fold: vectorized)
-            if !lo[k]
-                .as_slice()
-                .iter()
-                .fold(true, |ok, v| ok & v.is_finite())
-            {
+            self.ws.step(k, hi[0].as_slice(), lo[k].as_mut_slice(), l)?;
+            if !all_finite(lo[k].as_slice()) {
                 return Err(RiccatiError::NoConvergence {
                     iterations: steps - k,
                     reason: "Riccati recursion overflowed".into(),
@@ -249,6 +308,22 @@ impl DiscreteRiccatiSweep {
     }
 }
 
+/// Whether every entry is finite: `Σ 0·v` is 0 exactly when no `v` is infinite or NaN (`0·∞`
+/// and `0·NaN` are NaN; a sum of zeros cannot overflow), in four independent sums (vectorised).
+fn all_finite(v: &[f64]) -> bool {
+    let mut acc = [0.0f64; 4];
+    let mut chunks = v.chunks_exact(4);
+    for c in &mut chunks {
+        for (a, &x) in acc.iter_mut().zip(c) {
+            *a += 0.0 * x;
+        }
+    }
+    for (t, &x) in chunks.remainder().iter().enumerate() {
+        acc[t] += 0.0 * x;
+    }
+    (acc[0] + acc[1]) + (acc[2] + acc[3]) == 0.0
+}
+
 /// `(K_0..K_N, L_0..L_{N−1})` of [`dre_d`].
 pub type DiscreteSweepResult = (Vec<DMatrix<f64>>, Vec<DMatrix<f64>>);
 
@@ -278,7 +353,6 @@ impl StepWork {
         kn: &[f64],
         kk: &mut [f64],
         l: &mut [f64],
-        q: &DMatrix<f64>,
     ) -> Result<(), RiccatiError> {
         let (n, m) = (self.n, self.m);
         let p = n + m;
@@ -294,9 +368,7 @@ impl StepWork {
         for (j, ltj) in self.lt.chunks_exact_mut(n.max(1)).enumerate().take(m) {
             ltj.copy_from_slice(&self.y[p * n + j * p..p * n + j * p + n]);
         }
-        if cholesky(m, &mut self.w, CHOLESKY_TOL) {
-            chol_right_solve(n, m, &self.w, &mut self.lt, n);
-        } else {
+        if !spd_right_solve(n, m, &mut self.w, &mut self.lt, n, CHOLESKY_TOL) {
             self.copy_w();
             symmetrize(m, &mut self.w);
             self.inverse_w(k)?;
@@ -313,7 +385,7 @@ impl StepWork {
         }
         // K_k = Q + [Aᵀ G] [KA; −L] (depth p, ld p both): lower triangle by column blocks,
         // then mirrored
-        kk.copy_from_slice(q.as_slice());
+        kk.copy_from_slice(self.q.as_slice());
         let y = &self.y;
         if n <= LOWER_BLOCKED_MAX_N {
             let mut j0 = 0;
@@ -367,5 +439,55 @@ impl StepWork {
         set_identity(m, &mut self.winv);
         lu_solve(m, &self.w, &self.piv, &mut self.winv, m);
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::DiscreteRiccatiSweep;
+    use nalgebra::DMatrix;
+
+    /// The kept-weights sweep equals the checking one bit for bit; without weights it refuses.
+    #[test]
+    fn kept_weights_sweep_equals_the_full_call() {
+        let (n, m, steps) = (5, 2, 9);
+        let a = DMatrix::from_fn(n, n, |i, j| 0.3 * ((i * 7 + j * 3) % 5) as f64 - 0.4);
+        let b = DMatrix::from_fn(n, m, |i, j| ((i + 2 * j) % 3) as f64 - 0.5);
+        let q = DMatrix::identity(n, n);
+        let r = DMatrix::from_fn(m, m, |i, j| if i == j { 2.0 } else { 0.3 });
+        let s = DMatrix::from_fn(n, m, |i, j| 0.01 * (i + j) as f64);
+        let f = &q * 3.0;
+        let mut kept = DiscreteRiccatiSweep::new(n, m, steps);
+        assert!(kept.sweep_constant_remaining_kept(0, &a, &b).is_err());
+        kept.set_weights(&q, &r, Some(&s), &f).unwrap();
+        let mut full = DiscreteRiccatiSweep::new(n, m, steps);
+        for first in [4, 0] {
+            kept.sweep_constant_remaining_kept(first, &a, &b).unwrap();
+            full.sweep_constant_remaining(first, &a, &b, &q, &r, Some(&s), &f)
+                .unwrap();
+            for k in first..=steps {
+                assert_eq!(kept.k(k).as_slice(), full.k(k).as_slice());
+            }
+            for k in first..steps {
+                assert_eq!(kept.l(k).as_slice(), full.l(k).as_slice());
+            }
+        }
+        let bad = DMatrix::from_fn(n, n, |i, j| (i + 2 * j) as f64);
+        assert!(kept.set_weights(&bad, &r, None, &f).is_err());
+        assert!(kept.sweep_constant_remaining_kept(0, &a, &b).is_err());
+    }
+
+    #[test]
+    fn all_finite_finds_every_infinity_and_nan() {
+        let mut v = vec![-1.5e308, 2.0, -0.0, 1e-310, 7.0, 1.5e308, 3.0];
+        assert!(super::all_finite(&v));
+        for i in 0..v.len() {
+            for bad in [f64::INFINITY, f64::NEG_INFINITY, f64::NAN] {
+                let keep = v[i];
+                v[i] = bad;
+                assert!(!super::all_finite(&v), "{i} {bad}");
+                v[i] = keep;
+            }
+        }
     }
 }
