@@ -9,6 +9,9 @@
 //! - `sdre_panda_scenario`: the weights and move of `scenarios/panda.toml` (R = 0.1 I);
 //!   `sdre_ur10_multiscale`: the UR10 at Q = diag(10 I, 0.01 I), R = I (issue 13's multi-scale
 //!   case, `docs/performance/scenarios/ur10-sdre.toml`); both along their own 1 ms RK4 runs.
+//! - `sdre_paper_arm_scenario`, `sdre_xarm7_multiscale`: the SDRE on the paper arm (weights of
+//!   `scenarios/paper-arm.toml`, 5 ms apart) and on the damped xArm7 (Q = diag(10 I, 0.01 I),
+//!   R = I, 1 ms apart, recorded at 0.1 ms): the other two arms of issue 13's real-run check.
 //!
 //! The recorded trajectories are written to `$CTL_TRAJ_DIR` (default: the system temp dir) as
 //! CSV for the Python side (`docs/performance/control.md`).
@@ -192,6 +195,31 @@ fn sdre_arm(
     q_weights: Vec<f64>,
     r_weights: Vec<f64>,
 ) {
+    sdre_arm_every(
+        c,
+        name,
+        plant,
+        q0,
+        q_des,
+        q_weights,
+        r_weights,
+        (1e-3, 5.0, 1),
+    );
+}
+
+/// [`sdre_arm`] recorded with step `h` over `tf`, timing every `every`-th state (a control
+/// period of `every · h`: the states the controller sees step to step in the real run).
+#[allow(clippy::too_many_arguments)]
+fn sdre_arm_every(
+    c: &mut Criterion,
+    name: &str,
+    plant: &mut ArmPlant,
+    q0: &[f64],
+    q_des: &[f64],
+    q_weights: Vec<f64>,
+    r_weights: Vec<f64>,
+    (h, tf, every): (f64, f64, usize),
+) {
     let n = 2 * q0.len();
     let mut x0 = DVector::zeros(n);
     let mut x_des = DVector::zeros(n);
@@ -200,7 +228,8 @@ fn sdre_arm(
     let q = DMatrix::from_diagonal(&DVector::from_vec(q_weights));
     let r = DMatrix::from_diagonal(&DVector::from_vec(r_weights));
     let mut ctrl = Sdre::new(SdreConfig::new(q, r, x_des), plant).unwrap();
-    let states = record(&mut ctrl, plant, &x0, 1e-3, 5.0);
+    let states = record(&mut ctrl, plant, &x0, h, tf);
+    let states: Vec<_> = states.into_iter().step_by(every).collect();
     bench_step(c, name, &mut ctrl, plant, &states);
 }
 
@@ -247,5 +276,41 @@ fn sweep12(c: &mut Criterion) {
     bench_step(c, "dsdre_sweep_12_nd49", &mut ctrl, &mut plant, &states);
 }
 
-criterion_group!(benches, paper_arm, panda, ur10, sweep12);
+/// The other two arms of issue 13's real-run acceptance under the SDRE: the paper arm at the
+/// weights of `scenarios/paper-arm.toml` (its 5 ms control period: every 5th state of a 1 ms
+/// recording) and the damped xArm7 at Q = diag(10 I, 0.01 I), R = I
+/// (`docs/performance/scenarios/xarm7-sdre.toml`; recorded at 0.1 ms, as its stiff URDF damping
+/// needs, every 10th state timed: a 1 ms period).
+fn more_arms(c: &mut Criterion) {
+    let loaded =
+        Model::from_urdf_file(models().join("paper_arm.urdf"), &LoadOptions::default()).unwrap();
+    let mut plant = ArmPlant::new(Arc::new(loaded.model)).unwrap();
+    sdre_arm_every(
+        c,
+        "sdre_paper_arm_scenario",
+        &mut plant,
+        &[-1.5708, 0.2419, 2.1235],
+        &[0.6747, -0.9529, 0.4510],
+        vec![1.0, 1.0, 1.0, 0.5, 0.5, 0.5],
+        vec![0.1; 3],
+        (1e-3, 10.0, 5),
+    );
+    let path = models().join("../tests/data/dynamics-extra/xarm7.urdf");
+    let loaded = Model::from_urdf_file(path, &LoadOptions::default()).unwrap();
+    let mut plant = ArmPlant::new(Arc::new(loaded.model)).unwrap();
+    let mut w = vec![10.0; 7];
+    w.extend(vec![0.01; 7]);
+    sdre_arm_every(
+        c,
+        "sdre_xarm7_multiscale",
+        &mut plant,
+        &[0.0, 0.0, 0.0, 0.5, 0.0, 0.5, 0.0],
+        &[0.5, -0.3, 0.4, 0.9, -0.3, 0.8, 0.5],
+        w,
+        vec![1.0; 7],
+        (1e-4, 5.0, 10),
+    );
+}
+
+criterion_group!(benches, paper_arm, panda, ur10, more_arms, sweep12);
 criterion_main!(benches);
