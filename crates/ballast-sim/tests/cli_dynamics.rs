@@ -24,7 +24,11 @@ fn ballast(args: &[&str], stdin: Option<&str>) -> (i32, String, String) {
         // A command that fails before it reads its input (e.g. on the model) closes the pipe
         // first; the exit status and stderr are what the test checks.
         if let Err(e) = child.stdin.take().unwrap().write_all(s.as_bytes()) {
-            assert_eq!(e.kind(), std::io::ErrorKind::BrokenPipe, "writing stdin: {e}");
+            assert_eq!(
+                e.kind(),
+                std::io::ErrorKind::BrokenPipe,
+                "writing stdin: {e}"
+            );
         }
     }
     let out = child.wait_with_output().unwrap();

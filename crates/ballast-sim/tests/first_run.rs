@@ -35,7 +35,11 @@ fn ballast(args: &[&str], stdin: Option<&str>) -> Output {
         // A command that fails before it reads its input (e.g. on the model) closes the pipe
         // first; the exit status and stderr are what the test checks.
         if let Err(e) = child.stdin.take().unwrap().write_all(s.as_bytes()) {
-            assert_eq!(e.kind(), std::io::ErrorKind::BrokenPipe, "writing stdin: {e}");
+            assert_eq!(
+                e.kind(),
+                std::io::ErrorKind::BrokenPipe,
+                "writing stdin: {e}"
+            );
         }
     }
     child.wait_with_output().unwrap()
