@@ -1,5 +1,5 @@
 //! Solves from the right with a small symmetric positive definite matrix: `X ← X W⁻¹` for
-//! `W = C Cᵀ` (C lower, from [`crate::cholesky`] or [`spd_right_solve`], which factors first) and `X` r x m, by the two triangular
+//! `W = C Cᵀ` (C lower, from [`crate::cholesky()`] or [`spd_right_solve`], which factors first) and `X` r x m, by the two triangular
 //! systems `Y Cᵀ = X`, then `X C = Y`, column by column:
 //! `y_j = (x_j − Σ_{i<j} c_ji y_i) / c_jj` (j = 0, …, m−1), then
 //! `x_j = (y_j − Σ_{i>j} c_ij x_i) / c_jj` (j = m−1, …, 0).
@@ -36,7 +36,7 @@ pub fn chol_right_solve(r: usize, m: usize, c: &[f64], x: &mut [f64], ldx: usize
 /// `W = C Cᵀ` in place (m x m, ld m, lower triangle read and written, the strict upper
 /// triangle not touched), then `X ← X W⁻¹` as [`chol_right_solve`]; false (and `X` untouched)
 /// if a pivot `w_jj − Σ c_jk²` is not above `tol · max_i w_ii` or not finite. The factorization
-/// is [`crate::cholesky`]'s, operation for operation (the same factor, bit for bit), without its
+/// is [`crate::cholesky()`]'s, operation for operation (the same factor, bit for bit), without its
 /// bounds checks; for m ≤ 8 factor and solve are compiled for the fixed m (fully unrolled:
 /// the loop overhead dominated at m = 6).
 pub fn spd_right_solve(
