@@ -136,38 +136,31 @@ fn unblocked_impl(
                 col[i] -= s * v[i];
             }
         }
-        // right: all rows, columns k+1..n:  A -= (A v) tau vᵀ
-        w[..n].fill(0.0);
-        for j in (k + 1)..n {
-            let vj = v[j];
-            let col = &a[j * n..j * n + n];
-            for i in 0..n {
-                w[i] += col[i] * vj;
-            }
-        }
-        for j in (k + 1)..n {
-            let f = tau * v[j];
-            let col = &mut a[j * n..j * n + n];
-            for i in 0..n {
-                col[i] -= w[i] * f;
-            }
-        }
+        // right: all rows, columns k+1..n:  A -= (A v) tau vᵀ, and Q the same
+        reflect_right(n, k, a, v, tau, w);
         if let Some(q) = q.as_deref_mut() {
-            w[..n].fill(0.0);
-            for j in (k + 1)..n {
-                let vj = v[j];
-                let col = &q[j * n..j * n + n];
-                for i in 0..n {
-                    w[i] += col[i] * vj;
-                }
-            }
-            for j in (k + 1)..n {
-                let f = tau * v[j];
-                let col = &mut q[j * n..j * n + n];
-                for i in 0..n {
-                    col[i] -= w[i] * f;
-                }
-            }
+            reflect_right(n, k, q, v, tau, w);
+        }
+    }
+}
+
+/// `M −= (M v) τ vᵀ` on columns `k+1..n` of the n × n column-major `m` (all rows); `w` (≥ n)
+/// receives `M v`.
+#[inline(always)]
+fn reflect_right(n: usize, k: usize, m: &mut [f64], v: &[f64], tau: f64, w: &mut [f64]) {
+    w[..n].fill(0.0);
+    for j in (k + 1)..n {
+        let vj = v[j];
+        let col = &m[j * n..j * n + n];
+        for i in 0..n {
+            w[i] += col[i] * vj;
+        }
+    }
+    for j in (k + 1)..n {
+        let f = tau * v[j];
+        let col = &mut m[j * n..j * n + n];
+        for i in 0..n {
+            col[i] -= w[i] * f;
         }
     }
 }
