@@ -210,38 +210,62 @@ unsafe fn sweep<const F: bool>(
 ) {
     let mut j = 0;
     while j + 4 <= n {
-        let (bj, cj) = (b.add(j * ldb), c.add(j * ldc));
-        let mut i = 0;
-        while i + 8 <= m {
-            block::<8, 4, F>(8, k, alpha, a.add(i), lda, bj, ldb, cj.add(i), ldc);
-            i += 8;
-        }
-        if i + 4 <= m {
-            block::<4, 4, F>(4, k, alpha, a.add(i), lda, bj, ldb, cj.add(i), ldc);
-            i += 4;
-        }
-        while i < m {
-            block::<1, 4, F>(1, k, alpha, a.add(i), lda, bj, ldb, cj.add(i), ldc);
-            i += 1;
-        }
+        rows::<4, F>(
+            m,
+            k,
+            alpha,
+            a,
+            lda,
+            b.add(j * ldb),
+            ldb,
+            c.add(j * ldc),
+            ldc,
+        );
         j += 4;
     }
     while j < n {
-        let (bj, cj) = (b.add(j * ldb), c.add(j * ldc));
-        let mut i = 0;
-        while i + 8 <= m {
-            block::<8, 1, F>(8, k, alpha, a.add(i), lda, bj, ldb, cj.add(i), ldc);
-            i += 8;
-        }
-        if i + 4 <= m {
-            block::<4, 1, F>(4, k, alpha, a.add(i), lda, bj, ldb, cj.add(i), ldc);
-            i += 4;
-        }
-        while i < m {
-            block::<1, 1, F>(1, k, alpha, a.add(i), lda, bj, ldb, cj.add(i), ldc);
-            i += 1;
-        }
+        rows::<1, F>(
+            m,
+            k,
+            alpha,
+            a,
+            lda,
+            b.add(j * ldb),
+            ldb,
+            c.add(j * ldc),
+            ldc,
+        );
         j += 1;
+    }
+}
+
+/// The micro-kernel calls of one strip of `C` columns (`C` wide, starting at `c`, `b`): rows
+/// by 8, then 4, then one at a time.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+unsafe fn rows<const C: usize, const F: bool>(
+    m: usize,
+    k: usize,
+    alpha: f64,
+    a: *const f64,
+    lda: usize,
+    bj: *const f64,
+    ldb: usize,
+    cj: *mut f64,
+    ldc: usize,
+) {
+    let mut i = 0;
+    while i + 8 <= m {
+        block::<8, C, F>(8, k, alpha, a.add(i), lda, bj, ldb, cj.add(i), ldc);
+        i += 8;
+    }
+    if i + 4 <= m {
+        block::<4, C, F>(4, k, alpha, a.add(i), lda, bj, ldb, cj.add(i), ldc);
+        i += 4;
+    }
+    while i < m {
+        block::<1, C, F>(1, k, alpha, a.add(i), lda, bj, ldb, cj.add(i), ldc);
+        i += 1;
     }
 }
 
