@@ -19,48 +19,126 @@ use nalgebra::{Matrix3, Vector3};
 /// Smallest |cos θ| accepted by [`t_matrix`].
 pub const GIMBAL_EPS: f64 = 1e-9;
 
+/// sin and cos of roll φ and pitch θ, computed once and shared by W, ∂W, T, J and C of one
+/// evaluation (each of those needs the same four values; the free functions below build one
+/// per call).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EulerTrig {
+    /// Pitch θ, rad (kept for the gimbal-lock error).
+    pub theta: f64,
+    /// sin φ.
+    pub sp: f64,
+    /// cos φ.
+    pub cp: f64,
+    /// sin θ.
+    pub st: f64,
+    /// cos θ.
+    pub ct: f64,
+}
+
+impl EulerTrig {
+    /// The four values for roll `phi` and pitch `theta` (rad).
+    pub fn new(phi: f64, theta: f64) -> Self {
+        let (sp, cp) = phi.sin_cos();
+        let (st, ct) = theta.sin_cos();
+        EulerTrig {
+            theta,
+            sp,
+            cp,
+            st,
+            ct,
+        }
+    }
+
+    /// W(φ, θ): body rates = W ξ̇2.
+    pub fn w(&self) -> Matrix3<f64> {
+        let EulerTrig { sp, cp, st, ct, .. } = *self;
+        Matrix3::new(1.0, 0.0, -st, 0.0, cp, sp * ct, 0.0, -sp, cp * ct)
+    }
+
+    /// ∂W/∂φ and ∂W/∂θ (W does not depend on ψ).
+    pub fn w_partials(&self) -> [Matrix3<f64>; 2] {
+        let EulerTrig { sp, cp, st, ct, .. } = *self;
+        [
+            Matrix3::new(0.0, 0.0, 0.0, 0.0, -sp, cp * ct, 0.0, -cp, -sp * ct),
+            Matrix3::new(0.0, 0.0, -ct, 0.0, 0.0, -sp * st, 0.0, 0.0, -cp * st),
+        ]
+    }
+
+    /// T = W⁻¹: ξ̇2 = T ω. Errors at gimbal lock (|cos θ| < [`GIMBAL_EPS`]).
+    pub fn t(&self) -> Result<Matrix3<f64>, MultirotorError> {
+        let EulerTrig { sp, cp, st, ct, .. } = *self;
+        if ct.abs() < GIMBAL_EPS || !ct.is_finite() {
+            return Err(MultirotorError::SingularEulerMap { theta: self.theta });
+        }
+        let tt = st / ct;
+        Ok(Matrix3::new(
+            1.0,
+            sp * tt,
+            cp * tt,
+            0.0,
+            cp,
+            -sp,
+            0.0,
+            sp / ct,
+            cp / ct,
+        ))
+    }
+
+    /// J(ξ2) = Wᵀ I W for the diagonal body inertia `inertia`.
+    pub fn inertia(&self, inertia: &Vector3<f64>) -> Matrix3<f64> {
+        let w = self.w();
+        w.transpose() * Matrix3::from_diagonal(inertia) * w
+    }
+
+    /// C(ξ2, ξ̇2) of J by Christoffel symbols of the first kind.
+    pub fn coriolis(&self, inertia: &Vector3<f64>, eta_dot: &Vector3<f64>) -> Matrix3<f64> {
+        let w = self.w();
+        let i = Matrix3::from_diagonal(inertia);
+        let iw = i * w;
+        let [dwp, dwt] = self.w_partials();
+        // ∂J/∂ξ_k = dWᵀ I W + Wᵀ I dW; ∂J/∂ψ = 0.
+        let dj0 = dwp.transpose() * iw + iw.transpose() * dwp;
+        let dj1 = dwt.transpose() * iw + iw.transpose() * dwt;
+        let dj = |k: usize, r: usize, c: usize| -> f64 {
+            match k {
+                0 => dj0[(r, c)],
+                1 => dj1[(r, c)],
+                _ => 0.0,
+            }
+        };
+        let mut cm = Matrix3::zeros();
+        for r in 0..3 {
+            for c in 0..3 {
+                let mut s = 0.0;
+                for k in 0..3 {
+                    s += 0.5 * (dj(k, r, c) + dj(c, r, k) - dj(r, c, k)) * eta_dot[k];
+                }
+                cm[(r, c)] = s;
+            }
+        }
+        cm
+    }
+}
+
 /// W(φ, θ): body rates = W ξ̇2.
 pub fn w_matrix(phi: f64, theta: f64) -> Matrix3<f64> {
-    let (sp, cp) = phi.sin_cos();
-    let (st, ct) = theta.sin_cos();
-    Matrix3::new(1.0, 0.0, -st, 0.0, cp, sp * ct, 0.0, -sp, cp * ct)
+    EulerTrig::new(phi, theta).w()
 }
 
 /// ∂W/∂φ and ∂W/∂θ (W does not depend on ψ).
 pub fn w_partials(phi: f64, theta: f64) -> [Matrix3<f64>; 2] {
-    let (sp, cp) = phi.sin_cos();
-    let (st, ct) = theta.sin_cos();
-    [
-        Matrix3::new(0.0, 0.0, 0.0, 0.0, -sp, cp * ct, 0.0, -cp, -sp * ct),
-        Matrix3::new(0.0, 0.0, -ct, 0.0, 0.0, -sp * st, 0.0, 0.0, -cp * st),
-    ]
+    EulerTrig::new(phi, theta).w_partials()
 }
 
 /// T(φ, θ) = W⁻¹: ξ̇2 = T ω. Errors at gimbal lock (|cos θ| < [`GIMBAL_EPS`]).
 pub fn t_matrix(phi: f64, theta: f64) -> Result<Matrix3<f64>, MultirotorError> {
-    let (sp, cp) = phi.sin_cos();
-    let (st, ct) = theta.sin_cos();
-    if ct.abs() < GIMBAL_EPS || !ct.is_finite() {
-        return Err(MultirotorError::SingularEulerMap { theta });
-    }
-    let tt = st / ct;
-    Ok(Matrix3::new(
-        1.0,
-        sp * tt,
-        cp * tt,
-        0.0,
-        cp,
-        -sp,
-        0.0,
-        sp / ct,
-        cp / ct,
-    ))
+    EulerTrig::new(phi, theta).t()
 }
 
 /// J(ξ2) = Wᵀ I W for the diagonal body inertia `inertia`.
 pub fn euler_inertia(inertia: &Vector3<f64>, phi: f64, theta: f64) -> Matrix3<f64> {
-    let w = w_matrix(phi, theta);
-    w.transpose() * Matrix3::from_diagonal(inertia) * w
+    EulerTrig::new(phi, theta).inertia(inertia)
 }
 
 /// C(ξ2, ξ̇2) of J by Christoffel symbols of the first kind.
@@ -70,31 +148,7 @@ pub fn euler_coriolis(
     theta: f64,
     eta_dot: &Vector3<f64>,
 ) -> Matrix3<f64> {
-    let w = w_matrix(phi, theta);
-    let i = Matrix3::from_diagonal(inertia);
-    let iw = i * w;
-    let [dwp, dwt] = w_partials(phi, theta);
-    // ∂J/∂ξ_k = dWᵀ I W + Wᵀ I dW; ∂J/∂ψ = 0.
-    let dj0 = dwp.transpose() * iw + iw.transpose() * dwp;
-    let dj1 = dwt.transpose() * iw + iw.transpose() * dwt;
-    let dj = |k: usize, r: usize, c: usize| -> f64 {
-        match k {
-            0 => dj0[(r, c)],
-            1 => dj1[(r, c)],
-            _ => 0.0,
-        }
-    };
-    let mut cm = Matrix3::zeros();
-    for r in 0..3 {
-        for c in 0..3 {
-            let mut s = 0.0;
-            for k in 0..3 {
-                s += 0.5 * (dj(k, r, c) + dj(c, r, k) - dj(r, c, k)) * eta_dot[k];
-            }
-            cm[(r, c)] = s;
-        }
-    }
-    cm
+    EulerTrig::new(phi, theta).coriolis(inertia, eta_dot)
 }
 
 #[cfg(test)]

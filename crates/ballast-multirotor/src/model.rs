@@ -24,7 +24,7 @@
 //!   the paper's Fig. 12, the world force R F_B fed without rotating it back to the body frame.
 
 use crate::geometry::r_zyx;
-use crate::kinematics::{euler_coriolis, euler_inertia, t_matrix};
+use crate::kinematics::{t_matrix, EulerTrig};
 use crate::mixer::{AllocationReport, AllocationStrategy, Mixer};
 use crate::{MultirotorError, VehicleParams};
 use nalgebra::{Matrix3, SMatrix, SVector, Vector3, Vector6};
@@ -152,15 +152,16 @@ impl HoverModel {
         check6("u", u)?;
         let (eta, v, om) = parts(x);
         let r = r_zyx(eta.x, eta.y, eta.z);
-        let t = t_matrix(eta.x, eta.y)?;
+        let trig = EulerTrig::new(eta.x, eta.y);
+        let t = trig.t()?;
         let f = u.fixed_rows::<3>(0).into_owned();
         let tau = u.fixed_rows::<3>(3).into_owned();
         let vd = (r * f
             - Vector3::new(0.0, 0.0, self.mass * self.gravity)
             - self.drag.component_mul(&v))
             / self.mass;
-        let j = euler_inertia(&self.inertia, eta.x, eta.y);
-        let c = euler_coriolis(&self.inertia, eta.x, eta.y, &om);
+        let j = trig.inertia(&self.inertia);
+        let c = trig.coriolis(&self.inertia, &om);
         let rhs = tau - c * om;
         // J is symmetric positive definite away from gimbal lock (checked by t_matrix above).
         let omd = j
@@ -180,9 +181,10 @@ impl HoverModel {
         check_state(x)?;
         let (eta, _, om) = parts(x);
         let r = r_zyx(eta.x, eta.y, eta.z);
-        let t = t_matrix(eta.x, eta.y)?;
+        let trig = EulerTrig::new(eta.x, eta.y);
+        let t = trig.t()?;
         let jinv = t * Matrix3::from_diagonal(&self.inertia.map(|v| 1.0 / v)) * t.transpose();
-        let c = euler_coriolis(&self.inertia, eta.x, eta.y, &om);
+        let c = trig.coriolis(&self.inertia, &om);
         a.fill(0.0);
         b.fill(0.0);
         a.fixed_view_mut::<3, 3>(0, 6).copy_from(&r);

@@ -16,7 +16,7 @@ use ballast_dynamics as dynamics;
 use nalgebra::{DMatrix, DVector, Matrix3, UnitQuaternion, Vector3, Vector6};
 
 use super::{dyn_err, gimbal, AerialManipulator};
-use crate::kinematics::{t_matrix, w_matrix, w_partials};
+use crate::kinematics::{t_matrix, EulerTrig};
 
 impl AerialManipulator {
     /// The floating-base configuration of x: [p; quaternion (x, y, z, w) of R_ZYX(η); θ], length
@@ -33,9 +33,10 @@ impl AerialManipulator {
         let (phi, theta, psi) = (x[3], x[4], x[5]);
         let quat = UnitQuaternion::from_euler_angles(phi, theta, psi);
         self.r = quat.to_rotation_matrix().into_inner();
-        self.w = w_matrix(phi, theta);
-        self.t = t_matrix(phi, theta).map_err(|_| gimbal(x))?;
-        let [dp, dt] = w_partials(phi, theta);
+        let trig = EulerTrig::new(phi, theta);
+        self.w = trig.w();
+        self.t = trig.t().map_err(|_| gimbal(x))?;
+        let [dp, dt] = trig.w_partials();
         let etad = Vector3::new(x[nv + 3], x[nv + 4], x[nv + 5]);
         self.wdot = dp * etad.x + dt * etad.y;
         self.omega = self.w * etad;
