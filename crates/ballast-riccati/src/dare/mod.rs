@@ -17,7 +17,7 @@
 //! Bartels–Stewart Stein solver polish the result on the original data; the closed loop is
 //! then certified stable by a Stein function of the last Newton step's closed loop (or its
 //! eigenvalues decide). The warm path ([`Dare::solve_warm`]) skips the doubling and reuses one
-//! Schur form of the closed loop across its Newton steps (and, optionally, across solves).
+//! Schur form of the closed loop across its Newton steps and across solves.
 mod newton;
 mod warm;
 
@@ -114,13 +114,15 @@ pub struct Dare {
     /// `ws` holds the Schur form (and `ws.wr`, `ws.wi` its eigenvalues) of a closed loop of
     /// the loaded data, factored by the last Newton step (cold) or anchor (warm)
     anchored: bool,
-    /// `ws` holds the anchor of the last successful warm solve (reused by the next one when
-    /// the eigenvalues are off, see [`Dare::set_closed_loop_eigenvalues`])
+    /// `ws` holds the anchor of the last successful warm solve (the next one's first correction
+    /// uses it; see [`Dare::set_closed_loop_eigenvalues`])
     anchor_kept: bool,
     /// whether the last `solve_warm` returned the warm iterate
     warm_taken: bool,
-    /// the warm path refactors its anchor at `x0` on every solve
+    /// every warm solve factors a closed loop of its own (the reported spectral radius)
     want_eigenvalues: bool,
+    /// `ar`, `g`, `qr` hold the folded data of the loaded problem ([`Dare::fold`])
+    folded: bool,
 }
 
 impl Dare {
@@ -186,6 +188,7 @@ impl Dare {
             anchor_kept: false,
             warm_taken: false,
             want_eigenvalues: true,
+            folded: false,
         }
     }
 
@@ -304,9 +307,21 @@ impl Dare {
                 });
             }
         }
+        // the folded data (`ar`, `g`, `qr`) only when a cold solve needs them ([`Dare::fold`])
+        self.folded = false;
+        Ok(())
+    }
+
+    /// The folded data of the loaded problem, `Ar = A − B R̃⁻¹ S̃ᵀ`, `G = B R̃⁻¹ Bᵀ`,
+    /// `Qr = Q̃ − S̃ R̃⁻¹ S̃ᵀ` (`R̃ = rl rlᵀ`), for the doubling and the data balancing; the warm
+    /// path does not read them.
+    fn fold(&mut self) {
+        if std::mem::replace(&mut self.folded, true) {
+            return;
+        }
         fold_cross_term(
-            n,
-            m,
+            self.n,
+            self.m,
             &self.rl,
             &self.a,
             &self.b,
@@ -318,7 +333,6 @@ impl Dare {
             &mut self.g,
             &mut self.qr,
         );
-        Ok(())
     }
 }
 
@@ -330,6 +344,8 @@ impl Rescalable for Dare {
         &mut self.sol.x
     }
     fn data_balance(&self) -> Option<Vec<f64>> {
+        // called after a failed cold solve of the loaded data, which folded them
+        debug_assert!(self.folded);
         balance_scaling(self.n, &self.a, &self.g, &self.qr)
     }
     fn load_data(

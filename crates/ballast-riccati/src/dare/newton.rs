@@ -10,6 +10,7 @@ impl Dare {
         let n = self.n;
         self.anchored = false;
         self.anchor_kept = false;
+        self.fold();
         let ng = fro(&self.g);
         let nq = fro(&self.qr);
         if nq == 0.0 {

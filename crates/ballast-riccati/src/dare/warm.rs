@@ -1,9 +1,11 @@
 //! The DARE's warm path: from a start `x0` (the previous solution of a sequence of slowly
 //! varying problems), simplified Newton–Hewer steps `Acl₀ᵀ Δ Acl₀ − Δ = −Res(X)` on the real
-//! Schur form of an anchor closed loop `Acl₀`, refactored only when the contraction is slow; the
-//! result is certified stable with the cold margin by a Stein (discrete Lyapunov) function `P`
-//! of the anchor (`r² P − Aclᵀ P Acl ≻ 0`, `r = 1 − margin`), and accurate by the size of its
-//! last correction. Any failure falls back to the cold path ([`Dare::solve_warm`]).
+//! Schur form of an anchor closed loop `Acl₀` (at first the previous solve's anchor), refactored
+//! when the contraction is slow (and once per solve when the closed-loop eigenvalues are
+//! reported); the result is certified stable with the cold margin by the eigenvalues of its own
+//! closed loop (anchor factored at the result) or by a Stein (discrete Lyapunov) function `P` of
+//! the anchor (`r² P − Aclᵀ P Acl ≻ 0`, `r = 1 − margin`), and accurate by the size of its last
+//! correction. Any failure falls back to the cold path ([`Dare::solve_warm`]).
 //!
 //! Why a simplified step converges: `Res(X + Δ) = Res(X) + Aclᵀ Δ Acl − Δ + O(‖Δ‖²)` with
 //! `Acl = Acl(X)`, so solving with `Acl₀` instead of `Acl` leaves `Aclᵀ Δ Acl − Acl₀ᵀ Δ Acl₀`,
@@ -23,6 +25,10 @@ const WARM_CONTRACTION: f64 = 0.01;
 /// next simplified correction `Ω₀⁻¹(−Res(X))`, at most `WARM_ACCURACY ‖X‖_F`; otherwise the cold
 /// path (with its double-double polish for ill-conditioned problems) decides.
 const WARM_ACCURACY: f64 = 1e-12;
+/// Error estimate (`‖Δ‖_F ρ_after/ρ_before` of the last correction, relative to `‖X‖_F`) a warm
+/// result may have without the further correction of [`Dare::warm_accurate`]: the cold path's
+/// threshold for its double-double polish ([`Dare::polish`]).
+const WARM_ERROR_ESTIMATE: f64 = 1e-13;
 /// A warm result's relative residual must be at most this (the cold path polishes above it).
 const WARM_RESIDUAL: f64 = 64.0 * f64::EPSILON;
 
@@ -30,14 +36,21 @@ impl Dare {
     /// As [`Dare::solve`], starting from `x0` (e.g. the previous solution of a sequence of
     /// slowly varying `(A, B)`: a discrete SDRE, a linearisation along a trajectory).
     ///
-    /// Warm path (no doubling): the closed loop `Acl(x0)` is put in real Schur form (the
-    /// anchor; its eigenvalues, free with the form, must have modulus below `1 − margin`), then
-    /// simplified Newton–Hewer steps `Acl₀ᵀ Δ Acl₀ − Δ = −Res(X)` reuse that Schur form; it is
-    /// recomputed at the current iterate (a full Newton step, again with the eigenvalue test)
-    /// only when a step contracts the residual by less than 100x. The iteration stops under the
-    /// cold rule (relative residual at rounding level); the result must have relative residual
-    /// ≤ `64 eps` and a last correction ≤ `1e-12 ‖X‖_F` (a forward-error estimate), and its
-    /// closed loop is certified stable with the cold margin by a Stein function of the anchor:
+    /// Warm path (no doubling): simplified Newton–Hewer steps `Acl₀ᵀ Δ Acl₀ − Δ = −Res(X)` on
+    /// the real Schur form of an anchor closed loop `Acl₀`. The first step uses the anchor of
+    /// the previous successful warm solve (near `Acl(x0)` along a slowly varying sequence, so
+    /// the step is about as good as a full Newton step), or, without one, the factored
+    /// `Acl(x0)`; a factored anchor's eigenvalues, free with the form, must have modulus below
+    /// `1 − margin`. The Schur form is recomputed at the current iterate (a full Newton step,
+    /// again with the eigenvalue test) after the first step on the previous anchor, and when
+    /// a step contracts the residual by less than 100x; with the closed-loop eigenvalues on
+    /// ([`Dare::set_closed_loop_eigenvalues`]) a solve that converged on the previous anchor
+    /// factors its result. The iteration stops under the cold rule (relative
+    /// residual at rounding level); the result must have relative residual ≤ `64 eps` and pass
+    /// a forward-error test (last correction ≤ `1e-12 ‖X‖_F`, or the cold Newton's error
+    /// estimate ≤ `1e-13 ‖X‖_F`, or the next correction ≤ `1e-12 ‖X‖_F`), and its closed loop is
+    /// certified stable with the cold margin: by the eigenvalues of its own Schur form when the
+    /// anchor was factored at the final iterate, otherwise by a Stein function of the anchor,
     /// `Acl₀ᵀ P Acl₀ − P = −I`, `P ≻ 0`, `r² P − Aclᵀ P Acl ≻ 0` (Cholesky, with a bound on the
     /// rounding of its evaluation), `r = 1 − margin` (the cold margin); if only that fails, the
     /// eigenvalues of the final closed loop decide as in a cold solve. Any other failure (start
@@ -45,12 +58,11 @@ impl Dare {
     /// back to a cold solve. Same guarantee as a cold solve: relative residual ≤
     /// [`DARE_RESIDUAL_THRESHOLD`] and spectral radius below `1 − margin`.
     ///
-    /// With [`Dare::set_closed_loop_eigenvalues`] off, the anchor of the previous successful warm
-    /// solve is kept and refactored only when the contraction is slow (a stale anchor costs
-    /// iterations, never accuracy: the iteration is driven by the true residual and the result
-    /// is certified on its own closed loop). On the certified warm path
-    /// [`DareSolution::closed_loop_spectral_radius`] is that of the anchor (with the eigenvalues
-    /// on: the closed loop at `x0`, or at the iterate of the last refactorization).
+    /// A stale anchor costs iterations, never accuracy: the iteration is driven by the true
+    /// residual and the result is certified on its own closed loop. On the certified warm path
+    /// [`DareSolution::closed_loop_spectral_radius`] is that of the last anchor: with the
+    /// eigenvalues on, the closed loop at an iterate of this solve (after its first step, or
+    /// later); off, possibly several solves old.
     /// [`Dare::last_solve_warm`] tells which path produced the result.
     pub fn solve_warm(
         &mut self,
@@ -97,11 +109,13 @@ impl Dare {
         }
     }
 
-    /// Whether the warm path recomputes its anchor's Schur form at the start `x0` of every
-    /// [`Dare::solve_warm`] (default on; the reported spectral radius is then that of the
-    /// closed loop at `x0` or later). Off (a caller that does not report the closed loop): the
-    /// anchor of the previous successful warm solve is kept across solves (cheaper), and the
-    /// spectral radius reported is the anchor's, possibly several solves old.
+    /// Whether every [`Dare::solve_warm`] factors a closed loop of its own (default on; the
+    /// reported spectral radius is then that of the closed loop at an iterate of this solve:
+    /// after its first correction, or later). Either way the first correction of a solve uses
+    /// the previous solve's anchor and the solve refactors after it unless it has converged.
+    /// Off (a caller that does not report the closed loop), a solve that converges on the
+    /// previous anchor keeps it (certified by its Stein function instead of a factorization),
+    /// and the spectral radius reported is the anchor's, possibly several solves old.
     pub fn set_closed_loop_eigenvalues(&mut self, on: bool) {
         self.want_eigenvalues = on;
     }
@@ -132,18 +146,27 @@ impl Dare {
         if !rel.is_finite() || !(self.wm_rcond > 1e-14) {
             return None;
         }
-        let kept = std::mem::replace(&mut self.anchor_kept, false) && !self.want_eigenvalues;
-        let mut fresh = !kept;
-        if fresh && !self.warm_anchor() {
-            return None;
+        // the first correction reuses the anchor of the previous warm solve when there is one
+        // (its closed loop is near `Acl(x0)`: the step is about as good as a full Newton step);
+        // a factorization of this solve is then owed: at the iterate after that first step
+        // (the next step is a full Newton step, quadratic from there), or, with the eigenvalues
+        // on, at the result if the first steps already converged
+        let mut fresh = !std::mem::replace(&mut self.anchor_kept, false);
+        let mut owed = true;
+        if fresh {
+            if !self.warm_anchor() {
+                return None;
+            }
+            owed = false;
         }
         self.sol.iterations = 0;
-        let mut converged = false;
-        let mut last_dx = f64::INFINITY;
+        // converged (cold rule), and whether the forward-error test has been passed
+        let (mut converged, mut accurate) = (false, false);
+        let (mut last_dx, mut last_ratio) = (f64::INFINITY, 1.0);
         let mut steps = 0;
         while steps < MAX_WARM {
-            if rel <= NEWTON_STOP {
-                converged = true;
+            if rel <= NEWTON_STOP && self.error_estimate_small(last_dx, last_ratio) {
+                (converged, accurate) = (true, true);
                 break;
             }
             for (t, r) in self.t3.iter_mut().zip(&self.res) {
@@ -153,11 +176,17 @@ impl Dare {
                 if fresh || !self.warm_anchor() {
                     return None;
                 }
-                fresh = true;
+                (fresh, owed) = (true, false);
                 continue;
             }
             steps += 1;
             let ndx = fro_fast(&self.dx);
+            let small_dx = ndx <= WARM_ACCURACY * fro_fast(self.sol.x.as_slice());
+            if rel <= NEWTON_STOP && small_dx {
+                // at the stop, the next correction only confirms the accuracy (not applied)
+                (converged, accurate) = (true, true);
+                break;
+            }
             self.xprev.copy_from_slice(self.sol.x.as_slice());
             add_symmetric(n, self.sol.x.as_mut_slice(), &self.dx);
             self.sol.iterations += 1;
@@ -168,30 +197,31 @@ impl Dare {
                 self.residual();
                 if fresh || rel < WARM_FLOOR {
                     // a full Newton step did not help, or a simplified one stalled at the
-                    // rounding level of the residual: converged (cold rule)
-                    converged = true;
+                    // rounding level of the residual: converged (cold rule), accurate if the
+                    // rejected correction (what the residual cannot resolve) is small
+                    (converged, accurate) = (true, small_dx);
                     break;
                 }
                 if !self.warm_anchor() {
                     return None;
                 }
-                fresh = true;
+                (fresh, owed) = (true, false);
                 continue;
             }
-            last_dx = ndx;
             let ratio = new / rel;
-            rel = new;
+            (last_dx, last_ratio, rel) = (ndx, ratio, new);
             if ratio > 0.5 && rel < WARM_FLOOR {
                 converged = true;
                 break;
             }
             fresh = false;
-            if ratio > WARM_CONTRACTION && rel > WARM_FLOOR {
-                // slow contraction of the simplified step: refactor (a full Newton step next)
+            if owed && rel > NEWTON_STOP || ratio > WARM_CONTRACTION && rel > WARM_FLOOR {
+                // slow contraction of the simplified step, or the owed factorization: refactor
+                // at the current iterate (a full Newton step next)
                 if !self.warm_anchor() {
                     return None;
                 }
-                fresh = true;
+                (fresh, owed) = (true, false);
             }
         }
         converged |= rel <= NEWTON_STOP;
@@ -199,9 +229,19 @@ impl Dare {
             || !(self.sol.rel_residual <= WARM_RESIDUAL)
             || !(self.wm_rcond > 1e-14)
             || !self.sol.x.iter().all(|v| v.is_finite())
-            || !self.warm_accurate(last_dx)
+            || !(accurate || self.warm_accurate(last_dx, last_ratio))
         {
             return None;
+        }
+        if owed && self.want_eigenvalues {
+            // converged on the previous solve's anchor: the factorization owed is that of the
+            // final closed loop itself, whose eigenvalues decide as in a cold solve
+            if !self.warm_anchor() {
+                return None;
+            }
+            self.anchor_kept = true;
+            self.sol.closed_loop_spectral_radius = self.ws.spectral_radius();
+            return Some(true);
         }
         self.anchor_kept = true;
         if !self.stein_certificate() {
@@ -211,17 +251,26 @@ impl Dare {
         Some(true)
     }
 
-    /// Forward-error test of a converged warm iterate: the last accepted correction `‖Δ‖_F`
-    /// (it bounds the error before it; the iteration contracts, so the error after it is
-    /// smaller) or else the next simplified correction `δ = Ω₀⁻¹(−Res(X))` (the error left by
-    /// the rounding of the residual, amplified by the Stein operator's conditioning) is at most
-    /// [`WARM_ACCURACY`] `‖X‖_F`. An ill-conditioned problem (the cold path's double-double
-    /// polish territory) fails it.
-    fn warm_accurate(&mut self, last_dx: f64) -> bool {
+    /// The cheap forward-error tests of a converged warm iterate: the last accepted correction
+    /// `‖Δ‖_F ≤` [`WARM_ACCURACY`] `‖X‖_F` (it bounds the error before it; the iteration
+    /// contracts, so the error after it is smaller), or the cold Newton's error estimate
+    /// `‖Δ‖_F ρ_after/ρ_before ≤` [`WARM_ERROR_ESTIMATE`] `‖X‖_F` (the sensitivity of X to the
+    /// residual that step saw, times the residual left; the cold path polishes above it).
+    fn error_estimate_small(&self, last_dx: f64, last_ratio: f64) -> bool {
         let nx = fro_fast(self.sol.x.as_slice());
-        if last_dx <= WARM_ACCURACY * nx {
+        last_dx <= WARM_ACCURACY * nx || last_dx * last_ratio <= WARM_ERROR_ESTIMATE * nx
+    }
+
+    /// Forward-error test of a converged warm iterate: [`Dare::error_estimate_small`], or else
+    /// the next simplified correction `δ = Ω₀⁻¹(−Res(X))` (the error left by the rounding of the
+    /// residual, amplified by the Stein operator's conditioning) is at most [`WARM_ACCURACY`]
+    /// `‖X‖_F`. An ill-conditioned problem (the cold path's double-double polish territory)
+    /// fails it.
+    fn warm_accurate(&mut self, last_dx: f64, last_ratio: f64) -> bool {
+        if self.error_estimate_small(last_dx, last_ratio) {
             return true;
         }
+        let nx = fro_fast(self.sol.x.as_slice());
         for (t, r) in self.t3.iter_mut().zip(&self.res) {
             *t = -*r;
         }

@@ -15,17 +15,35 @@ pub(super) fn block_size(n: usize, t: &[f64], i: usize) -> usize {
 }
 
 /// Gaussian elimination with complete pivoting on a `dim x dim` system (dim ≤ 4).
+#[inline]
 pub(super) fn small_solve(
     dim: usize,
     k: &mut [[f64; 4]; 4],
     b: &mut [f64; 4],
     tol: f64,
 ) -> Option<[f64; 4]> {
+    // one instance per dimension: the loops unroll (the pivot searches are a third of a
+    // Stein solve's instructions at n = 6 otherwise); the same operations in the same order
+    match dim {
+        1 => solve_fixed::<1>(k, b, tol),
+        2 => solve_fixed::<2>(k, b, tol),
+        3 => solve_fixed::<3>(k, b, tol),
+        _ => solve_fixed::<4>(k, b, tol),
+    }
+}
+
+/// [`small_solve`] for `dim = D`.
+#[inline(always)]
+fn solve_fixed<const D: usize>(
+    k: &mut [[f64; 4]; 4],
+    b: &mut [f64; 4],
+    tol: f64,
+) -> Option<[f64; 4]> {
     let mut colperm = [0usize, 1, 2, 3];
-    for s in 0..dim {
+    for s in 0..D {
         let (mut pi, mut pj, mut best) = (s, s, -1.0);
-        for (i, row) in k.iter().enumerate().take(dim).skip(s) {
-            for (j, v) in row.iter().enumerate().take(dim).skip(s) {
+        for (i, row) in k.iter().enumerate().take(D).skip(s) {
+            for (j, v) in row.iter().enumerate().take(D).skip(s) {
                 if v.abs() > best {
                     best = v.abs();
                     pi = i;
@@ -39,15 +57,15 @@ pub(super) fn small_solve(
         k.swap(s, pi);
         b.swap(s, pi);
         if pj != s {
-            for row in k.iter_mut() {
+            for row in k.iter_mut().take(D) {
                 row.swap(s, pj);
             }
             colperm.swap(s, pj);
         }
-        for i in (s + 1)..dim {
+        for i in (s + 1)..D {
             let f = k[i][s] / k[s][s];
             if f != 0.0 {
-                for j in s..dim {
+                for j in s..D {
                     k[i][j] -= f * k[s][j];
                 }
                 b[i] -= f * b[s];
@@ -55,15 +73,15 @@ pub(super) fn small_solve(
         }
     }
     let mut y = [0.0f64; 4];
-    for s in (0..dim).rev() {
+    for s in (0..D).rev() {
         let mut v = b[s];
-        for j in (s + 1)..dim {
+        for j in (s + 1)..D {
             v -= k[s][j] * y[j];
         }
         y[s] = v / k[s][s];
     }
     let mut x = [0.0f64; 4];
-    for s in 0..dim {
+    for s in 0..D {
         x[colperm[s]] = y[s];
     }
     Some(x)

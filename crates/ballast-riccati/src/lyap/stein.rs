@@ -173,22 +173,52 @@ fn small_stein(
         }
         return Ok([rhs[0] / d, 0.0, 0.0, 0.0]);
     }
-    let dim = p * q;
+    match (p, q) {
+        (1, _) => kronecker::<1, 2>(t, n, i0, j0, rhs, tol),
+        (_, 1) => kronecker::<2, 1>(t, n, i0, j0, rhs, tol),
+        _ => kronecker::<2, 2>(t, n, i0, j0, rhs, tol),
+    }
+}
+
+/// [`small_stein`] for block sizes `P`, `Q` (not both 1): the Kronecker matrix
+/// `T_JJᵀ ⊗ T_IIᵀ − I` from the blocks read once, solved by [`small_solve`].
+#[inline(always)]
+fn kronecker<const P: usize, const Q: usize>(
+    t: &[f64],
+    n: usize,
+    i0: usize,
+    j0: usize,
+    rhs: &[f64; 4],
+    tol: f64,
+) -> Result<[f64; 4], RiccatiError> {
+    let (ti, tj) = (diagonal_block::<P>(t, n, i0), diagonal_block::<Q>(t, n, j0));
     let mut k = [[0.0f64; 4]; 4];
-    for cc in 0..q {
-        for rr in 0..p {
-            let row = rr + cc * p;
-            for c2 in 0..q {
-                for r2 in 0..p {
-                    let colk = r2 + c2 * p;
-                    k[row][colk] = tt(i0 + r2, i0 + rr) * tt(j0 + c2, j0 + cc)
-                        - if row == colk { 1.0 } else { 0.0 };
+    for cc in 0..Q {
+        for rr in 0..P {
+            let row = rr + cc * P;
+            for c2 in 0..Q {
+                for r2 in 0..P {
+                    let colk = r2 + c2 * P;
+                    // T_II(r2, rr) T_JJ(c2, cc)
+                    k[row][colk] = ti[rr][r2] * tj[cc][c2] - if row == colk { 1.0 } else { 0.0 };
                 }
             }
         }
     }
     let mut b = *rhs;
-    small_solve(dim, &mut k, &mut b, tol).ok_or_else(|| singular(i0, j0))
+    small_solve(P * Q, &mut k, &mut b, tol).ok_or_else(|| singular(i0, j0))
+}
+
+/// The `D x D` diagonal block of `t` at `i0`, by columns (`[c][r]` is `T(i0 + r, i0 + c)`).
+#[inline(always)]
+fn diagonal_block<const D: usize>(t: &[f64], n: usize, i0: usize) -> [[f64; 2]; 2] {
+    let mut out = [[0.0f64; 2]; 2];
+    for (c, col) in out.iter_mut().enumerate().take(D) {
+        for (r, v) in col.iter_mut().enumerate().take(D) {
+            *v = t[i0 + r + (i0 + c) * n];
+        }
+    }
+    out
 }
 
 fn singular(i0: usize, j0: usize) -> RiccatiError {
