@@ -69,6 +69,13 @@ pub struct Dare {
     r: Vec<f64>,
     s: Vec<f64>,
     rl: Vec<f64>,
+    /// `[A | B]` (n x (n + m)), `Bᵀ`, `‖Q‖_F` of the loaded data, and the residual's products
+    /// `[X A | X B]`, `[Aᵀ X A | Aᵀ X B]`
+    ab: Vec<f64>,
+    bt: Vec<f64>,
+    q_fro: f64,
+    xab: Vec<f64>,
+    axab: Vec<f64>,
     // modified data (shift path)
     sm: Vec<f64>,
     qm: Vec<f64>,
@@ -139,6 +146,11 @@ impl Dare {
             r: z(m * m),
             s: z(n * m),
             rl: z(m * m),
+            ab: z(n * (n + m)),
+            bt: z(m * n),
+            q_fro: 0.0,
+            xab: z(n * (n + m)),
+            axab: z(n * (n + m)),
             sm: z(n * m),
             qm: z(n * n),
             shift: 0.0,
@@ -247,8 +259,12 @@ impl Dare {
         self.a.copy_from_slice(a.as_slice());
         transpose(n, n, &self.a, &mut self.at);
         self.b.copy_from_slice(b.as_slice());
+        self.ab[..n * n].copy_from_slice(&self.a);
+        self.ab[n * n..].copy_from_slice(&self.b);
+        transpose(n, m, &self.b, &mut self.bt);
         self.q.copy_from_slice(q.as_slice());
         symmetrize(n, &mut self.q);
+        self.q_fro = fro_fast(&self.q);
         self.r.copy_from_slice(r.as_slice());
         symmetrize(m, &mut self.r);
         match s {

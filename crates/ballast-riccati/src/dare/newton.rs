@@ -52,62 +52,58 @@ impl Dare {
     /// Residual of `sol.x` on the original data into `res`; gain and Acl updated.
     pub(super) fn residual(&mut self) -> f64 {
         let (n, m) = (self.n, self.m);
+        let nn = n * n;
         let x = self.sol.x.as_slice();
-        // t1 = X A, t2 = Aᵀ X A
-        mm(n, 1.0, x, &self.a, 0.0, &mut self.t1);
-        mm(n, 1.0, &self.at, &self.t1, 0.0, &mut self.t2);
-        symmetrize(n, &mut self.t2);
-        let naxa = fro_fast(&self.t2);
-        // xb = X B; wm = Bᵀ xb + R; axbs = Aᵀ xb + S
-        gemm(n, m, n, 1.0, x, n, &self.b, n, 0.0, &mut self.xb, n);
-        transpose(n, m, &self.b, &mut self.mn2);
-        self.wm.copy_from_slice(&self.r);
-        gemm(
-            m,
-            m,
-            n,
-            1.0,
-            &self.mn2,
-            m,
-            &self.xb,
-            n,
-            1.0,
-            &mut self.wm,
-            m,
-        );
-        symmetrize(m, &mut self.wm);
-        self.axbs.copy_from_slice(&self.s);
+        // [X A | X B] = X [A | B]; [Aᵀ X A | Aᵀ X B] = Aᵀ [X A | X B] (one product each)
+        gemm(n, n + m, n, 1.0, x, n, &self.ab, n, 0.0, &mut self.xab, n);
         gemm(
             n,
-            m,
+            n + m,
             n,
             1.0,
             &self.at,
             n,
-            &self.xb,
+            &self.xab,
             n,
-            1.0,
-            &mut self.axbs,
+            0.0,
+            &mut self.axab,
             n,
         );
+        let (axa, axb) = self.axab.split_at_mut(nn);
+        symmetrize(n, axa);
+        let naxa = fro_fast(axa);
+        // wm = Bᵀ X B + R; axbs = Aᵀ X B + S
+        let xb = &self.xab[nn..];
+        self.wm.copy_from_slice(&self.r);
+        gemm(m, m, n, 1.0, &self.bt, m, xb, n, 1.0, &mut self.wm, m);
+        symmetrize(m, &mut self.wm);
+        for ((d, p), s) in self.axbs.iter_mut().zip(axb.iter()).zip(&self.s) {
+            *d = p + s;
+        }
         self.wm_rcond = lu_factor(m, &mut self.wm, &mut self.pivm);
         let gain = self.sol.gain.as_mut_slice();
         transpose(n, m, &self.axbs, gain);
-        if self.wm_rcond > 0.0 {
-            lu_solve(m, &self.wm, &self.pivm, gain, n);
-        } else {
+        if !(self.wm_rcond > 0.0) {
             gain.fill(f64::NAN);
+        } else if m == 1 {
+            // the 1 x 1 LU solve: a division by its pivot
+            let w = self.wm[0];
+            for g in gain.iter_mut() {
+                *g /= w;
+            }
+        } else {
+            lu_solve(m, &self.wm, &self.pivm, gain, n);
         }
         // quad = axbs gain (t3)
         gemm(n, n, m, 1.0, &self.axbs, n, gain, m, 0.0, &mut self.t3, n);
         symmetrize(n, &mut self.t3);
         let nquad = fro_fast(&self.t3);
         let nx = fro_fast(x);
-        let nq = fro_fast(&self.q);
-        for i in 0..n * n {
-            self.res[i] = self.t2[i] - x[i] - self.t3[i] + self.q[i];
+        let axa = &self.axab[..nn];
+        for i in 0..nn {
+            self.res[i] = axa[i] - x[i] - self.t3[i] + self.q[i];
         }
-        let den = naxa + nx + nquad + nq;
+        let den = naxa + nx + nquad + self.q_fro;
         self.res_den = if den > 0.0 { den } else { f64::INFINITY };
         let rel = if den > 0.0 {
             fro_fast(&self.res) / den
