@@ -132,8 +132,8 @@ fn run(j: usize, steps: usize, eigenvalues: bool) -> Run {
 }
 
 /// Every step of the slowly varying sequence is solved on the warm path (counted) and agrees
-/// with the cold solve (which takes 9-10 doubling steps and a Newton step; the warm path 2-5
-/// correction steps, printed).
+/// with the cold solve (which takes 9-10 doubling steps and a Newton step; the warm path at most
+/// 3 correction steps, printed).
 #[test]
 fn warm_sequence_of_discretised_chain_matches_cold() {
     for &(j, steps) in &[(3usize, 60usize), (7, 40), (12, 15)] {
@@ -144,6 +144,12 @@ fn warm_sequence_of_discretised_chain_matches_cold() {
                 r.warm, r.steps, r.worst, r.max_iterations
             );
             assert_eq!(r.warm, r.steps, "j={j}: warm path not taken on every step");
+            // one correction on the previous anchor, a full Newton step, one simplified step
+            assert!(
+                r.max_iterations <= 3,
+                "j={j}: {} corrections",
+                r.max_iterations
+            );
         }
     }
 }
@@ -173,6 +179,19 @@ fn warm_falls_back_to_cold() {
     let w = d.solve_warm(&a, &b, &q, &r, None, &cold.x).unwrap().clone();
     assert!(d.last_solve_warm());
     assert!((&w.x - &cold.x).norm() < 1e-13 * cold.x.norm());
+    // again, now with the previous solve's anchor kept: converged before any refactorization,
+    // the solve factors its result's closed loop (eigenvalues on) and reports its spectral
+    // radius, the cold one's to rounding; eigenvalues off, it keeps the anchor
+    for eigenvalues in [true, false] {
+        d.set_closed_loop_eigenvalues(eigenvalues);
+        let w = d.solve_warm(&a, &b, &q, &r, None, &cold.x).unwrap().clone();
+        assert!(d.last_solve_warm());
+        assert_eq!(w.iterations, 0);
+        assert!((&w.x - &cold.x).norm() < 1e-13 * cold.x.norm());
+        let drho = (w.closed_loop_spectral_radius - cold.closed_loop_spectral_radius).abs();
+        assert!(!eigenvalues || drho < 1e-12, "{drho:e}");
+        assert!(w.closed_loop_spectral_radius < 1.0);
+    }
 }
 
 /// A large jump of the data (the previous solution is a poor start, 30 % change of A) is still

@@ -29,6 +29,11 @@ const WARM_ACCURACY: f64 = 1e-12;
 /// result may have without the further correction of [`Dare::warm_accurate`]: the cold path's
 /// threshold for its double-double polish ([`Dare::polish`]).
 const WARM_ERROR_ESTIMATE: f64 = 1e-13;
+/// Relative residual at which the warm iteration stops when its error estimate is small
+/// ([`Dare::error_estimate_small`]): 4x the cold Newton's stop ([`NEWTON_STOP`]), half the
+/// residual up to which a cold result is accepted without its double-double polish
+/// ([`WARM_RESIDUAL`]).
+const WARM_STOP: f64 = 32.0 * f64::EPSILON;
 /// A warm result's relative residual must be at most this (the cold path polishes above it).
 const WARM_RESIDUAL: f64 = 64.0 * f64::EPSILON;
 
@@ -46,7 +51,8 @@ impl Dare {
     /// a step contracts the residual by less than 100x; with the closed-loop eigenvalues on
     /// ([`Dare::set_closed_loop_eigenvalues`]) a solve that converged on the previous anchor
     /// factors its result. The iteration stops under the cold rule (relative
-    /// residual at rounding level); the result must have relative residual ≤ `64 eps` and pass
+    /// residual at rounding level, `8 eps`), or at `32 eps` once the forward-error test below
+    /// passes without a further correction; the result must have relative residual ≤ `64 eps` and pass
     /// a forward-error test (last correction ≤ `1e-12 ‖X‖_F`, or the cold Newton's error
     /// estimate ≤ `1e-13 ‖X‖_F`, or the next correction ≤ `1e-12 ‖X‖_F`), and its closed loop is
     /// certified stable with the cold margin: by the eigenvalues of its own Schur form when the
@@ -165,7 +171,9 @@ impl Dare {
         let (mut last_dx, mut last_ratio) = (f64::INFINITY, 1.0);
         let mut steps = 0;
         while steps < MAX_WARM {
-            if rel <= NEWTON_STOP && self.error_estimate_small(last_dx, last_ratio) {
+            if rel <= WARM_STOP && self.error_estimate_small(last_dx, last_ratio) {
+                // at the rounding level of the residual and accurate: a further (confirming)
+                // correction would change X by about the error estimate only
                 (converged, accurate) = (true, true);
                 break;
             }
