@@ -223,24 +223,18 @@ unsafe fn sweep<const F: bool>(
         );
         j += 4;
     }
-    while j < n {
-        rows::<1, F>(
-            m,
-            k,
-            alpha,
-            a,
-            lda,
-            b.add(j * ldb),
-            ldb,
-            c.add(j * ldc),
-            ldc,
-        );
-        j += 1;
+    // the last 1..3 columns in one strip of exactly that width
+    let (bj, cj) = (b.add(j * ldb), c.add(j * ldc));
+    match n - j {
+        0 => {}
+        1 => rows::<1, F>(m, k, alpha, a, lda, bj, ldb, cj, ldc),
+        2 => rows::<2, F>(m, k, alpha, a, lda, bj, ldb, cj, ldc),
+        _ => rows::<3, F>(m, k, alpha, a, lda, bj, ldb, cj, ldc),
     }
 }
 
 /// The micro-kernel calls of one strip of `C` columns (`C` wide, starting at `c`, `b`): rows
-/// by 8, then 4, then one at a time.
+/// by 8, then the last 1..7 rows in one tile of that height.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
 unsafe fn rows<const C: usize, const F: bool>(
@@ -259,13 +253,18 @@ unsafe fn rows<const C: usize, const F: bool>(
         block::<8, C, F>(8, k, alpha, a.add(i), lda, bj, ldb, cj.add(i), ldc);
         i += 8;
     }
-    if i + 4 <= m {
-        block::<4, C, F>(4, k, alpha, a.add(i), lda, bj, ldb, cj.add(i), ldc);
-        i += 4;
-    }
-    while i < m {
-        block::<1, C, F>(1, k, alpha, a.add(i), lda, bj, ldb, cj.add(i), ldc);
-        i += 1;
+    // the last 1..7 rows in one tile of exactly that height (each entry's arithmetic is the
+    // same whatever the tile: one multiply-add chain over p, then c ← α·acc + c)
+    let (a, cj) = (a.add(i), cj.add(i));
+    match m - i {
+        0 => {}
+        1 => block::<1, C, F>(1, k, alpha, a, lda, bj, ldb, cj, ldc),
+        2 => block::<2, C, F>(2, k, alpha, a, lda, bj, ldb, cj, ldc),
+        3 => block::<3, C, F>(3, k, alpha, a, lda, bj, ldb, cj, ldc),
+        4 => block::<4, C, F>(4, k, alpha, a, lda, bj, ldb, cj, ldc),
+        5 => block::<5, C, F>(5, k, alpha, a, lda, bj, ldb, cj, ldc),
+        6 => block::<6, C, F>(6, k, alpha, a, lda, bj, ldb, cj, ldc),
+        _ => block::<7, C, F>(7, k, alpha, a, lda, bj, ldb, cj, ldc),
     }
 }
 
