@@ -236,20 +236,17 @@ impl Sddre {
             let w0 = (t - t1) * (t - t2) / ((t0 - t1) * (t0 - t2));
             let w1 = (t - t0) * (t - t2) / ((t1 - t0) * (t1 - t2));
             let w2 = (t - t0) * (t - t1) / ((t2 - t0) * (t2 - t1));
-            let k0 = &self.kss_hist[0];
-            for (((g, a), b), d) in self
-                .kss_guess
-                .iter_mut()
-                .zip(k0.iter())
-                .zip(k1.iter())
-                .zip(k2.iter())
-            {
-                *g = w0 * a + w1 * b + w2 * d;
+            let k0 = self.kss_hist[0].as_slice();
+            let (k1, k2) = (k1.as_slice(), k2.as_slice());
+            // on slices (nalgebra's zipped matrix iterators cost ~10x the arithmetic here)
+            for (i, g) in self.kss_guess.as_mut_slice().iter_mut().enumerate() {
+                *g = w0 * k0[i] + w1 * k1[i] + w2 * k2[i];
             }
         } else {
             let theta = (t - ts[c - 1]) / (ts[c - 1] - ts[c - 2]);
-            for ((g, a), b) in self.kss_guess.iter_mut().zip(k2.iter()).zip(k1.iter()) {
-                *g = a + theta * (a - b);
+            let (k1, k2) = (k1.as_slice(), k2.as_slice());
+            for (i, g) in self.kss_guess.as_mut_slice().iter_mut().enumerate() {
+                *g = k2[i] + theta * (k2[i] - k1[i]);
             }
         }
         true

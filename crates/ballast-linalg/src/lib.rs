@@ -8,6 +8,7 @@
 //! |---|---|
 //! | [`product`] | `C = βC + αAB` ([`gemm`]) and `C = βC + αAᵀB` ([`gemm_tn`]): register blocked, cache blocked with `op(A)` packed on the stack, AVX2/FMA at run time; [`mm`], [`mul`] (`DMatrix`, `op(A) = A, Aᵀ`), transpose, symmetrize, Frobenius norm |
 //! | [`lu`] | `PA = LU` with partial pivoting (blocked, panels of [`lu::NB`] columns), solves with `A` and `Aᵀ` for many right-hand sides (blocked triangular solves, updates by [`gemm`]) |
+//! | [`lu_small`] | the same factors and solutions bit for bit in fixed-size code for n ≤ 8 ([`lu_factor_small`], [`lu_solve_small`]) |
 //! | [`cholesky`](mod@cholesky) | `A = LLᵀ` (lower), triangular solves |
 //! | [`right_solve`] | `X ← X W⁻¹` for a small SPD `W = LLᵀ` ([`spd_right_solve`] factors first; [`chol_right_solve`]), rows in SIMD lanes |
 //! | [`schur`] | Householder Hessenberg `H = QᵀAQ`, Francis double-shift QR to the real Schur form `T = ZᵀAZ`, [`Eigenvalues`] (balancing + both) |
@@ -37,6 +38,7 @@ pub mod cholesky;
 pub mod controllability;
 pub mod dd;
 pub mod lu;
+pub mod lu_small;
 pub mod ode;
 pub mod product;
 pub mod right_solve;
@@ -49,6 +51,7 @@ pub use cholesky::{
 pub use controllability::{is_controllable, ControllabilityTest};
 pub use dd::{dd_fma, dd_product, dd_refined_gain, two_sum};
 pub use lu::{lu_factor, lu_scratch, lu_solve, lu_solve_t};
+pub use lu_small::{lu_factor_small, lu_solve_small};
 pub use ode::{Dopri, DopriError, DopriOptions};
 pub use product::{
     add_symmetric, fro, fro_fast, gemm, gemm_tn, mm, mul, set_identity, symmetrize, transpose,

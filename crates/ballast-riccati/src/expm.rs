@@ -10,7 +10,7 @@
 //! `Bd = ∫₀^Ts e^{A s} ds B` (Van Loan 1978).
 use crate::validate::{check_finite, check_shape};
 use crate::RiccatiError;
-use ballast_linalg::{fro, lu_factor, lu_solve, mm};
+use ballast_linalg::{fro, lu_factor_small, lu_solve_small, mm};
 use nalgebra::DMatrix;
 
 const THETA: [(usize, f64); 4] = [
@@ -44,6 +44,8 @@ pub struct Expm {
     piv: Vec<usize>,
     d: Vec<f64>,
     out: DMatrix<f64>,
+    /// [`pade_coefficients`] of the degrees 3, 5, 7, 9, 13 (computed once, not per call)
+    pade: [[f64; 14]; 5],
 }
 
 impl Expm {
@@ -63,6 +65,7 @@ impl Expm {
             piv: vec![0; n],
             d: vec![1.0; n],
             out: DMatrix::zeros(n, n),
+            pade: [3, 5, 7, 9, 13].map(pade_coefficients),
         }
     }
 
@@ -105,7 +108,13 @@ impl Expm {
             let f = 0.5f64.powi(s);
             self.a.iter_mut().for_each(|v| *v *= f);
         }
-        let c = pade_coefficients(degree);
+        let c = self.pade[match degree {
+            3 => 0,
+            5 => 1,
+            7 => 2,
+            9 => 3,
+            _ => 4,
+        }];
         mm(n, 1.0, &self.a, &self.a, 0.0, &mut self.a2);
         // U = A * uu, V = vv
         let (u, v, t) = (&mut self.u, &mut self.v, &mut self.t);
@@ -167,13 +176,13 @@ impl Expm {
             t[i] = vv - uu;
             v[i] = vv + uu;
         }
-        if !(lu_factor(n, t, &mut self.piv) > 0.0) {
+        if !(lu_factor_small(n, t, &mut self.piv) > 0.0) {
             return Err(RiccatiError::SingularOperator {
                 operator: "pade",
                 reason: "Padé denominator is singular".into(),
             });
         }
-        lu_solve(n, t, &self.piv, v, n);
+        lu_solve_small(n, t, &self.piv, v, n);
         // squaring
         for _ in 0..s {
             mm(n, 1.0, v, v, 0.0, u);

@@ -26,7 +26,9 @@ use crate::lyap::SchurLyap;
 use crate::validate::{check_finite, check_shape, check_symmetric};
 use crate::RiccatiError;
 use ballast_linalg::ode::{Dopri, DopriError, DopriOptions};
-use ballast_linalg::{gemm, lu_factor, lu_solve, mm, set_identity, symmetrize, transpose};
+use ballast_linalg::{
+    gemm_tn, lu_factor_small, lu_solve_small, mm, set_identity, symmetrize, transpose,
+};
 use nalgebra::DMatrix;
 use std::convert::Infallible;
 
@@ -87,6 +89,11 @@ pub struct FiniteHorizonCare {
     piv: Vec<usize>,
     ode: Dopri,
     k: DMatrix<f64>,
+    /// A copy of the last terminal weight `F` that passed [`check_terminal`] (the warm entry
+    /// points take the same `F` on every update of a run: an equal one is not checked again).
+    f_checked: Vec<f64>,
+    /// `f_checked` holds a checked `F`.
+    f_checked_valid: bool,
 }
 
 impl FiniteHorizonCare {
@@ -116,6 +123,8 @@ impl FiniteHorizonCare {
             piv: vec![0; n],
             ode: Dopri::new(n * n, DopriOptions::mixed_max(DRE_DEFAULT_RTOL, MAX_STEPS)),
             k: DMatrix::zeros(n, n),
+            f_checked: z(),
+            f_checked_valid: false,
         }
     }
 
@@ -184,21 +193,21 @@ impl FiniteHorizonCare {
         // N = I + P0 W  (t1); Y = N⁻¹ P0  (t3)
         set_identity(n, &mut self.t1);
         mm(n, 1.0, &self.p0, &self.t2, 1.0, &mut self.t1);
-        if !(lu_factor(n, &mut self.t1, &mut self.piv) > 1e-14) {
+        if !(lu_factor_small(n, &mut self.t1, &mut self.piv) > 1e-14) {
             return Err(RiccatiError::SingularOperator {
                 operator: "finite-horizon closed form",
                 reason: format!("I + P0 W(τ) is singular at τ = {tau} (K(t) escapes to infinity)"),
             });
         }
         self.t3.copy_from_slice(&self.p0);
-        lu_solve(n, &self.t1, &self.piv, &mut self.t3, n);
-        // P = Eᵀ Y E ; K = Kss + P
+        lu_solve_small(n, &self.t1, &self.piv, &mut self.t3, n);
+        // P = Eᵀ Y E ; K = Kss + P (Eᵀ (Y E) by the transposed product: the same arithmetic as
+        // transposing E first)
         let e = self.ex.output().as_slice();
         mm(n, 1.0, &self.t3, e, 0.0, &mut self.t2);
-        transpose(n, n, e, &mut self.t1);
         let k = self.k.as_mut_slice();
         k.copy_from_slice(self.kss.as_slice());
-        gemm(n, n, n, 1.0, &self.t1, n, &self.t2, n, 1.0, k, n);
+        gemm_tn(n, n, n, 1.0, e, n, &self.t2, n, 1.0, k, n);
         symmetrize(n, k);
         Ok(())
     }
@@ -286,7 +295,7 @@ impl FiniteHorizonCare {
         x0: Option<&DMatrix<f64>>,
     ) -> Result<&DMatrix<f64>, RiccatiError> {
         check_tau(tau)?;
-        check_terminal(self.n, f)?;
+        self.check_terminal_once(f)?;
         let warm = std::mem::replace(&mut self.kss_valid, false);
         self.last_warm = false;
         let sol = if warm {
@@ -311,6 +320,20 @@ impl FiniteHorizonCare {
         self.prepare_rest(f, factored)?;
         self.eval(tau)?;
         Ok(&self.k)
+    }
+
+    /// [`check_terminal`], skipped when `f` equals the last `F` that passed it (entry by entry;
+    /// a NaN never compares equal, so a non-finite `F` is always checked and refused).
+    fn check_terminal_once(&mut self, f: &DMatrix<f64>) -> Result<(), RiccatiError> {
+        let n = self.n;
+        if self.f_checked_valid && f.shape() == (n, n) && f.as_slice() == &self.f_checked[..] {
+            return Ok(());
+        }
+        self.f_checked_valid = false;
+        check_terminal(n, f)?;
+        self.f_checked.copy_from_slice(f.as_slice());
+        self.f_checked_valid = true;
+        Ok(())
     }
 
     /// Forget the warm start: the next [`FiniteHorizonCare::closed_form_warm`] solves cold
