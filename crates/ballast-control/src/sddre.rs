@@ -138,11 +138,11 @@ pub struct Sddre {
     kp: DMatrix<f64>,
     km: DMatrix<f64>,
     ric: DMatrix<f64>,
-    /// `Kss` (the CARE solution behind the closed form) of the last three consecutive successful
-    /// closed-form updates (oldest first), their times, and how many are valid, for the
+    /// `Kss` (the CARE solution behind the closed form) of the last [`KSS_HIST`] consecutive
+    /// successful closed-form updates (oldest first), their times, and how many are valid, for the
     /// predictor of the warm start ([`Sddre::predict_kss`]).
-    kss_hist: [DMatrix<f64>; 3],
-    kss_t: [f64; 3],
+    kss_hist: [DMatrix<f64>; KSS_HIST],
+    kss_t: [f64; KSS_HIST],
     kss_count: u8,
     kss_guess: DMatrix<f64>,
 }
@@ -199,24 +199,26 @@ impl Sddre {
             kp: DMatrix::zeros(n, n),
             km: DMatrix::zeros(n, n),
             ric: DMatrix::zeros(n, n),
-            kss_hist: [(); 3].map(|_| DMatrix::zeros(n, n)),
-            kss_t: [f64::NAN; 3],
+            kss_hist: [(); KSS_HIST].map(|_| DMatrix::zeros(n, n)),
+            kss_t: [f64::NAN; KSS_HIST],
             kss_count: 0,
             kss_guess: DMatrix::zeros(n, n),
         })
     }
 
-    /// Predictor of the closed form's CARE start (the SDRE's `Sdre::warm_guess` one order
-    /// higher): the Lagrange polynomial through the `Kss` of the last three consecutive
-    /// updates (quadratic; linear with only two) evaluated at `t`, used when the step to `t`
-    /// and the spacing of the last updates are comparable (`0 < θ ≤ 1.5`, `θ` the ratio of each
-    /// step to the one before; a uniform hold gives θ = 1 and the weights 1, −3, 3). `Kss`
+    /// Predictor of the closed form's CARE start (the SDRE's `Sdre::warm_guess` extended): the
+    /// Lagrange polynomial `Σ_i w_i Kss(t_i)`, `w_i = Π_{j≠i} (t − t_j)/(t_i − t_j)`, through the
+    /// `Kss` of the last consecutive updates whose spacings are comparable (`0 < θ ≤ 1.5`, `θ`
+    /// the ratio of each step to the one before, also for the step to `t`; at most
+    /// [`KSS_HIST`] of them, degree up to 5; linear with only two), evaluated at `t`. `Kss`
     /// depends on the state only (not on the time-to-go), so along a smooth trajectory the
-    /// guess is off by the third-order change of `Kss`, and the warm CARE needs fewer Newton
-    /// steps (paper arm run: 2.0 per update against 2.5 with the linear predictor and 3.1 from
-    /// the last `Kss`, each with the anchor refactored per update). The warm CARE checks the
-    /// start like any other (a non-stabilizing one costs iterations or falls back to the cold
-    /// path). Returns whether `kss_guess` was set.
+    /// guess is off by the next-order change of `Kss`, and the warm CARE needs fewer Newton
+    /// steps (paper arm run, warm Lyapunov solves per update: 3.1 from the last `Kss`, 2.5
+    /// linear, 2.04 quadratic, 1.64 cubic, 1.33 quartic, **1.17 quintic (kept)**, 1.08 with
+    /// degree 7; a uniform hold gives the weights `(−1)^{k+1} C(6, k)`, whose sum of magnitudes
+    /// 63 bounds the amplification of rounding in the history). The warm CARE checks the start
+    /// like any other (a non-stabilizing one costs iterations or falls back to the cold path).
+    /// Returns whether `kss_guess` was set.
     fn predict_kss(&mut self, t: f64) -> bool {
         let c = self.kss_count as usize;
         if c < 2 {
@@ -230,23 +232,27 @@ impl Sddre {
         if !ok(ts[c - 2], ts[c - 1], t) {
             return false;
         }
-        let (k2, k1) = (&self.kss_hist[c - 1], &self.kss_hist[c - 2]);
-        if c == 3 && ok(ts[0], ts[1], ts[2]) {
-            let (t0, t1, t2) = (ts[0], ts[1], ts[2]);
-            let w0 = (t - t1) * (t - t2) / ((t0 - t1) * (t0 - t2));
-            let w1 = (t - t0) * (t - t2) / ((t1 - t0) * (t1 - t2));
-            let w2 = (t - t0) * (t - t1) / ((t2 - t0) * (t2 - t1));
-            let k0 = self.kss_hist[0].as_slice();
-            let (k1, k2) = (k1.as_slice(), k2.as_slice());
-            // on slices (nalgebra's zipped matrix iterators cost ~10x the arithmetic here)
-            for (i, g) in self.kss_guess.as_mut_slice().iter_mut().enumerate() {
-                *g = w0 * k0[i] + w1 * k1[i] + w2 * k2[i];
+        // the points used: the last ones whose spacings are comparable
+        let mut first = c - 2;
+        while first > 0 && ok(ts[first - 1], ts[first], ts[first + 1]) {
+            first -= 1;
+        }
+        let pts = &ts[first..c];
+        let mut w = [0.0f64; KSS_HIST];
+        for (i, wi) in w.iter_mut().enumerate().take(pts.len()) {
+            let mut v = 1.0;
+            for (j, tj) in pts.iter().enumerate() {
+                if j != i {
+                    v *= (t - tj) / (pts[i] - tj);
+                }
             }
-        } else {
-            let theta = (t - ts[c - 1]) / (ts[c - 1] - ts[c - 2]);
-            let (k1, k2) = (k1.as_slice(), k2.as_slice());
-            for (i, g) in self.kss_guess.as_mut_slice().iter_mut().enumerate() {
-                *g = k2[i] + theta * (k2[i] - k1[i]);
+            *wi = v;
+        }
+        let g = self.kss_guess.as_mut_slice();
+        g.fill(0.0);
+        for (wi, k) in w.iter().zip(&self.kss_hist[first..c]) {
+            for (gv, kv) in g.iter_mut().zip(k.as_slice()) {
+                *gv += wi * kv;
             }
         }
         true
@@ -259,14 +265,14 @@ impl Sddre {
             return;
         };
         let c = count as usize;
-        if c == 3 {
+        if c == KSS_HIST {
             self.kss_hist.rotate_left(1);
             self.kss_t.rotate_left(1);
         }
-        let i = c.min(2);
+        let i = c.min(KSS_HIST - 1);
         self.kss_hist[i].copy_from(k);
         self.kss_t[i] = t;
-        self.kss_count = (c + 1).min(3) as u8;
+        self.kss_count = (c + 1).min(KSS_HIST) as u8;
     }
 
     /// Time-to-go τ ≥ 0 used at time t (after the horizon: 0 or t_f, see [`AfterHorizon`]).
@@ -404,6 +410,10 @@ impl Sddre {
         Ok(())
     }
 }
+
+/// Number of past `Kss` the warm-start predictor interpolates (degree up to `KSS_HIST − 1`;
+/// see [`Sddre::predict_kss`]).
+const KSS_HIST: usize = 6;
 
 #[derive(Clone, Copy)]
 enum KOut {
