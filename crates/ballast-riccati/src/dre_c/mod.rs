@@ -27,7 +27,7 @@ use crate::validate::{check_finite, check_shape, check_symmetric};
 use crate::RiccatiError;
 use ballast_linalg::ode::{Dopri, DopriError, DopriOptions};
 use ballast_linalg::{
-    gemm_tn, lu_factor_small, lu_solve_small, mm, set_identity, symmetrize, transpose,
+    gemm, lu_factor_small, lu_solve_small, mm, set_identity, symmetrize, transpose,
 };
 use nalgebra::DMatrix;
 use std::convert::Infallible;
@@ -201,13 +201,14 @@ impl FiniteHorizonCare {
         }
         self.t3.copy_from_slice(&self.p0);
         lu_solve_small(n, &self.t1, &self.piv, &mut self.t3, n);
-        // P = Eᵀ Y E ; K = Kss + P (Eᵀ (Y E) by the transposed product: the same arithmetic as
-        // transposing E first)
+        // P = Eᵀ Y E ; K = Kss + P (Eᵀ transposed explicitly: at n = 6 the transposed product
+        // `gemm_tn` costs more than a transpose and `gemm`)
         let e = self.ex.output().as_slice();
         mm(n, 1.0, &self.t3, e, 0.0, &mut self.t2);
+        transpose(n, n, e, &mut self.t1);
         let k = self.k.as_mut_slice();
         k.copy_from_slice(self.kss.as_slice());
-        gemm_tn(n, n, n, 1.0, e, n, &self.t2, n, 1.0, k, n);
+        gemm(n, n, n, 1.0, &self.t1, n, &self.t2, n, 1.0, k, n);
         symmetrize(n, k);
         Ok(())
     }
