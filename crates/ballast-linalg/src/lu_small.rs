@@ -192,8 +192,8 @@ mod tests {
                 for nrhs in [1, 3, 4, 6, 9] {
                     let mut b = data(n * nrhs, 100 + seed);
                     for (i, v) in b.iter_mut().enumerate() {
-                        if (i + seed as usize) % 4 == 0 {
-                            *v = if i % 2 == 0 { 0.0 } else { -0.0 };
+                        if (i + seed as usize).is_multiple_of(4) {
+                            *v = if i.is_multiple_of(2) { 0.0 } else { -0.0 };
                         }
                     }
                     let (mut b1, mut b2) = (b.clone(), b);

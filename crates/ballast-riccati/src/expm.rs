@@ -126,23 +126,16 @@ impl Expm {
         if degree == 13 {
             mm(n, 1.0, &self.a2, &self.a2, 0.0, &mut self.a4);
             mm(n, 1.0, &self.a2, &self.a4, 0.0, &mut self.a6);
+            let (a6, a4, a2) = (&self.a6[..], &self.a4[..], &self.a2[..]);
             // t = A6 (c13 A6 + c11 A4 + c9 A2) + c7 A6 + c5 A4 + c3 A2 + c1 I
-            for i in 0..n * n {
-                v[i] = c[13] * self.a6[i] + c[11] * self.a4[i] + c[9] * self.a2[i];
-            }
-            for i in 0..n * n {
-                t[i] = c[7] * self.a6[i] + c[5] * self.a4[i] + c[3] * self.a2[i];
-            }
+            combine(v, [c[13], c[11], c[9]], a6, a4, a2);
+            combine(t, [c[7], c[5], c[3]], a6, a4, a2);
             eye(t, c[1]);
             mm(n, 1.0, &self.a6, v, 1.0, t);
             mm(n, 1.0, &self.a, t, 0.0, u);
             // V = A6 (c12 A6 + c10 A4 + c8 A2) + c6 A6 + c4 A4 + c2 A2 + c0 I
-            for i in 0..n * n {
-                t[i] = c[12] * self.a6[i] + c[10] * self.a4[i] + c[8] * self.a2[i];
-            }
-            for i in 0..n * n {
-                v[i] = c[6] * self.a6[i] + c[4] * self.a4[i] + c[2] * self.a2[i];
-            }
+            combine(t, [c[12], c[10], c[8]], a6, a4, a2);
+            combine(v, [c[6], c[4], c[2]], a6, a4, a2);
             eye(v, c[0]);
             mm(n, 1.0, &self.a6, t, 1.0, v);
         } else {
@@ -223,12 +216,17 @@ impl Expm {
             changed = false;
             sweeps += 1;
             for i in 0..n {
+                // off-diagonal absolute sums of column i and row i (each in ascending order)
                 let mut c = 0.0;
-                let mut r = 0.0;
-                for j in 0..n {
+                for (j, v) in a[i * n..i * n + n].iter().enumerate() {
                     if j != i {
-                        c += a[j + i * n].abs();
-                        r += a[i + j * n].abs();
+                        c += v.abs();
+                    }
+                }
+                let mut r = 0.0;
+                for (j, v) in a[i..].iter().step_by(n).enumerate() {
+                    if j != i {
+                        r += v.abs();
                     }
                 }
                 if c == 0.0 || r == 0.0 {
@@ -275,6 +273,14 @@ impl Expm {
             self.d.fill(1.0);
             false
         }
+    }
+}
+
+/// `out = k[0] x + k[1] y + k[2] z`, entrywise (the Padé polynomials' linear combinations of
+/// the even powers).
+fn combine(out: &mut [f64], k: [f64; 3], x: &[f64], y: &[f64], z: &[f64]) {
+    for (((o, x), y), z) in out.iter_mut().zip(x).zip(y).zip(z) {
+        *o = k[0] * x + k[1] * y + k[2] * z;
     }
 }
 
