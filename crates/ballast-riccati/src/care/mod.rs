@@ -13,7 +13,8 @@
 //! the data and the structure-preserving doubling algorithm (SDA; Chu, Fan & Lin 2005; Huang,
 //! Li & Lin 2018, ch. 3) is run to quadratic convergence; then Newton–Kleinman steps
 //! (Kleinman 1968) in correction form `Aclᵀ Δ + Δ Acl = −Res(X)` with a Bartels–Stewart solver
-//! polish the solution until the residual stops decreasing. The result is accepted only if the
+//! polish the solution until the residual stops decreasing (at large n, a step after a strongly
+//! contracting one reuses its Schur form: a chord step with `Acl₀` of the step before). The result is accepted only if the
 //! closed loop is stable with margin `√eps ‖H‖` and the relative residual is at most
 //! [`CARE_RESIDUAL_THRESHOLD`].
 mod cayley;
@@ -55,6 +56,13 @@ const POLISH_MAX_N: usize = 200;
 const MAX_WARM: usize = 8;
 /// Newton stops once the relative residual is at the rounding level of its evaluation.
 const NEWTON_STOP: f64 = 8.0 * f64::EPSILON;
+/// A Newton step that lowers the relative residual by at least this factor (`new ≤ CHORD_RATIO
+/// · old`) is followed by a chord step on its factored closed loop (see `Care::newton`).
+const CHORD_RATIO: f64 = 1e-2;
+/// Smallest n with chord steps. Below it a real Schur form costs about as much as the
+/// Lyapunov solve, and every reference case (n ≤ 100) keeps its full Newton steps: its result
+/// is bit for bit the one before the chord steps.
+const CHORD_MIN_N: usize = 128;
 /// Relative residual below which a stalled contraction counts as converged (the cold Newton
 /// rule: `ratio > 0.5` there); the warm iteration does not refactor its anchor below it.
 const WARM_FLOOR: f64 = 1e-13;

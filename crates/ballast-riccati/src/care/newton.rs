@@ -167,6 +167,16 @@ impl Care {
     }
 
     /// Newton–Kleinman refinement from `sol.x` (residual already evaluated).
+    ///
+    /// From n = [`CHORD_MIN_N`], after a full step that contracted the residual by
+    /// [`CHORD_RATIO`] or more, the next step is a chord step: the correction
+    /// `Acl₀ᵀ Δ + Δ Acl₀ = −Res(X)` on the closed loop `Acl₀` of the step before, whose Schur
+    /// form is already in `ws` (the real Schur form is most of a step's cost at large n).
+    /// `Acl − Acl₀ = −B R⁻¹ Bᵀ Δ_prev` is as small as the last correction, so the chord step
+    /// contracts about as a Newton step would; one that does not help is undone and, above the
+    /// residual floor [`newton_floor`], replaced by a full step. From that size the correction
+    /// is solved by the symmetric Bartels–Stewart kernel (`Res(X)` is symmetric; column access
+    /// only, half the work).
     pub(super) fn newton(&mut self) -> Result<(), RiccatiError> {
         let n = self.n;
         self.anchored = false; // set again only by a factorization below
@@ -176,6 +186,8 @@ impl Care {
                 reason: "initial solution is not finite".into(),
             });
         }
+        let floor = newton_floor(n);
+        let mut chord = false;
         for _ in 0..MAX_NEWTON {
             if rel <= NEWTON_STOP {
                 break;
@@ -183,12 +195,19 @@ impl Care {
             for v in self.res.iter_mut() {
                 *v = -*v;
             }
-            self.anchored = false;
-            self.ws.factor(&self.acl)?;
-            self.acl0.copy_from_slice(&self.acl);
-            self.anchored = true;
+            if !chord {
+                self.anchored = false;
+                self.ws.factor(&self.acl)?;
+                self.acl0.copy_from_slice(&self.acl);
+                self.anchored = true;
+            }
             let ws = &mut self.ws;
-            if ws.solve_continuous(&self.res, &mut self.dx).is_err() {
+            let solved = if n >= CHORD_MIN_N {
+                ws.solve_continuous_sym(&self.res, &mut self.dx)
+            } else {
+                ws.solve_continuous(&self.res, &mut self.dx)
+            };
+            if solved.is_err() {
                 // closed-loop Lyapunov operator (numerically) singular: keep the current iterate,
                 // the final eigenvalue test decides whether it is stabilizing
                 for v in self.res.iter_mut() {
@@ -201,16 +220,22 @@ impl Care {
             self.sol.iterations += 1;
             let new = self.residual().rel;
             if !(new < rel) {
-                // no progress: restore the previous iterate
+                // no progress: restore the previous iterate; a chord step above the floor is
+                // retried as a full step from the same iterate
                 self.sol.x.as_mut_slice().copy_from_slice(&self.xprev);
                 self.residual();
+                if chord && !(rel < floor) {
+                    chord = false;
+                    continue;
+                }
                 break;
             }
             let ratio = new / rel;
             rel = new;
-            if ratio > 0.5 && rel < 1e-13 {
+            if ratio > 0.5 && rel < floor {
                 break;
             }
+            chord = n >= CHORD_MIN_N && ratio <= CHORD_RATIO;
         }
         Ok(())
     }
@@ -367,6 +392,15 @@ impl Care {
         }
         step_length(al, be, ga)
     }
+}
+
+/// Relative residual below which a Newton step that lowers it by less than half ends the
+/// refinement: `1e-13`, or `8 n eps` from n = 57 on. The residual's products sum n terms each,
+/// and on dense data its computed value settles at a few `n eps` (the generated CARE of the
+/// large-n bench: 4.5e-13 at n = 500, 8.9e-13 at n = 1000, where three more full steps moved it
+/// by 0.5 %), so a fixed `1e-13` is never reached there.
+pub(super) fn newton_floor(n: usize) -> f64 {
+    (8.0 * n as f64 * f64::EPSILON).max(1e-13)
 }
 
 /// The minimizer over `t ∈ (0, 2]` of `f(t) = α(1 − t)² − 2β(1 − t)t² + γt⁴` (see
