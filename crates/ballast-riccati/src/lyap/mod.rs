@@ -10,6 +10,7 @@
 mod schur;
 mod small;
 mod stein;
+mod sym;
 
 use crate::validate::{check_finite, check_shape, check_symmetric};
 use crate::RiccatiError;

@@ -2,8 +2,9 @@
 //! symmetric `C`) and `Mᵀ X M − X = C`, solved block by block on the quasi-triangular `T`
 //! (1x1 and 2x2 diagonal blocks; Kronecker systems of size ≤ 4 with complete pivoting), then
 //! `X = U Y Uᵀ`. A (numerically) singular operator (`λi + λj ≈ 0`, `λi λj ≈ 1`) is an error.
-use super::small::{block_size, small_solve};
+use super::small::{block_kron, block_size, small_solve};
 use super::stein::{quasi_stein_sym, stein_scratch};
+use super::sym::{lyap_sym_scratch, quasi_lyap_sym};
 use crate::RiccatiError;
 use ballast_linalg::{fro, hessenberg, hessenberg_scratch, mm, schur_hqr, transpose};
 
@@ -39,7 +40,7 @@ impl SchurLyap {
             ut: vec![0.0; n * n],
             c: vec![0.0; n * n],
             tmp: vec![0.0; n * n],
-            wrow: vec![0.0; (n * n).max(stein_scratch(n))],
+            wrow: vec![0.0; (n * n).max(stein_scratch(n)).max(lyap_sym_scratch(n))],
             // the blocked Hessenberg reduction's scratch from n = 128 (n below)
             v: vec![0.0; hessenberg_scratch(n)],
             w: vec![0.0; hessenberg_scratch(n)],
@@ -183,7 +184,7 @@ impl SchurLyap {
         self.load_schur_coords(cin);
         let n = self.n;
         let tol = 8.0 * f64::EPSILON * self.tnorm.max(f64::MIN_POSITIVE);
-        quasi_lyap_sym(n, &self.t, &mut self.c, tol)?;
+        quasi_lyap_sym(n, &self.t, &mut self.c, tol, &mut self.wrow)?;
         self.back_from_schur_coords(out);
         Ok(())
     }
@@ -290,25 +291,7 @@ fn quasi_sylvester(
             }
             // small Kronecker system
             let dim = p * q;
-            let mut kmat = [[0.0f64; 4]; 4];
-            for cc in 0..q {
-                for rr in 0..p {
-                    let row = rr + cc * p;
-                    for c2 in 0..q {
-                        for r2 in 0..p {
-                            let colk = r2 + c2 * p;
-                            let tii = tt(i0 + r2, i0 + rr);
-                            let tjj = tt(j0 + c2, j0 + cc);
-                            kmat[row][colk] = if discrete {
-                                tii * tjj - if row == colk { 1.0 } else { 0.0 }
-                            } else {
-                                (if cc == c2 { tii } else { 0.0 })
-                                    + if rr == r2 { tjj } else { 0.0 }
-                            };
-                        }
-                    }
-                }
-            }
+            let mut kmat = block_kron(n, t, (i0, p), (j0, q), discrete);
             let sol = small_solve(dim, &mut kmat, &mut rhs, tol).ok_or_else(|| {
                 RiccatiError::SingularOperator {
                     operator: if discrete { "stein" } else { "lyapunov" },
@@ -345,164 +328,10 @@ fn quasi_sylvester(
     Ok(())
 }
 
-/// Solve in place `Tᵀ Y + Y T = C` for symmetric `C` and upper quasi-triangular `T`: the blocks
-/// `(I, J)`, `J ≥ I`, are solved in the order of [`quasi_sylvester`] and mirrored at once, so
-/// every entry `Y(k, l)` the recurrence reads is available in both triangles (column access
-/// only).
-fn quasi_lyap_sym(n: usize, t: &[f64], c: &mut [f64], tol: f64) -> Result<(), RiccatiError> {
-    let mut i0 = 0;
-    while i0 < n {
-        let p = block_size(n, t, i0);
-        let mut j0 = i0;
-        while j0 < n {
-            let q = block_size(n, t, j0);
-            let mut rhs = [0.0f64; 4];
-            for cc in 0..q {
-                for rr in 0..p {
-                    let (r, col) = (i0 + rr, j0 + cc);
-                    // Σ_{k<i0} T(k,r) Y(k,col) + Σ_{l<j0} Y(l,r) T(l,col)  (Y symmetric)
-                    let tr = &t[r * n..r * n + i0];
-                    let yc = &c[col * n..col * n + i0];
-                    let mut s: f64 = tr.iter().zip(yc).map(|(a, b)| a * b).sum();
-                    let yr = &c[r * n..r * n + j0];
-                    let tc = &t[col * n..col * n + j0];
-                    s += yr.iter().zip(tc).map(|(a, b)| a * b).sum::<f64>();
-                    rhs[rr + cc * p] = c[r + col * n] - s;
-                }
-            }
-            if p == 1 && q == 1 {
-                // 1x1 block: (T(i,i) + T(j,j)) y = rhs (as `small_solve` with dim 1)
-                let d = t[i0 + i0 * n] + t[j0 + j0 * n];
-                if !(d.abs() > tol) {
-                    return Err(RiccatiError::SingularOperator {
-                        operator: "lyapunov",
-                        reason: format!(
-                            "eigenvalues at blocks {i0} and {j0} give a (numerically) singular \
-                             operator (λi + λj ≈ 0)"
-                        ),
-                    });
-                }
-                let v = rhs[0] / d;
-                c[i0 + j0 * n] = v;
-                c[j0 + i0 * n] = v;
-                j0 += 1;
-                continue;
-            }
-            let dim = p * q;
-            let direct = if dim == 4 {
-                // two 2x2 blocks: T_IIᵀ Y + Y T_JJ = rhs directly (well-conditioned case)
-                let at = |r: usize, c: usize| t[i0 + c + (i0 + r) * n];
-                let bt = |r: usize, c: usize| t[j0 + r + (j0 + c) * n];
-                sylvester_2x2(
-                    [[at(0, 0), at(0, 1)], [at(1, 0), at(1, 1)]],
-                    [[bt(0, 0), bt(0, 1)], [bt(1, 0), bt(1, 1)]],
-                    [[rhs[0], rhs[2]], [rhs[1], rhs[3]]],
-                )
-                .map(|y| [y[0][0], y[1][0], y[0][1], y[1][1]])
-            } else {
-                None
-            };
-            let sol = match direct {
-                Some(y) => Some(y),
-                None => {
-                    let mut kmat = [[0.0f64; 4]; 4];
-                    for cc in 0..q {
-                        for rr in 0..p {
-                            let row = rr + cc * p;
-                            for c2 in 0..q {
-                                for r2 in 0..p {
-                                    let colk = r2 + c2 * p;
-                                    let tii = t[i0 + r2 + (i0 + rr) * n];
-                                    let tjj = t[j0 + c2 + (j0 + cc) * n];
-                                    kmat[row][colk] = (if cc == c2 { tii } else { 0.0 })
-                                        + if rr == r2 { tjj } else { 0.0 };
-                                }
-                            }
-                        }
-                    }
-                    small_solve(dim, &mut kmat, &mut rhs, tol)
-                }
-            };
-            let sol = sol.ok_or_else(|| RiccatiError::SingularOperator {
-                operator: "lyapunov",
-                reason: format!(
-                    "eigenvalues at blocks {i0} and {j0} give a (numerically) singular operator \
-                         (λi + λj ≈ 0)"
-                ),
-            })?;
-            for cc in 0..q {
-                for rr in 0..p {
-                    let v = sol[rr + cc * p];
-                    c[i0 + rr + (j0 + cc) * n] = v;
-                    c[j0 + cc + (i0 + rr) * n] = v;
-                }
-            }
-            j0 += q;
-        }
-        i0 += p;
-    }
-    Ok(())
-}
-
-/// `A Y + Y B = R` for 2x2 `A`, `B`, `R` (`[row][col]`) without the 4x4 Kronecker system:
-/// with Cayley–Hamilton for `B` (`B² = tr(B) B − det(B) I`),
-/// `(A² + tr(B) A + det(B) I) Y = A R + R adj(B)`, `adj(B) = tr(B) I − B`, a 2x2 system
-/// `M Y = C` solved by the adjugate. `M = (A + μ₁I)(A + μ₂I)` (`μ` the eigenvalues of `B`)
-/// is singular exactly when the Kronecker operator is, but its condition number can be up to
-/// the square of it: `None` (use the pivoted Kronecker solve) unless `M` is well conditioned,
-/// `‖M‖_F² ≤ 1e3 |det M|` (then the solve loses at most about three digits more than
-/// rounding, and the Bartels–Stewart callers refine or iterate on residuals).
-fn sylvester_2x2(a: [[f64; 2]; 2], b: [[f64; 2]; 2], r: [[f64; 2]; 2]) -> Option<[[f64; 2]; 2]> {
-    let trb = b[0][0] + b[1][1];
-    let detb = b[0][0] * b[1][1] - b[0][1] * b[1][0];
-    let adjb = [[b[1][1], -b[0][1]], [-b[1][0], b[0][0]]];
-    let mut m = [[0.0f64; 2]; 2];
-    let mut c = [[0.0f64; 2]; 2];
-    for i in 0..2 {
-        for j in 0..2 {
-            m[i][j] = a[i][0] * a[0][j] + a[i][1] * a[1][j] + trb * a[i][j];
-            c[i][j] =
-                a[i][0] * r[0][j] + a[i][1] * r[1][j] + r[i][0] * adjb[0][j] + r[i][1] * adjb[1][j];
-        }
-        m[i][i] += detb;
-    }
-    let det = m[0][0] * m[1][1] - m[0][1] * m[1][0];
-    let nm2 = m[0][0] * m[0][0] + m[0][1] * m[0][1] + m[1][0] * m[1][0] + m[1][1] * m[1][1];
-    if !(nm2 <= 1e3 * det.abs()) || !nm2.is_finite() || !(nm2 > 0.0) {
-        return None;
-    }
-    let inv = 1.0 / det;
-    let mut y = [[0.0f64; 2]; 2];
-    for j in 0..2 {
-        y[0][j] = (m[1][1] * c[0][j] - m[0][1] * c[1][j]) * inv;
-        y[1][j] = (m[0][0] * c[1][j] - m[1][0] * c[0][j]) * inv;
-    }
-    Some(y)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
     use nalgebra::DMatrix;
-
-    /// `A Y + Y B − R` for 2x2 matrices.
-    fn sylvester_residual(
-        a: [[f64; 2]; 2],
-        b: [[f64; 2]; 2],
-        r: [[f64; 2]; 2],
-        y: [[f64; 2]; 2],
-    ) -> f64 {
-        let mut worst = 0.0f64;
-        for i in 0..2 {
-            for j in 0..2 {
-                let v =
-                    a[i][0] * y[0][j] + a[i][1] * y[1][j] + y[i][0] * b[0][j] + y[i][1] * b[1][j]
-                        - r[i][j];
-                worst = worst.max(v.abs());
-            }
-        }
-        worst
-    }
 
     /// Through the Schur form of a general matrix (complex pairs, non-normal): the symmetric
     /// kernel and the general recurrence solve the same equation, so they agree to rounding
@@ -558,29 +387,5 @@ mod tests {
             let scale = 2.0 * m.norm() * x.norm() + c.norm();
             assert!(r.norm() < 1e-13 * scale, "n={n}: {:e}", r.norm() / scale);
         }
-    }
-
-    #[test]
-    fn direct_2x2_sylvester_matches_its_equation_or_declines() {
-        // complex-pair blocks of very different scales (a multi-scale closed loop), similar
-        // scales, and a nearly singular pair (λ + μ ≈ 0), where it must decline
-        let cases = [
-            (
-                [[-1.0, 2.0], [-0.5, -1.0]],
-                [[-3000.0, 5000.0], [-4000.0, -3000.0]],
-            ),
-            ([[-2.0, 1.5], [-3.0, -2.0]], [[-1.5, 0.7], [-2.0, -1.5]]),
-        ];
-        let r = [[0.3, -1.2], [0.8, 2.5]];
-        for (a, b) in cases {
-            let y = sylvester_2x2(a, b, r).expect("well conditioned");
-            let scale = (a[0][0].abs() + b[0][0].abs())
-                * y.iter().flatten().fold(0.0f64, |m, v| m.max(v.abs()));
-            assert!(sylvester_residual(a, b, r, y) <= 1e-12 * scale);
-        }
-        // B = −Aᵀ-like spectrum: λ + μ = 0 for a pair, the Kronecker operator is singular
-        let a = [[-1.0, 2.0], [-0.5, -1.0]];
-        let b = [[1.0, 2.0], [-0.5, 1.0]];
-        assert!(sylvester_2x2(a, b, r).is_none());
     }
 }

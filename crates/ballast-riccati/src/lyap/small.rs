@@ -14,6 +14,38 @@ pub(super) fn block_size(n: usize, t: &[f64], i: usize) -> usize {
     }
 }
 
+/// The Kronecker matrix of the block pair `(I, J)` (`I` = rows `i.0..i.0 + i.1` of the
+/// quasi-triangular `t`, `J` likewise, sizes ≤ 2): of `T_IIᵀ Y + Y T_JJ` (continuous) or
+/// `T_IIᵀ Y T_JJ − Y` (`discrete`), unknowns `Y(rr, cc)` at index `rr + cc·p`.
+pub(super) fn block_kron(
+    n: usize,
+    t: &[f64],
+    i: (usize, usize),
+    j: (usize, usize),
+    discrete: bool,
+) -> [[f64; 4]; 4] {
+    let ((i0, p), (j0, q)) = (i, j);
+    let mut kmat = [[0.0f64; 4]; 4];
+    for cc in 0..q {
+        for rr in 0..p {
+            let row = rr + cc * p;
+            for c2 in 0..q {
+                for r2 in 0..p {
+                    let colk = r2 + c2 * p;
+                    let tii = t[i0 + r2 + (i0 + rr) * n];
+                    let tjj = t[j0 + c2 + (j0 + cc) * n];
+                    kmat[row][colk] = if discrete {
+                        tii * tjj - if row == colk { 1.0 } else { 0.0 }
+                    } else {
+                        (if cc == c2 { tii } else { 0.0 }) + if rr == r2 { tjj } else { 0.0 }
+                    };
+                }
+            }
+        }
+    }
+    kmat
+}
+
 /// Gaussian elimination with complete pivoting on a `dim x dim` system (dim ≤ 4).
 #[inline]
 pub(super) fn small_solve(

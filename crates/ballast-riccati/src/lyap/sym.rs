@@ -1,0 +1,294 @@
+//! The symmetric Bartels–Stewart kernel: `Tᵀ Y + Y T = C` for symmetric `C` and upper
+//! quasi-triangular `T` (1x1 and 2x2 diagonal blocks), only the blocks `(I, J)`, `J ≥ I`, solved
+//! and mirrored. Entry `(r, c)` of block `(I, J)` satisfies
+//! `(Tᵀ_II Y_IJ + Y_IJ T_JJ)(r, c) = C(r, c) − Σ_{k<I} T(k, r) Y(k, c) − Σ_{l<J} Y(r, l) T(l, c)`.
+//! From n = [`LYAP_BLOCKED_MIN`] the matrix is cut into tiles of about [`NB`] rows and columns
+//! (on diagonal-block boundaries): the sums over earlier rows and columns of a tile `(I, J)` are
+//! two products, `C_IJ −= T_{<I,I}ᵀ Y_{<I,J} + Y_{I,<J} T_{<J,J}`, and only the sums inside the
+//! tile are left to the recurrence (LAPACK `dtrsyl3`'s idea; the recurrence's dot products read
+//! a column of `T` and of `Y` each, scalar, while the products run at matrix-product speed).
+use super::small::{block_kron, block_size, small_solve};
+use crate::RiccatiError;
+use ballast_linalg::{gemm, gemm_tn};
+
+/// Smallest n of the tiled kernel (below it, the one-tile recurrence; every caller with
+/// n < 128 gets the results of before bit for bit).
+pub(super) const LYAP_BLOCKED_MIN: usize = 128;
+/// Tile size of the tiled kernel (a tile may be one row/column longer, not to split a 2x2
+/// block).
+pub(super) const NB: usize = 64;
+
+/// Scratch length of [`quasi_lyap_sym`] (one tile).
+pub(super) const fn lyap_sym_scratch(n: usize) -> usize {
+    if n >= LYAP_BLOCKED_MIN {
+        (NB + 1) * (NB + 1)
+    } else {
+        0
+    }
+}
+
+/// Solve in place `Tᵀ Y + Y T = C` for symmetric `C` and upper quasi-triangular `T`; `c` is
+/// overwritten with `Y`. From n = [`LYAP_BLOCKED_MIN`] by tiles (`w`: [`lyap_sym_scratch`]).
+pub(super) fn quasi_lyap_sym(
+    n: usize,
+    t: &[f64],
+    c: &mut [f64],
+    tol: f64,
+    w: &mut [f64],
+) -> Result<(), RiccatiError> {
+    if n < LYAP_BLOCKED_MIN {
+        return lyap_sym_tile(n, t, c, tol, (0, n), (0, n));
+    }
+    let mut i0 = 0;
+    while i0 < n {
+        let i1 = tile_end(n, t, i0);
+        let mut j0 = i0;
+        while j0 < n {
+            let j1 = tile_end(n, t, j0);
+            let (p, q) = (i1 - i0, j1 - j0);
+            // w = C_IJ − T_{<I,I}ᵀ Y_{<I,J} − Y_{I,<J} T_{<J,J} (rows < i0 of Y: earlier tile
+            // rows; columns < j0 of row block I: earlier tiles of this row, or mirrored)
+            let w = &mut w[..p * q];
+            for cc in 0..q {
+                let col = (j0 + cc) * n;
+                w[cc * p..(cc + 1) * p].copy_from_slice(&c[col + i0..col + i1]);
+            }
+            if i0 > 0 {
+                gemm_tn(p, q, i0, -1.0, &t[i0 * n..], n, &c[j0 * n..], n, 1.0, w, p);
+            }
+            if j0 > 0 {
+                gemm(p, q, j0, -1.0, &c[i0..], n, &t[j0 * n..], n, 1.0, w, p);
+            }
+            for cc in 0..q {
+                let col = (j0 + cc) * n;
+                c[col + i0..col + i1].copy_from_slice(&w[cc * p..(cc + 1) * p]);
+            }
+            lyap_sym_tile(n, t, c, tol, (i0, i1), (j0, j1))?;
+            j0 = j1;
+        }
+        i0 = i1;
+    }
+    Ok(())
+}
+
+/// End of the tile starting at `start`: [`NB`] rows on, or one more not to split a 2x2 block.
+fn tile_end(n: usize, t: &[f64], start: usize) -> usize {
+    let mut e = start;
+    while e < n && e < start + NB {
+        e += block_size(n, t, e);
+    }
+    e
+}
+
+/// The recurrence of [`quasi_lyap_sym`] on the tile of rows `ib.0..ib.1` and columns
+/// `jb.0..jb.1` (`jb.0 ≥ ib.0`, both ranges on diagonal-block boundaries): the blocks `(I, J)`,
+/// `J ≥ I`, row by row, each mirrored at once, so every entry `Y(k, l)` the recurrence reads is
+/// available in both triangles (column access only). The sums run over the tile only
+/// (`ib.0 ≤ k < i0`, `jb.0 ≤ l < j0`): the rest of them is already subtracted from `C` (the
+/// whole matrix as one tile: the plain recurrence).
+fn lyap_sym_tile(
+    n: usize,
+    t: &[f64],
+    c: &mut [f64],
+    tol: f64,
+    ib: (usize, usize),
+    jb: (usize, usize),
+) -> Result<(), RiccatiError> {
+    let mut i0 = ib.0;
+    while i0 < ib.1 {
+        let p = block_size(n, t, i0);
+        let mut j0 = i0.max(jb.0);
+        while j0 < jb.1 {
+            let q = block_size(n, t, j0);
+            let mut rhs = [0.0f64; 4];
+            for cc in 0..q {
+                for rr in 0..p {
+                    let (r, col) = (i0 + rr, j0 + cc);
+                    // Σ_k T(k,r) Y(k,col) + Σ_l Y(l,r) T(l,col)  (Y symmetric)
+                    let tr = &t[r * n + ib.0..r * n + i0];
+                    let yc = &c[col * n + ib.0..col * n + i0];
+                    let mut s: f64 = tr.iter().zip(yc).map(|(a, b)| a * b).sum();
+                    let yr = &c[r * n + jb.0..r * n + j0];
+                    let tc = &t[col * n + jb.0..col * n + j0];
+                    s += yr.iter().zip(tc).map(|(a, b)| a * b).sum::<f64>();
+                    rhs[rr + cc * p] = c[r + col * n] - s;
+                }
+            }
+            if p == 1 && q == 1 {
+                // 1x1 block: (T(i,i) + T(j,j)) y = rhs (as `small_solve` with dim 1)
+                let d = t[i0 + i0 * n] + t[j0 + j0 * n];
+                if !(d.abs() > tol) {
+                    return Err(RiccatiError::SingularOperator {
+                        operator: "lyapunov",
+                        reason: format!(
+                            "eigenvalues at blocks {i0} and {j0} give a (numerically) singular \
+                             operator (λi + λj ≈ 0)"
+                        ),
+                    });
+                }
+                let v = rhs[0] / d;
+                c[i0 + j0 * n] = v;
+                c[j0 + i0 * n] = v;
+                j0 += 1;
+                continue;
+            }
+            let dim = p * q;
+            let direct = if dim == 4 {
+                // two 2x2 blocks: T_IIᵀ Y + Y T_JJ = rhs directly (well-conditioned case)
+                let at = |r: usize, c: usize| t[i0 + c + (i0 + r) * n];
+                let bt = |r: usize, c: usize| t[j0 + r + (j0 + c) * n];
+                sylvester_2x2(
+                    [[at(0, 0), at(0, 1)], [at(1, 0), at(1, 1)]],
+                    [[bt(0, 0), bt(0, 1)], [bt(1, 0), bt(1, 1)]],
+                    [[rhs[0], rhs[2]], [rhs[1], rhs[3]]],
+                )
+                .map(|y| [y[0][0], y[1][0], y[0][1], y[1][1]])
+            } else {
+                None
+            };
+            let sol = match direct {
+                Some(y) => Some(y),
+                None => {
+                    let mut kmat = block_kron(n, t, (i0, p), (j0, q), false);
+                    small_solve(dim, &mut kmat, &mut rhs, tol)
+                }
+            };
+            let sol = sol.ok_or_else(|| RiccatiError::SingularOperator {
+                operator: "lyapunov",
+                reason: format!(
+                    "eigenvalues at blocks {i0} and {j0} give a (numerically) singular operator \
+                         (λi + λj ≈ 0)"
+                ),
+            })?;
+            for cc in 0..q {
+                for rr in 0..p {
+                    let v = sol[rr + cc * p];
+                    c[i0 + rr + (j0 + cc) * n] = v;
+                    c[j0 + cc + (i0 + rr) * n] = v;
+                }
+            }
+            j0 += q;
+        }
+        i0 += p;
+    }
+    Ok(())
+}
+
+/// `A Y + Y B = R` for 2x2 `A`, `B`, `R` (`[row][col]`) without the 4x4 Kronecker system:
+/// with Cayley–Hamilton for `B` (`B² = tr(B) B − det(B) I`),
+/// `(A² + tr(B) A + det(B) I) Y = A R + R adj(B)`, `adj(B) = tr(B) I − B`, a 2x2 system
+/// `M Y = C` solved by the adjugate. `M = (A + μ₁I)(A + μ₂I)` (`μ` the eigenvalues of `B`)
+/// is singular exactly when the Kronecker operator is, but its condition number can be up to
+/// the square of it: `None` (use the pivoted Kronecker solve) unless `M` is well conditioned,
+/// `‖M‖_F² ≤ 1e3 |det M|` (then the solve loses at most about three digits more than
+/// rounding, and the Bartels–Stewart callers refine or iterate on residuals).
+fn sylvester_2x2(a: [[f64; 2]; 2], b: [[f64; 2]; 2], r: [[f64; 2]; 2]) -> Option<[[f64; 2]; 2]> {
+    let trb = b[0][0] + b[1][1];
+    let detb = b[0][0] * b[1][1] - b[0][1] * b[1][0];
+    let adjb = [[b[1][1], -b[0][1]], [-b[1][0], b[0][0]]];
+    let mut m = [[0.0f64; 2]; 2];
+    let mut c = [[0.0f64; 2]; 2];
+    for i in 0..2 {
+        for j in 0..2 {
+            m[i][j] = a[i][0] * a[0][j] + a[i][1] * a[1][j] + trb * a[i][j];
+            c[i][j] =
+                a[i][0] * r[0][j] + a[i][1] * r[1][j] + r[i][0] * adjb[0][j] + r[i][1] * adjb[1][j];
+        }
+        m[i][i] += detb;
+    }
+    let det = m[0][0] * m[1][1] - m[0][1] * m[1][0];
+    let nm2 = m[0][0] * m[0][0] + m[0][1] * m[0][1] + m[1][0] * m[1][0] + m[1][1] * m[1][1];
+    if !(nm2 <= 1e3 * det.abs()) || !nm2.is_finite() || !(nm2 > 0.0) {
+        return None;
+    }
+    let inv = 1.0 / det;
+    let mut y = [[0.0f64; 2]; 2];
+    for j in 0..2 {
+        y[0][j] = (m[1][1] * c[0][j] - m[0][1] * c[1][j]) * inv;
+        y[1][j] = (m[0][0] * c[1][j] - m[1][0] * c[0][j]) * inv;
+    }
+    Some(y)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `A Y + Y B − R` for 2x2 matrices.
+    fn sylvester_residual(
+        a: [[f64; 2]; 2],
+        b: [[f64; 2]; 2],
+        r: [[f64; 2]; 2],
+        y: [[f64; 2]; 2],
+    ) -> f64 {
+        let mut worst = 0.0f64;
+        for i in 0..2 {
+            for j in 0..2 {
+                let v =
+                    a[i][0] * y[0][j] + a[i][1] * y[1][j] + y[i][0] * b[0][j] + y[i][1] * b[1][j]
+                        - r[i][j];
+                worst = worst.max(v.abs());
+            }
+        }
+        worst
+    }
+
+    #[test]
+    fn direct_2x2_sylvester_matches_its_equation_or_declines() {
+        // complex-pair blocks of very different scales (a multi-scale closed loop), similar
+        // scales, and a nearly singular pair (λ + μ ≈ 0), where it must decline
+        let cases = [
+            (
+                [[-1.0, 2.0], [-0.5, -1.0]],
+                [[-3000.0, 5000.0], [-4000.0, -3000.0]],
+            ),
+            ([[-2.0, 1.5], [-3.0, -2.0]], [[-1.5, 0.7], [-2.0, -1.5]]),
+        ];
+        let r = [[0.3, -1.2], [0.8, 2.5]];
+        for (a, b) in cases {
+            let y = sylvester_2x2(a, b, r).expect("well conditioned");
+            let scale = (a[0][0].abs() + b[0][0].abs())
+                * y.iter().flatten().fold(0.0f64, |m, v| m.max(v.abs()));
+            assert!(sylvester_residual(a, b, r, y) <= 1e-12 * scale);
+        }
+        // B = −Aᵀ-like spectrum: λ + μ = 0 for a pair, the Kronecker operator is singular
+        let a = [[-1.0, 2.0], [-0.5, -1.0]];
+        let b = [[1.0, 2.0], [-0.5, 1.0]];
+        assert!(sylvester_2x2(a, b, r).is_none());
+    }
+
+    /// The tiled kernel (n ≥ 128: tiles cut next to 2x2 blocks, complex pairs, a non-normal
+    /// `T`) agrees with the one-tile recurrence to rounding and solves its equation.
+    #[test]
+    fn tiled_kernel_matches_the_recurrence() {
+        use crate::lyap::SchurLyap;
+        use nalgebra::DMatrix;
+        for n in [128usize, 150, 203] {
+            let m = DMatrix::from_fn(n, n, |i, j| {
+                ((3 * i + 5 * j) as f64 * 0.71).sin() / (n as f64).sqrt()
+                    + if i == j { -1.5 } else { 0.0 }
+                    + if j == i + 1 { 0.8 } else { 0.0 }
+            });
+            let c = DMatrix::from_fn(n, n, |i, j| {
+                ((i + j) as f64 * 0.3).cos() + (i * j) as f64 * 1e-3
+            });
+            let mut ws = SchurLyap::new(n);
+            ws.factor(m.as_slice()).unwrap();
+            let t = &ws.t;
+            let pairs = ws.wi.iter().filter(|v| **v != 0.0).count();
+            assert!(pairs > 10, "n={n}: test needs complex pairs");
+            let mut y1 = c.clone();
+            let mut y2 = c.clone();
+            let mut w = vec![0.0; lyap_sym_scratch(n)];
+            quasi_lyap_sym(n, t, y1.as_mut_slice(), 1e-300, &mut w).unwrap();
+            lyap_sym_tile(n, t, y2.as_mut_slice(), 1e-300, (0, n), (0, n)).unwrap();
+            let d = (&y1 - &y2).norm() / y2.norm();
+            assert!(d < 1e-13, "n={n}: {d:e}");
+            let tm = DMatrix::from_column_slice(n, n, t);
+            let tm = DMatrix::from_fn(n, n, |i, j| if i <= j + 1 { tm[(i, j)] } else { 0.0 });
+            let r = tm.transpose() * &y1 + &y1 * &tm - &c;
+            let scale = 2.0 * tm.norm() * y1.norm() + c.norm();
+            assert!(r.norm() < 1e-14 * scale, "n={n}: {:e}", r.norm() / scale);
+        }
+    }
+}
