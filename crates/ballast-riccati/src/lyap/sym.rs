@@ -257,37 +257,47 @@ mod tests {
         assert!(sylvester_2x2(a, b, r).is_none());
     }
 
-    /// The tiled kernel (n ≥ 128: tiles cut next to 2x2 blocks, complex pairs, a non-normal
-    /// `T`) agrees with the one-tile recurrence to rounding and solves its equation.
+    /// The tiled kernel (n ≥ 128; a quasi-triangular `T` with a 2x2 block (complex pair) at
+    /// every third position, so blocks straddle the tile boundaries 64, 128, …, and a dense,
+    /// non-normal upper part) agrees with the one-tile recurrence to rounding and solves its
+    /// equation.
     #[test]
     fn tiled_kernel_matches_the_recurrence() {
-        use crate::lyap::SchurLyap;
         use nalgebra::DMatrix;
         for n in [128usize, 150, 203] {
-            let m = DMatrix::from_fn(n, n, |i, j| {
-                ((3 * i + 5 * j) as f64 * 0.71).sin() / (n as f64).sqrt()
-                    + if i == j { -1.5 } else { 0.0 }
-                    + if j == i + 1 { 0.8 } else { 0.0 }
+            let mut t = DMatrix::from_fn(n, n, |i, j| {
+                if i < j {
+                    ((3 * i + 5 * j) as f64 * 0.71).sin() / (n as f64).sqrt()
+                } else {
+                    0.0
+                }
             });
+            let mut i = 0;
+            while i < n {
+                let d = -1.0 - 0.5 * ((i as f64) * 0.37).cos();
+                t[(i, i)] = d;
+                if i % 3 == 0 && i + 1 < n {
+                    t[(i + 1, i + 1)] = d;
+                    t[(i, i + 1)] = 0.7;
+                    t[(i + 1, i)] = -0.4;
+                    i += 2;
+                } else {
+                    i += 1;
+                }
+            }
+            assert_eq!(tile_end(n, t.as_slice(), 0), 65, "a 2x2 block straddles 64");
             let c = DMatrix::from_fn(n, n, |i, j| {
                 ((i + j) as f64 * 0.3).cos() + (i * j) as f64 * 1e-3
             });
-            let mut ws = SchurLyap::new(n);
-            ws.factor(m.as_slice()).unwrap();
-            let t = &ws.t;
-            let pairs = ws.wi.iter().filter(|v| **v != 0.0).count();
-            assert!(pairs > 10, "n={n}: test needs complex pairs");
             let mut y1 = c.clone();
             let mut y2 = c.clone();
             let mut w = vec![0.0; lyap_sym_scratch(n)];
-            quasi_lyap_sym(n, t, y1.as_mut_slice(), 1e-300, &mut w).unwrap();
-            lyap_sym_tile(n, t, y2.as_mut_slice(), 1e-300, (0, n), (0, n)).unwrap();
+            quasi_lyap_sym(n, t.as_slice(), y1.as_mut_slice(), 1e-300, &mut w).unwrap();
+            lyap_sym_tile(n, t.as_slice(), y2.as_mut_slice(), 1e-300, (0, n), (0, n)).unwrap();
             let d = (&y1 - &y2).norm() / y2.norm();
             assert!(d < 1e-13, "n={n}: {d:e}");
-            let tm = DMatrix::from_column_slice(n, n, t);
-            let tm = DMatrix::from_fn(n, n, |i, j| if i <= j + 1 { tm[(i, j)] } else { 0.0 });
-            let r = tm.transpose() * &y1 + &y1 * &tm - &c;
-            let scale = 2.0 * tm.norm() * y1.norm() + c.norm();
+            let r = t.transpose() * &y1 + &y1 * &t - &c;
+            let scale = 2.0 * t.norm() * y1.norm() + c.norm();
             assert!(r.norm() < 1e-14 * scale, "n={n}: {:e}", r.norm() / scale);
         }
     }
