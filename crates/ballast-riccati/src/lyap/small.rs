@@ -25,13 +25,32 @@ pub(super) fn block_kron(
     discrete: bool,
 ) -> [[f64; 4]; 4] {
     let ((i0, p), (j0, q)) = (i, j);
+    match (p, q) {
+        (1, 1) => block_kron_fixed::<1, 1>(n, t, i0, j0, discrete),
+        (1, _) => block_kron_fixed::<1, 2>(n, t, i0, j0, discrete),
+        (_, 1) => block_kron_fixed::<2, 1>(n, t, i0, j0, discrete),
+        _ => block_kron_fixed::<2, 2>(n, t, i0, j0, discrete),
+    }
+}
+
+/// [`block_kron`] for block sizes `P`, `Q` (the loops unroll; the Stein kernel calls it
+/// directly).
+#[inline(always)]
+pub(super) fn block_kron_fixed<const P: usize, const Q: usize>(
+    n: usize,
+    t: &[f64],
+    i0: usize,
+    j0: usize,
+    discrete: bool,
+) -> [[f64; 4]; 4] {
     let mut kmat = [[0.0f64; 4]; 4];
-    for cc in 0..q {
-        for rr in 0..p {
-            let row = rr + cc * p;
-            for c2 in 0..q {
-                for r2 in 0..p {
-                    let colk = r2 + c2 * p;
+    for cc in 0..Q {
+        for rr in 0..P {
+            let row = rr + cc * P;
+            for c2 in 0..Q {
+                for r2 in 0..P {
+                    let colk = r2 + c2 * P;
+                    // T_II(r2, rr), T_JJ(c2, cc)
                     let tii = t[i0 + r2 + (i0 + rr) * n];
                     let tjj = t[j0 + c2 + (j0 + cc) * n];
                     kmat[row][colk] = if discrete {

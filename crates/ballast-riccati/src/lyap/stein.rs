@@ -14,7 +14,7 @@
 //! systems of size 1 (two real eigenvalues) is a division: about `n³/2` multiply-adds in total,
 //! against `1.5 n³` strided ones for the general recurrence (`quasi_sylvester` in `schur.rs`),
 //! which it replaces for the DARE's Newton steps, its Stein certificates and `Dlyap`.
-use super::small::{block_size, small_solve};
+use super::small::{block_kron_fixed, block_size, small_solve};
 use crate::RiccatiError;
 
 /// Scratch length of [`quasi_stein_sym`] for order `n`.
@@ -181,7 +181,7 @@ fn small_stein(
 }
 
 /// [`small_stein`] for block sizes `P`, `Q` (not both 1): the Kronecker matrix
-/// `T_JJᵀ ⊗ T_IIᵀ − I` from the blocks read once, solved by [`small_solve`].
+/// `T_JJᵀ ⊗ T_IIᵀ − I` ([`block_kron_fixed`]), solved by [`small_solve`].
 #[inline(always)]
 fn kronecker<const P: usize, const Q: usize>(
     t: &[f64],
@@ -191,34 +191,9 @@ fn kronecker<const P: usize, const Q: usize>(
     rhs: &[f64; 4],
     tol: f64,
 ) -> Result<[f64; 4], RiccatiError> {
-    let (ti, tj) = (diagonal_block::<P>(t, n, i0), diagonal_block::<Q>(t, n, j0));
-    let mut k = [[0.0f64; 4]; 4];
-    for cc in 0..Q {
-        for rr in 0..P {
-            let row = rr + cc * P;
-            for c2 in 0..Q {
-                for r2 in 0..P {
-                    let colk = r2 + c2 * P;
-                    // T_II(r2, rr) T_JJ(c2, cc)
-                    k[row][colk] = ti[rr][r2] * tj[cc][c2] - if row == colk { 1.0 } else { 0.0 };
-                }
-            }
-        }
-    }
+    let mut k = block_kron_fixed::<P, Q>(n, t, i0, j0, true);
     let mut b = *rhs;
     small_solve(P * Q, &mut k, &mut b, tol).ok_or_else(|| singular(i0, j0))
-}
-
-/// The `D x D` diagonal block of `t` at `i0`, by columns (`[c][r]` is `T(i0 + r, i0 + c)`).
-#[inline(always)]
-fn diagonal_block<const D: usize>(t: &[f64], n: usize, i0: usize) -> [[f64; 2]; 2] {
-    let mut out = [[0.0f64; 2]; 2];
-    for (c, col) in out.iter_mut().enumerate().take(D) {
-        for (r, v) in col.iter_mut().enumerate().take(D) {
-            *v = t[i0 + r + (i0 + c) * n];
-        }
-    }
-    out
 }
 
 fn singular(i0: usize, j0: usize) -> RiccatiError {
