@@ -74,16 +74,16 @@ fn unblocked(
         if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
         {
             // SAFETY: the CPU supports avx2 and fma (checked at run time).
-            unsafe { unblocked_avx2(n, k0, a, q, v, w) };
+            unsafe { small_n!(n, unblocked_avx2, (n, k0, a, q, v, w)) };
             return;
         }
     }
-    unblocked_impl(n, k0, a, q, v, w);
+    small_n!(n, unblocked_impl, (n, k0, a, q, v, w));
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
-unsafe fn unblocked_avx2(
+unsafe fn unblocked_avx2<const N: usize>(
     n: usize,
     k0: usize,
     a: &mut [f64],
@@ -91,11 +91,12 @@ unsafe fn unblocked_avx2(
     v: &mut [f64],
     w: &mut [f64],
 ) {
-    unblocked_impl(n, k0, a, q, v, w);
+    unblocked_impl::<N>(n, k0, a, q, v, w);
 }
 
+/// `N` > 0: `n` known at compile time (the small sizes, `small_n!`), `N` = 0 any `n`.
 #[inline(always)]
-fn unblocked_impl(
+fn unblocked_impl<const N: usize>(
     n: usize,
     k0: usize,
     a: &mut [f64],
@@ -103,6 +104,7 @@ fn unblocked_impl(
     v: &mut [f64],
     w: &mut [f64],
 ) {
+    let n = if N > 0 { N } else { n };
     for k in k0..n - 2 {
         // Householder vector for a[k+1.., k]
         let alpha = fro(&a[k + 1 + k * n..n + k * n]);

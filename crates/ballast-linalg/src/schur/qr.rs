@@ -56,15 +56,15 @@ fn hqr(
         if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
         {
             // SAFETY: the CPU supports avx2 and fma (checked at run time).
-            return unsafe { hqr_avx2(n, h, z, wr, wi, delay) };
+            return unsafe { small_n!(n, hqr_avx2, (n, h, z, wr, wi, delay)) };
         }
     }
-    hqr_impl(n, h, z, wr, wi, delay)
+    small_n!(n, hqr_impl, (n, h, z, wr, wi, delay))
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
-unsafe fn hqr_avx2(
+unsafe fn hqr_avx2<const N: usize>(
     n: usize,
     h: &mut [f64],
     z: Option<&mut [f64]>,
@@ -72,11 +72,13 @@ unsafe fn hqr_avx2(
     wi: &mut [f64],
     delay: bool,
 ) -> bool {
-    hqr_impl(n, h, z, wr, wi, delay)
+    hqr_impl::<N>(n, h, z, wr, wi, delay)
 }
 
+/// The sweep; `N` > 0 is `n` known at compile time (the small sizes, see `small_n!`: the same
+/// operations, fewer index computations and bounds checks), `N` = 0 any `n`.
 #[inline(always)]
-fn hqr_impl(
+fn hqr_impl<const N: usize>(
     n: usize,
     h: &mut [f64],
     mut z: Option<&mut [f64]>,
@@ -84,6 +86,7 @@ fn hqr_impl(
     wi: &mut [f64],
     delay: bool,
 ) -> bool {
+    let n = if N > 0 { N } else { n };
     let idx = |i: usize, j: usize| i + j * n;
     if n == 0 {
         return true;
