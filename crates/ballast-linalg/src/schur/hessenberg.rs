@@ -113,29 +113,27 @@ fn unblocked_impl<const N: usize>(
         }
         let x0 = a[k + 1 + k * n];
         let beta = if x0 >= 0.0 { -alpha } else { alpha };
-        for i in (k + 1)..n {
-            v[i] = a[i + k * n];
-        }
-        v[k + 1] -= beta;
-        let vnorm2: f64 = v[k + 1..n].iter().map(|x| x * x).sum();
+        let vk = &mut v[k + 1..n];
+        vk.copy_from_slice(&a[k + 1 + k * n..n + k * n]);
+        vk[0] -= beta;
+        let vnorm2: f64 = vk.iter().map(|x| x * x).sum();
         if vnorm2 == 0.0 {
             continue;
         }
         let tau = 2.0 / vnorm2;
         // left: rows k+1.., columns k..n
         a[k + 1 + k * n] = beta;
-        for i in (k + 2)..n {
-            a[i + k * n] = 0.0;
-        }
-        for j in (k + 1)..n {
-            let col = &mut a[j * n..j * n + n];
+        a[k + 2 + k * n..n + k * n].fill(0.0);
+        let vk = &v[k + 1..n];
+        for col in a[(k + 1) * n..n * n].chunks_exact_mut(n) {
+            let col = &mut col[k + 1..];
             let mut s = 0.0;
-            for i in (k + 1)..n {
-                s += v[i] * col[i];
+            for (vi, ci) in vk.iter().zip(col.iter()) {
+                s += vi * ci;
             }
             let s = s * tau;
-            for i in (k + 1)..n {
-                col[i] -= s * v[i];
+            for (ci, vi) in col.iter_mut().zip(vk) {
+                *ci -= s * vi;
             }
         }
         // right: all rows, columns k+1..n:  A -= (A v) tau vᵀ, and Q the same
@@ -150,19 +148,18 @@ fn unblocked_impl<const N: usize>(
 /// receives `M v`.
 #[inline(always)]
 fn reflect_right(n: usize, k: usize, m: &mut [f64], v: &[f64], tau: f64, w: &mut [f64]) {
-    w[..n].fill(0.0);
-    for j in (k + 1)..n {
-        let vj = v[j];
-        let col = &m[j * n..j * n + n];
-        for i in 0..n {
-            w[i] += col[i] * vj;
+    let w = &mut w[..n];
+    w.fill(0.0);
+    let vk = &v[k + 1..n];
+    for (col, &vj) in m[(k + 1) * n..n * n].chunks_exact(n).zip(vk) {
+        for (wi, ci) in w.iter_mut().zip(col) {
+            *wi += ci * vj;
         }
     }
-    for j in (k + 1)..n {
-        let f = tau * v[j];
-        let col = &mut m[j * n..j * n + n];
-        for i in 0..n {
-            col[i] -= w[i] * f;
+    for (col, &vj) in m[(k + 1) * n..n * n].chunks_exact_mut(n).zip(vk) {
+        let f = tau * vj;
+        for (ci, wi) in col.iter_mut().zip(w.iter()) {
+            *ci -= wi * f;
         }
     }
 }

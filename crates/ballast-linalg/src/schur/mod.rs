@@ -117,6 +117,13 @@ macro_rules! at {
 
 /// Parlett–Reinsch balancing by powers of two, in place (a similarity, exact).
 fn balance(n: usize, h: &mut [f64]) {
+    small_n!(n, balance_impl, (n, h))
+}
+
+/// [`balance`]; `N` > 0 is `n` known at compile time, `N` = 0 any `n`.
+fn balance_impl<const N: usize>(n: usize, h: &mut [f64]) {
+    let n = if N > 0 { N } else { n };
+    let h = &mut h[..n * n];
     const RADIX: f64 = 2.0;
     let sqrdx = RADIX * RADIX;
     for _sweep in 0..100 {

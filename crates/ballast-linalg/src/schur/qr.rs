@@ -35,6 +35,8 @@ pub fn schur_hqr(
 
 /// Smallest n whose Schur sweeps delay the updates outside the active window.
 pub const QR_DELAY_MIN: usize = 64;
+// `hqr_impl::<N>` (n ≤ 16) relies on it: no delayed updates below 17
+const _: () = assert!(QR_DELAY_MIN > 16);
 /// Reflectors collected before the delayed updates are applied.
 pub const QR_DELAY_KB: usize = 32;
 /// Rows per block of the delayed right-hand updates (`H` above the window, `Z`).
@@ -92,7 +94,8 @@ fn hqr_impl<const N: usize>(
         return true;
     }
     let want_t = z.is_some();
-    let delay = delay && want_t;
+    // n ≤ 16 never delays (QR_DELAY_MIN = 64): constant false, the chunk buffer unused
+    let delay = N == 0 && delay && want_t;
     // immediate updates of the whole rows and columns
     let full = want_t && !delay;
     let mut pend = Pending {
