@@ -13,7 +13,7 @@ use crate::data::Data;
 use crate::error::DynamicsError;
 use crate::joint::{body_placement, subspace};
 use crate::model::Model;
-use crate::spatial::{ArtInertia, Force, Motion, V3};
+use crate::spatial::{ArtInertia, Force, Motion, Pose, M3, V3};
 
 /// Forward dynamics by the articulated-body algorithm:
 /// `q̈ = M⁻¹ (τ − C q̇ − g)` (on a floating base `q̈[0..6]` is the base's `v̇`, body frame).
@@ -86,14 +86,13 @@ fn aba_inner(
         d.dinv[i] = dinv;
         d.uu[i] = uu;
         if b.parent.is_some() || o > 0 {
-            let mut ia = d.ia[i];
-            ia.sub_outer(&u, dinv);
+            let ia = project(&d.ia[i], &u, dinv);
             let mut pa = d.pa[i];
             pa.add_assign(&ia.mul_motion(&d.c[i]));
             pa.n += u.n * (uu * dinv);
             pa.f += u.f * (uu * dinv);
-            let li = d.li[i];
-            let iap = ia.transformed(&li);
+            let li = &d.li[i];
+            let iap = transform_sym(&ia, li);
             let pap = li.act_force(&pa);
             match b.parent {
                 Some(p) => {
@@ -134,6 +133,73 @@ fn aba_inner(
         d.a[i] = a.add(&subspace(b.kind, &b.axis).scale(qdd));
     }
     Ok(())
+}
+
+/// `I^A − U D⁻¹ Uᵀ` for a symmetric `I^A`: the six independent entries of the diagonal
+/// blocks only (the result is exactly symmetric).
+#[inline(always)]
+fn project(ia: &ArtInertia, u: &Force, dinv: f64) -> ArtInertia {
+    let un = u.n * dinv;
+    let uf = u.f * dinv;
+    let sym = |a: &M3, x: &V3, y: &V3| {
+        let e = |i: usize, j: usize| a[(i, j)] - x[i] * y[j];
+        let (e01, e02, e12) = (e(0, 1), e(0, 2), e(1, 2));
+        M3::new(e(0, 0), e01, e02, e01, e(1, 1), e12, e02, e12, e(2, 2))
+    };
+    ArtInertia {
+        aa: sym(&ia.aa, &un, &u.n),
+        av: ia.av - un * u.f.transpose(),
+        vv: sym(&ia.vv, &uf, &u.f),
+    }
+}
+
+/// `R A Rᵀ` for a symmetric `A`: `B = R A`, then the six entries `b_i · r_j` (`i ≤ j`).
+#[inline(always)]
+fn rot_sym(r: &M3, a: &M3) -> M3 {
+    let b = r * a;
+    let e =
+        |i: usize, j: usize| b[(i, 0)] * r[(j, 0)] + b[(i, 1)] * r[(j, 1)] + b[(i, 2)] * r[(j, 2)];
+    let (e01, e02, e12) = (e(0, 1), e(0, 2), e(1, 2));
+    M3::new(e(0, 0), e01, e02, e01, e(1, 1), e12, e02, e12, e(2, 2))
+}
+
+/// The symmetric articulated inertia in the parent frame of `pose` (`X* I X⁻¹`), for
+/// symmetric diagonal blocks: rotated `aa = R aa Rᵀ`, `av = R av Rᵀ`, `vv = R vv Rᵀ`, then
+/// the origin shifted by `p` (`P = [p]`): `av' = av + P vv`, `aa' = aa + P avᵀ − av' P`
+/// (symmetric: `P avᵀ − av P` and `−P vv P` are), the column `j` of `P avᵀ` being
+/// `p × (row j of av)` and the row `i` of `av' P` being `(row i of av') × p`; six entries of
+/// `aa'`.
+#[inline(always)]
+fn transform_sym(ia: &ArtInertia, pose: &Pose) -> ArtInertia {
+    let r = &pose.r;
+    let p = &pose.p;
+    let aa = rot_sym(r, &ia.aa);
+    let vv = rot_sym(r, &ia.vv);
+    let av = r * ia.av * r.transpose();
+    let av_p = M3::from_columns(&[
+        av.column(0) + p.cross(&vv.column(0)),
+        av.column(1) + p.cross(&vv.column(1)),
+        av.column(2) + p.cross(&vv.column(2)),
+    ]);
+    let row = |m: &M3, i: usize| V3::new(m[(i, 0)], m[(i, 1)], m[(i, 2)]);
+    // x[j] = p × (row j of av), y[i] = (row i of av') × p
+    let x = [
+        p.cross(&row(&av, 0)),
+        p.cross(&row(&av, 1)),
+        p.cross(&row(&av, 2)),
+    ];
+    let y = [
+        row(&av_p, 0).cross(p),
+        row(&av_p, 1).cross(p),
+        row(&av_p, 2).cross(p),
+    ];
+    let e = |i: usize, j: usize| aa[(i, j)] + x[j][i] - y[i][j];
+    let (e01, e02, e12) = (e(0, 1), e(0, 2), e(1, 2));
+    ArtInertia {
+        aa: M3::new(e(0, 0), e01, e02, e01, e(1, 1), e12, e02, e12, e(2, 2)),
+        av: av_p,
+        vv,
+    }
 }
 
 /// `a = IA⁻¹ (τ_base − pA)` for the 6 × 6 articulated inertia of the floating base
