@@ -97,6 +97,22 @@ pub(crate) fn body_placement(tree: &Pose, kind: Kind, axis: &V3, q: f64) -> Pose
     }
 }
 
+/// `Some(k)` for a revolute joint about a coordinate axis `±e_k` (what [`body_placement`]
+/// and the articulated-body algorithm specialise), `None` otherwise.
+pub(crate) fn principal_axis(kind: Kind, a: &V3) -> Option<usize> {
+    if kind != Kind::Revolute {
+        None
+    } else if a.x == 0.0 && a.y == 0.0 {
+        Some(2)
+    } else if a.x == 0.0 && a.z == 0.0 {
+        Some(1)
+    } else if a.y == 0.0 && a.z == 0.0 {
+        Some(0)
+    } else {
+        None
+    }
+}
+
 /// The joint's motion `X_J(q)` for a moving joint.
 #[inline(always)]
 pub(crate) fn joint_pose(kind: Kind, axis: &V3, q: f64) -> Pose {

@@ -62,6 +62,8 @@ pub(crate) struct Body {
     pub tree: Pose,
     /// `tree.r` is exactly the identity (forward kinematics then skips a 3 × 3 product).
     pub tree_rot_identity: bool,
+    /// `Some(k)` for a revolute joint about `±e_k` ([`crate::joint::principal_axis`]).
+    pub principal: Option<usize>,
     /// Inertia of the body (all merged links) in the body (joint) frame.
     pub inertia: Inertia,
     /// The same as CoM `c` (body frame; 0 if massless) and rotational inertia about the CoM,

@@ -399,8 +399,10 @@ impl ArtInertia {
         self.vv -= uf * u.f.transpose();
     }
 
-    /// The same inertia expressed in the parent frame of `pose` (`X^* I X^{-1}`).
-    #[inline(always)]
+    /// The same inertia expressed in the parent frame of `pose` (`X^* I X^{-1}`), for any
+    /// (also non-symmetric) blocks: the reference of the tests (the articulated-body
+    /// algorithm has its own, for symmetric blocks, in `algorithms/articulated.rs`).
+    #[cfg(test)]
     pub fn transformed(&self, pose: &Pose) -> ArtInertia {
         let r = &pose.r;
         let aa = r * self.aa * r.transpose();

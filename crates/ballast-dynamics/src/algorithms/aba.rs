@@ -6,14 +6,17 @@
 //! `q̈ = (Gᵀ M G)⁻¹ (τ − Gᵀ nle)` by CRBA and Cholesky.
 use nalgebra::DVector;
 
+use super::articulated::{
+    act_force, elementary_axis, pivot, project, transform, Elementary, General,
+};
 use super::crba::{crba_any, factor_mass_matrix, solve_factored};
 use super::rnea::rnea_inner;
-use super::{articulated_pivot, check, check_q, gather, take_full, Root};
+use super::{check, check_q, gather, take_full, Root};
 use crate::data::Data;
 use crate::error::DynamicsError;
 use crate::joint::{body_placement, subspace};
 use crate::model::Model;
-use crate::spatial::{ArtInertia, Force, Motion, Pose, M3, V3};
+use crate::spatial::{ArtInertia, Force, Motion, Pose, V3};
 
 /// Forward dynamics by the articulated-body algorithm:
 /// `q̈ = M⁻¹ (τ − C q̇ − g)` (on a floating base `q̈[0..6]` is the base's `v̇`, body frame).
@@ -63,9 +66,13 @@ fn aba_inner(
         let li = body_placement(&b.tree, b.kind, &b.axis, q[i]);
         d.li[i] = li;
         let vj = subspace(b.kind, &b.axis).scale(qd[i]);
-        let v = match b.parent {
-            Some(p) => li.inv_act_motion(&d.v[p]).add(&vj),
-            None if o > 0 => li.inv_act_motion(&root.v).add(&vj),
+        let vp = match b.parent {
+            Some(p) => Some(&d.v[p]),
+            None if o > 0 => Some(&root.v),
+            None => None,
+        };
+        let v = match vp {
+            Some(vp) => li.inv_act_motion(vp).add(&vj),
             None => vj,
         };
         d.v[i] = v;
@@ -80,7 +87,7 @@ fn aba_inner(
     for i in (0..n).rev() {
         let b = &m.bodies[i];
         let s = subspace(b.kind, &b.axis);
-        let (u, dinv) = articulated_pivot(m, i, &d.ia[i], &s)?;
+        let (u, dinv) = pivot(m, i, &d.ia[i], b, &s)?;
         let uu = tau[o + i] - s.dot(&d.pa[i]);
         d.u[i] = u;
         d.dinv[i] = dinv;
@@ -92,16 +99,18 @@ fn aba_inner(
             pa.n += u.n * (uu * dinv);
             pa.f += u.f * (uu * dinv);
             let li = &d.li[i];
-            let iap = transform_sym(&ia, li);
-            let pap = li.act_force(&pa);
-            match b.parent {
-                Some(p) => {
-                    d.ia[p].add_assign(&iap);
-                    d.pa[p].add_assign(&pap);
-                }
+            let (ia_p, pa_p) = match b.parent {
+                Some(p) => (&mut d.ia[p], &mut d.pa[p]),
+                None => (&mut d.base_ia, &mut d.base_pa),
+            };
+            match elementary_axis(b) {
+                Some(0) => accumulate_elementary::<0>(li, &ia, &pa, ia_p, pa_p),
+                Some(1) => accumulate_elementary::<1>(li, &ia, &pa, ia_p, pa_p),
+                Some(_) => accumulate_elementary::<2>(li, &ia, &pa, ia_p, pa_p),
                 None => {
-                    d.base_ia.add_assign(&iap);
-                    d.base_pa.add_assign(&pap);
+                    let r = General(&li.r);
+                    ia_p.add_assign(&transform(&r, &li.p, &ia));
+                    pa_p.add_assign(&act_force(&r, &li.p, &pa));
                 }
             }
         }
@@ -127,7 +136,8 @@ fn aba_inner(
             Some(p) => d.a[p],
             None => a_root,
         };
-        let a = d.li[i].inv_act_motion(&ap).add(&d.c[i]);
+        let li = &d.li[i];
+        let a = li.inv_act_motion(&ap).add(&d.c[i]);
         let qdd = (d.uu[i] - a.dot(&d.u[i])) * d.dinv[i];
         d.qdd[o + i] = qdd;
         d.a[i] = a.add(&subspace(b.kind, &b.axis).scale(qdd));
@@ -135,71 +145,20 @@ fn aba_inner(
     Ok(())
 }
 
-/// `I^A − U D⁻¹ Uᵀ` for a symmetric `I^A`: the six independent entries of the diagonal
-/// blocks only (the result is exactly symmetric).
-#[inline(always)]
-fn project(ia: &ArtInertia, u: &Force, dinv: f64) -> ArtInertia {
-    let un = u.n * dinv;
-    let uf = u.f * dinv;
-    let sym = |a: &M3, x: &V3, y: &V3| {
-        let e = |i: usize, j: usize| a[(i, j)] - x[i] * y[j];
-        let (e01, e02, e12) = (e(0, 1), e(0, 2), e(1, 2));
-        M3::new(e(0, 0), e01, e02, e01, e(1, 1), e12, e02, e12, e(2, 2))
-    };
-    ArtInertia {
-        aa: sym(&ia.aa, &un, &u.n),
-        av: ia.av - un * u.f.transpose(),
-        vv: sym(&ia.vv, &uf, &u.f),
-    }
-}
-
-/// `R A Rᵀ` for a symmetric `A`: `B = R A`, then the six entries `b_i · r_j` (`i ≤ j`).
-#[inline(always)]
-fn rot_sym(r: &M3, a: &M3) -> M3 {
-    let b = r * a;
-    let e =
-        |i: usize, j: usize| b[(i, 0)] * r[(j, 0)] + b[(i, 1)] * r[(j, 1)] + b[(i, 2)] * r[(j, 2)];
-    let (e01, e02, e12) = (e(0, 1), e(0, 2), e(1, 2));
-    M3::new(e(0, 0), e01, e02, e01, e(1, 1), e12, e02, e12, e(2, 2))
-}
-
-/// The symmetric articulated inertia in the parent frame of `pose` (`X* I X⁻¹`), for
-/// symmetric diagonal blocks: rotated `aa = R aa Rᵀ`, `av = R av Rᵀ`, `vv = R vv Rᵀ`, then
-/// the origin shifted by `p` (`P = [p]`): `av' = av + P vv`, `aa' = aa + P avᵀ − av' P`
-/// (symmetric: `P avᵀ − av P` and `−P vv P` are), the column `j` of `P avᵀ` being
-/// `p × (row j of av)` and the row `i` of `av' P` being `(row i of av') × p`; six entries of
-/// `aa'`.
-#[inline(always)]
-fn transform_sym(ia: &ArtInertia, pose: &Pose) -> ArtInertia {
-    let r = &pose.r;
-    let p = &pose.p;
-    let aa = rot_sym(r, &ia.aa);
-    let vv = rot_sym(r, &ia.vv);
-    let av = r * ia.av * r.transpose();
-    let av_p = M3::from_columns(&[
-        av.column(0) + p.cross(&vv.column(0)),
-        av.column(1) + p.cross(&vv.column(1)),
-        av.column(2) + p.cross(&vv.column(2)),
-    ]);
-    let row = |m: &M3, i: usize| V3::new(m[(i, 0)], m[(i, 1)], m[(i, 2)]);
-    // x[j] = p × (row j of av), y[i] = (row i of av') × p
-    let x = [
-        p.cross(&row(&av, 0)),
-        p.cross(&row(&av, 1)),
-        p.cross(&row(&av, 2)),
-    ];
-    let y = [
-        row(&av_p, 0).cross(p),
-        row(&av_p, 1).cross(p),
-        row(&av_p, 2).cross(p),
-    ];
-    let e = |i: usize, j: usize| aa[(i, j)] + x[j][i] - y[i][j];
-    let (e01, e02, e12) = (e(0, 1), e(0, 2), e(1, 2));
-    ArtInertia {
-        aa: M3::new(e(0, 0), e01, e02, e01, e(1, 1), e12, e02, e12, e(2, 2)),
-        av: av_p,
-        vv,
-    }
+/// `I^A_λ += X* I^A X⁻¹`, `p^A_λ += X* p^A` for a placement rotating by the elementary
+/// `R_K` (out of line: inlined beside the general arm it costs the other bodies more than it
+/// saves, callgrind).
+#[inline(never)]
+fn accumulate_elementary<const K: usize>(
+    li: &Pose,
+    ia: &ArtInertia,
+    pa: &Force,
+    ia_p: &mut ArtInertia,
+    pa_p: &mut Force,
+) {
+    let r = Elementary::<K>::of(&li.r);
+    ia_p.add_assign(&transform(&r, &li.p, ia));
+    pa_p.add_assign(&act_force(&r, &li.p, pa));
 }
 
 /// `a = IA⁻¹ (τ_base − pA)` for the 6 × 6 articulated inertia of the floating base

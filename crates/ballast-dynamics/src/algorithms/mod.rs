@@ -28,6 +28,7 @@ use crate::model::Model;
 use crate::spatial::{ArtInertia, Force, Inertia, Motion, Pose, V3};
 
 mod aba;
+mod articulated;
 mod coriolis;
 mod crba;
 mod frames;

@@ -326,16 +326,19 @@ pub(crate) fn build(
             let ji = via.unwrap_or(0);
             let j = &b.joints[ji];
             let bi = bodies.len();
+            let kind = if j.joint_type == JointType::Prismatic {
+                Kind::Prismatic
+            } else {
+                Kind::Revolute
+            };
+            let axis = unit_axis(j.axis);
             bodies.push(Body {
                 parent: parent_body,
-                kind: if j.joint_type == JointType::Prismatic {
-                    Kind::Prismatic
-                } else {
-                    Kind::Revolute
-                },
-                axis: unit_axis(j.axis),
+                kind,
+                axis,
                 tree: x,
                 tree_rot_identity: x.r == crate::spatial::M3::identity(),
+                principal: crate::joint::principal_axis(kind, &axis),
                 inertia: Inertia::ZERO,
                 com: V3::zeros(),
                 icom: crate::spatial::M3::zeros(),
