@@ -14,7 +14,7 @@ use super::rnea::rnea_inner;
 use super::{check, check_q, gather, take_full, Root};
 use crate::data::Data;
 use crate::error::DynamicsError;
-use crate::joint::{body_placement, subspace};
+use crate::joint::{body_placement, subspace, Kind};
 use crate::model::Model;
 use crate::spatial::{ArtInertia, Force, Motion, Pose, V3};
 
@@ -62,23 +62,43 @@ fn aba_inner(
 ) -> Result<(), DynamicsError> {
     let n = m.bodies.len();
     let o = m.v_offset();
+    // equal lengths up front: no bounds checks per body below (parents still checked)
+    let (q, qd, tau_j) = (&q[..n], &qd[..n], &tau[o..o + n]);
+    let (li, vel, c, ia, pa) = (
+        &mut d.li[..n],
+        &mut d.v[..n],
+        &mut d.c[..n],
+        &mut d.ia[..n],
+        &mut d.pa[..n],
+    );
+    let (us, dinvs, uus) = (&mut d.u[..n], &mut d.dinv[..n], &mut d.uu[..n]);
     for (i, b) in m.bodies.iter().enumerate() {
-        let li = body_placement(&b.tree, b.kind, &b.axis, q[i]);
-        d.li[i] = li;
+        let l = body_placement(&b.tree, b.kind, &b.axis, q[i]);
+        li[i] = l;
         let vj = subspace(b.kind, &b.axis).scale(qd[i]);
         let vp = match b.parent {
-            Some(p) => Some(&d.v[p]),
+            Some(p) => Some(&vel[p]),
             None if o > 0 => Some(&root.v),
             None => None,
         };
         let v = match vp {
-            Some(vp) => li.inv_act_motion(vp).add(&vj),
+            Some(vp) => l.inv_act_motion(vp).add(&vj),
             None => vj,
         };
-        d.v[i] = v;
-        d.c[i] = v.cross_motion(&vj);
-        d.ia[i] = ArtInertia::from_rigid(&b.inertia);
-        d.pa[i] = v.cross_force(&b.inertia.mul_motion(&v));
+        vel[i] = v;
+        // v × vj with vj = (ω_j, 0) or (0, v_j)
+        c[i] = match b.kind {
+            Kind::Revolute => Motion {
+                w: v.w.cross(&vj.w),
+                v: v.v.cross(&vj.w),
+            },
+            Kind::Prismatic => Motion {
+                w: V3::zeros(),
+                v: v.w.cross(&vj.v),
+            },
+        };
+        ia[i] = ArtInertia::from_rigid(&b.inertia);
+        pa[i] = v.cross_force(&b.inertia.mul_motion(&v));
     }
     if let Some(ib) = &m.base {
         d.base_ia = ArtInertia::from_rigid(ib);
@@ -87,30 +107,30 @@ fn aba_inner(
     for i in (0..n).rev() {
         let b = &m.bodies[i];
         let s = subspace(b.kind, &b.axis);
-        let (u, dinv) = pivot(m, i, &d.ia[i], b, &s)?;
-        let uu = tau[o + i] - s.dot(&d.pa[i]);
-        d.u[i] = u;
-        d.dinv[i] = dinv;
-        d.uu[i] = uu;
+        let (u, dinv) = pivot(m, i, &ia[i], b, &s)?;
+        let uu = tau_j[i] - s.dot(&pa[i]);
+        us[i] = u;
+        dinvs[i] = dinv;
+        uus[i] = uu;
         if b.parent.is_some() || o > 0 {
-            let ia = project(&d.ia[i], &u, dinv);
-            let mut pa = d.pa[i];
-            pa.add_assign(&ia.mul_motion(&d.c[i]));
-            pa.n += u.n * (uu * dinv);
-            pa.f += u.f * (uu * dinv);
-            let li = &d.li[i];
+            let iai = project(&ia[i], &u, dinv);
+            let mut pai = pa[i];
+            pai.add_assign(&iai.mul_motion(&c[i]));
+            pai.n += u.n * (uu * dinv);
+            pai.f += u.f * (uu * dinv);
+            let l = &li[i];
             let (ia_p, pa_p) = match b.parent {
-                Some(p) => (&mut d.ia[p], &mut d.pa[p]),
+                Some(p) => (&mut ia[p], &mut pa[p]),
                 None => (&mut d.base_ia, &mut d.base_pa),
             };
             match elementary_axis(b) {
-                Some(0) => accumulate_elementary::<0>(li, &ia, &pa, ia_p, pa_p),
-                Some(1) => accumulate_elementary::<1>(li, &ia, &pa, ia_p, pa_p),
-                Some(_) => accumulate_elementary::<2>(li, &ia, &pa, ia_p, pa_p),
+                Some(0) => accumulate_elementary::<0>(l, &iai, &pai, ia_p, pa_p),
+                Some(1) => accumulate_elementary::<1>(l, &iai, &pai, ia_p, pa_p),
+                Some(_) => accumulate_elementary::<2>(l, &iai, &pai, ia_p, pa_p),
                 None => {
-                    let r = General(&li.r);
-                    ia_p.add_assign(&transform(&r, &li.p, &ia));
-                    pa_p.add_assign(&act_force(&r, &li.p, &pa));
+                    let r = General(&l.r);
+                    ia_p.add_assign(&transform(&r, &l.p, &iai));
+                    pa_p.add_assign(&act_force(&r, &l.p, &pai));
                 }
             }
         }
@@ -130,17 +150,16 @@ fn aba_inner(
     } else {
         root.a
     };
-    for i in 0..n {
-        let b = &m.bodies[i];
+    let (acc, qdd) = (&mut d.a[..n], &mut d.qdd.as_mut_slice()[o..o + n]);
+    for (i, b) in m.bodies.iter().enumerate() {
         let ap = match b.parent {
-            Some(p) => d.a[p],
+            Some(p) => acc[p],
             None => a_root,
         };
-        let li = &d.li[i];
-        let a = li.inv_act_motion(&ap).add(&d.c[i]);
-        let qdd = (d.uu[i] - a.dot(&d.u[i])) * d.dinv[i];
-        d.qdd[o + i] = qdd;
-        d.a[i] = a.add(&subspace(b.kind, &b.axis).scale(qdd));
+        let a = li[i].inv_act_motion(&ap).add(&c[i]);
+        let x = (uus[i] - a.dot(&us[i])) * dinvs[i];
+        qdd[i] = x;
+        acc[i] = a.add(&subspace(b.kind, &b.axis).scale(x));
     }
     Ok(())
 }
