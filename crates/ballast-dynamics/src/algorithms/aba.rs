@@ -11,7 +11,7 @@ use super::articulated::{
 };
 use super::crba::{crba_any, factor_mass_matrix, solve_factored};
 use super::rnea::rnea_inner;
-use super::{check, check_q, gather, take_full, Root};
+use super::{check, check_q, fixed_base_args_ok, gather, take_full, Root};
 use crate::data::Data;
 use crate::error::DynamicsError;
 use crate::joint::{body_placement, subspace, Kind};
@@ -27,9 +27,14 @@ pub fn aba<'d>(
     qd: &[f64],
     tau: &[f64],
 ) -> Result<&'d DVector<f64>, DynamicsError> {
-    let (pose, qj) = check_q(m, d, q)?;
-    check(m, d, qd, "qd")?;
-    check(m, d, tau, "tau")?;
+    let (pose, qj) = if fixed_base_args_ok(m, d, q, qd, tau) {
+        (Pose::IDENTITY, q)
+    } else {
+        let (pose, qj) = check_q(m, d, q)?;
+        check(m, d, qd, "qd")?;
+        check(m, d, tau, "tau")?;
+        (pose, qj)
+    };
     let o = m.v_offset();
     let root = Root::new(m, &pose, Some(qd), None);
     let Some(c) = &m.coupling else {

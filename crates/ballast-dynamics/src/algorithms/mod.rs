@@ -103,6 +103,26 @@ pub(super) fn check_q<'q>(
     config_parts(m, q, "q")
 }
 
+/// The checks of [`check_q`] and [`check`] for `q` and two velocity-like arguments at once on
+/// a fixed base, without naming anything: `true` if all pass (right data, lengths, all
+/// entries finite: `x − x` is 0 for a finite `x`, NaN otherwise). On `false` the caller runs
+/// the individual checks for the error.
+#[inline(always)]
+pub(super) fn fixed_base_args_ok(m: &Model, d: &Data, q: &[f64], x: &[f64], y: &[f64]) -> bool {
+    let nv = m.nv();
+    let finite = |z: &[f64]| z.iter().fold(0.0, |acc, &v| acc + (v - v)) == 0.0;
+    m.base.is_none()
+        && d.nv == nv
+        && d.li.len() == m.bodies.len()
+        && d.full.is_some() == m.coupling.is_some()
+        && q.len() == m.nq()
+        && x.len() == nv
+        && y.len() == nv
+        && finite(q)
+        && finite(x)
+        && finite(y)
+}
+
 /// [`check_q`] for the algorithms that do not depend on the base placement (CRBA, `M⁻¹`,
 /// the Coriolis matrix): the same checks, only the joint coordinates returned.
 #[inline(always)]
@@ -255,7 +275,11 @@ impl Root {
     /// From the base pose and the base parts of `v`, `v̇` (zero and ignored for a fixed base).
     pub(super) fn new(m: &Model, pose: &Pose, qd: Option<&[f64]>, qdd: Option<&[f64]>) -> Root {
         let mut a = qdd.map_or(Motion::ZERO, |x| base_motion(m, x));
-        a.v -= pose.r.tr_mul(&m.gravity);
+        if m.base.is_some() {
+            a.v -= pose.r.tr_mul(&m.gravity);
+        } else {
+            a.v -= m.gravity;
+        }
         Root {
             v: qd.map_or(Motion::ZERO, |x| base_motion(m, x)),
             a,
