@@ -86,10 +86,15 @@ fn aba_inner(
             None if o > 0 => Some(&root.v),
             None => None,
         };
-        let v = match vp {
-            Some(vp) => l.inv_act_motion(vp).add(&vj),
-            None => vj,
+        let Some(vp) = vp else {
+            // a root body of a fixed base: v = vj, v × vj = 0
+            vel[i] = vj;
+            c[i] = Motion::ZERO;
+            ia[i] = ArtInertia::from_rigid(&b.inertia);
+            pa[i] = vj.cross_force(&b.inertia.mul_motion(&vj));
+            continue;
         };
+        let v = l.inv_act_motion(vp).add(&vj);
         vel[i] = v;
         // v × vj with vj = (ω_j, 0) or (0, v_j)
         c[i] = match b.kind {
@@ -113,7 +118,11 @@ fn aba_inner(
         let b = &m.bodies[i];
         let s = subspace(b.kind, &b.axis);
         let (u, dinv) = pivot(m, i, &ia[i], b, &s)?;
-        let uu = tau_j[i] - s.dot(&pa[i]);
+        let uu = tau_j[i]
+            - match b.principal {
+                Some(k) => b.axis[k] * pa[i].n[k],
+                None => s.dot(&pa[i]),
+            };
         us[i] = u;
         dinvs[i] = dinv;
         uus[i] = uu;
@@ -164,7 +173,14 @@ fn aba_inner(
         let a = li[i].inv_act_motion(&ap).add(&c[i]);
         let x = (uus[i] - a.dot(&us[i])) * dinvs[i];
         qdd[i] = x;
-        acc[i] = a.add(&subspace(b.kind, &b.axis).scale(x));
+        acc[i] = match b.principal {
+            Some(k) => {
+                let mut a = a;
+                a.w[k] += b.axis[k] * x;
+                a
+            }
+            None => a.add(&subspace(b.kind, &b.axis).scale(x)),
+        };
     }
     Ok(())
 }
