@@ -7,7 +7,8 @@
 use nalgebra::DVector;
 
 use super::articulated::{
-    act_force, elementary_axis, pivot, project, transform, Elementary, General,
+    act_force, elementary_axis, elementary_placement, pivot, project, transform, Elementary,
+    General,
 };
 use super::crba::{crba_any, factor_mass_matrix, solve_factored};
 use super::rnea::rnea_inner;
@@ -78,7 +79,10 @@ fn aba_inner(
     );
     let (us, dinvs, uus) = (&mut d.u[..n], &mut d.dinv[..n], &mut d.uu[..n]);
     for (i, b) in m.bodies.iter().enumerate() {
-        let l = body_placement(&b.tree, b.kind, &b.axis, q[i]);
+        let l = match elementary_axis(b) {
+            Some(k) => elementary_placement(b, k, q[i]),
+            None => body_placement(&b.tree, b.kind, &b.axis, q[i]),
+        };
         li[i] = l;
         let vj = subspace(b.kind, &b.axis).scale(qd[i]);
         let vp = match b.parent {

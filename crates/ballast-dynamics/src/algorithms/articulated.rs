@@ -16,7 +16,7 @@
 use super::articulated_pivot;
 use crate::error::DynamicsError;
 use crate::model::{Body, Model};
-use crate::spatial::{ArtInertia, Force, Motion, M3, V3};
+use crate::spatial::{sin_cos, ArtInertia, Force, Motion, Pose, M3, V3};
 
 /// A symmetric 3 × 3 matrix from its entries `e(i, j)`, `i ≤ j`.
 #[inline(always)]
@@ -179,6 +179,19 @@ pub(super) fn elementary_axis(b: &Body) -> Option<usize> {
     } else {
         None
     }
+}
+
+/// The placement `(R_k(a_k q), p_tree)` of a body with [`elementary_axis`] `Some(k)` (what
+/// `body_placement` gives for an identity tree rotation, without the product by it).
+#[inline(always)]
+pub(super) fn elementary_placement(b: &Body, k: usize, q: f64) -> Pose {
+    let (s, c) = sin_cos(q * b.axis[k]);
+    let r = match k {
+        0 => M3::new(1.0, 0.0, 0.0, 0.0, c, -s, 0.0, s, c),
+        1 => M3::new(c, 0.0, s, 0.0, 1.0, 0.0, -s, 0.0, c),
+        _ => M3::new(c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0),
+    };
+    Pose { r, p: b.tree.p }
 }
 
 /// [`articulated_pivot`] with the column and row of a principal revolute axis.
