@@ -105,12 +105,12 @@ pub(super) fn check_q<'q>(
 
 /// The checks of [`check_q`] and [`check`] for `q` and two velocity-like arguments at once on
 /// a fixed base, without naming anything: `true` if all pass (right data, lengths, all
-/// entries finite: `x − x` is 0 for a finite `x`, NaN otherwise). On `false` the caller runs
+/// entries finite: `0 · x` is ±0 for a finite `x`, NaN otherwise). On `false` the caller runs
 /// the individual checks for the error.
 #[inline(always)]
 pub(super) fn fixed_base_args_ok(m: &Model, d: &Data, q: &[f64], x: &[f64], y: &[f64]) -> bool {
     let nv = m.nv();
-    let finite = |z: &[f64]| z.iter().fold(0.0, |acc, &v| acc + (v - v)) == 0.0;
+    let finite = |z: &[f64]| z.iter().fold(0.0, |acc, &v| acc + v * 0.0) == 0.0;
     m.base.is_none()
         && d.nv == nv
         && d.li.len() == m.bodies.len()
