@@ -36,6 +36,7 @@
 
 pub mod cholesky;
 pub mod controllability;
+mod cpu;
 pub mod dd;
 pub mod lu;
 pub mod lu_small;

@@ -72,8 +72,7 @@ unsafe fn dispatch(
 ) -> bool {
     #[cfg(target_arch = "x86_64")]
     {
-        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
-        {
+        if crate::cpu::has_avx2_fma() {
             // SAFETY: the CPU has avx2 and fma (checked); the caller's contract.
             return unsafe { dispatch_fma(fac, r, m, c, x, ldx, tol) };
         }

@@ -53,7 +53,7 @@ pub(crate) unsafe fn gemm_ptr(
     }
     #[cfg(target_arch = "x86_64")]
     {
-        if has_fma() {
+        if crate::cpu::has_avx2_fma() {
             // SAFETY: the CPU supports avx2 and fma (checked at run time); the caller's contract.
             unsafe { gemm_fma(m, n, k, alpha, a, lda, op, b, ldb, beta, c, ldc) };
             return;
@@ -107,23 +107,6 @@ unsafe fn gemm_faer(
         Accum::Add
     };
     faer::linalg::matmul::matmul(dst, accum, lhs, rhs, alpha, Par::Seq);
-}
-
-#[cfg(target_arch = "x86_64")]
-#[inline]
-fn has_fma() -> bool {
-    use std::sync::atomic::{AtomicU8, Ordering};
-    static STATE: AtomicU8 = AtomicU8::new(0);
-    match STATE.load(Ordering::Relaxed) {
-        1 => true,
-        2 => false,
-        _ => {
-            let yes = std::arch::is_x86_feature_detected!("avx2")
-                && std::arch::is_x86_feature_detected!("fma");
-            STATE.store(if yes { 1 } else { 2 }, Ordering::Relaxed);
-            yes
-        }
-    }
 }
 
 #[cfg(target_arch = "x86_64")]

@@ -71,8 +71,7 @@ fn unblocked(
 ) {
     #[cfg(target_arch = "x86_64")]
     {
-        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
-        {
+        if crate::cpu::has_avx2_fma() {
             // SAFETY: the CPU supports avx2 and fma (checked at run time).
             unsafe { small_n!(n, unblocked_avx2, (n, k0, a, q, v, w)) };
             return;

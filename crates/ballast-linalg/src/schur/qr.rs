@@ -55,8 +55,7 @@ fn hqr(
 ) -> bool {
     #[cfg(target_arch = "x86_64")]
     {
-        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
-        {
+        if crate::cpu::has_avx2_fma() {
             // SAFETY: the CPU supports avx2 and fma (checked at run time).
             return unsafe { small_n!(n, hqr_avx2, (n, h, z, wr, wi, delay)) };
         }
@@ -384,8 +383,7 @@ struct Pending {
 fn flush(n: usize, h: &mut [f64], z: Option<&mut [f64]>, k0: usize, nu: usize, pend: &Pending) {
     #[cfg(target_arch = "x86_64")]
     {
-        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
-        {
+        if crate::cpu::has_avx2_fma() {
             // SAFETY: the CPU supports avx2 and fma (checked at run time).
             unsafe { flush_avx2(n, h, z, k0, nu, pend) };
             return;
