@@ -93,6 +93,27 @@ fn gemm_checked(
 
 /// Square `n x n` product `C = beta C + alpha A B` (all ld = n).
 pub fn mm(n: usize, alpha: f64, a: &[f64], b: &[f64], beta: f64, c: &mut [f64]) {
+    if (1..=8).contains(&n) {
+        assert!(a.len() >= n * n && b.len() >= n * n && c.len() >= n * n);
+        // SAFETY: bounds asserted above; `c` is a unique borrow (disjoint from `a` and `b`).
+        if unsafe {
+            kernel::narrow_ptr(
+                n,
+                n,
+                n,
+                alpha,
+                a.as_ptr(),
+                n,
+                b.as_ptr(),
+                n,
+                beta,
+                c.as_mut_ptr(),
+                n,
+            )
+        } {
+            return;
+        }
+    }
     gemm(n, n, n, alpha, a, n, b, n, beta, c, n);
 }
 
