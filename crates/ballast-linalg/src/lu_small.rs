@@ -1,7 +1,8 @@
 //! LU with partial pivoting for small matrices (n ≤ [`SMALL_LU_MAX`]): `P A = L U` and the
 //! solve `A X = B`, bit for bit the factors and solutions of [`lu_factor`] and [`lu_solve`]
 //! (the same pivots and, entry by entry, the same operations in the same order), in fixed-size
-//! code: the matrix in a stack array of the exact size, loops the compiler unrolls. For the
+//! code: the matrix in a stack array of the exact size, loops the compiler unrolls (and, where
+//! the CPU has AVX2, the factorization's column updates four rows per instruction). For the
 //! closed form of the finite-horizon Riccati equation and the Padé step of `expm`, two 6 x 6
 //! factorizations and solves with six right-hand sides per control update, where the general
 //! kernels spend most of their time on loop and bounds overhead. Larger `n` go to the general
@@ -50,7 +51,39 @@ pub fn lu_solve_small(n: usize, lu: &[f64], piv: &[usize], b: &mut [f64], nrhs: 
     }
 }
 
+/// Partial pivoting at step `k` on the columns `m` (rows `0..N` of each): the first row of
+/// largest `|m_ik|`, `i ≥ k`, swapped with row `k` in every column; returns its index.
+#[inline(always)]
+fn pivot_swap<const N: usize>(m: &mut [impl AsMut<[f64]> + AsRef<[f64]>], k: usize) -> usize {
+    let colk = m[k].as_ref();
+    let mut p = k;
+    let mut best = colk[k].abs();
+    for (i, v) in colk.iter().enumerate().take(N).skip(k + 1) {
+        if v.abs() > best {
+            best = v.abs();
+            p = i;
+        }
+    }
+    if p != k {
+        for col in m.iter_mut() {
+            col.as_mut().swap(k, p);
+        }
+    }
+    p
+}
+
 fn factor<const N: usize>(a: &mut [f64], piv: &mut [usize]) -> f64 {
+    assert!(a.len() >= N * N && piv.len() >= N);
+    #[cfg(target_arch = "x86_64")]
+    if N >= 2 && crate::cpu::has_avx2_fma() {
+        // SAFETY: the CPU supports avx2 (checked just above); sizes asserted above.
+        return unsafe { factor_avx::<N>(a, piv) };
+    }
+    factor_scalar::<N>(a, piv)
+}
+
+/// The portable [`factor`] (any CPU).
+fn factor_scalar<const N: usize>(a: &mut [f64], piv: &mut [usize]) -> f64 {
     assert!(a.len() >= N * N && piv.len() >= N);
     // columns of the matrix
     let mut m = [[0.0f64; N]; N];
@@ -58,21 +91,7 @@ fn factor<const N: usize>(a: &mut [f64], piv: &mut [usize]) -> f64 {
         col.copy_from_slice(&a[j * N..j * N + N]);
     }
     for k in 0..N {
-        let mut p = k;
-        let mut best = m[k][k].abs();
-        for i in (k + 1)..N {
-            let v = m[k][i].abs();
-            if v > best {
-                best = v;
-                p = i;
-            }
-        }
-        piv[k] = p;
-        if p != k {
-            for col in m.iter_mut() {
-                col.swap(k, p);
-            }
-        }
+        piv[k] = pivot_swap::<N>(&mut m, k);
         let d = m[k][k];
         if d == 0.0 {
             continue;
@@ -105,8 +124,79 @@ fn factor<const N: usize>(a: &mut [f64], piv: &mut [usize]) -> f64 {
     }
 }
 
+/// [`factor`] with the column updates (the scaling of column k below the pivot and the
+/// rank-one update of each later column) on AVX2 vectors over the rows: the same products and
+/// differences entry by entry (multiply, then subtract: no fused multiply-add), the rows at
+/// or above the pivot kept by a blend, so the factors are the same bit for bit; the pivot
+/// search and the row swaps stay scalar.
+///
+/// # Safety
+/// The CPU supports avx2; `a` holds N x N entries and `piv` N.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn factor_avx<const N: usize>(a: &mut [f64], piv: &mut [usize]) -> f64 {
+    use std::arch::x86_64::*;
+    // columns padded to two vectors of four rows (the padding rows stay zero)
+    let mut m = [[0.0f64; 8]; N];
+    for (j, col) in m.iter_mut().enumerate() {
+        col[..N].copy_from_slice(&a[j * N..j * N + N]);
+    }
+    let two = N > 4;
+    let rows_lo = _mm256_setr_pd(0.0, 1.0, 2.0, 3.0);
+    let rows_hi = _mm256_setr_pd(4.0, 5.0, 6.0, 7.0);
+    for k in 0..N {
+        piv[k] = pivot_swap::<N>(&mut m, k);
+        let d = m[k][k];
+        if d == 0.0 {
+            continue;
+        }
+        let kk = _mm256_set1_pd(k as f64);
+        // lanes of the rows below the pivot
+        let below = [
+            _mm256_cmp_pd::<_CMP_GT_OQ>(rows_lo, kk),
+            _mm256_cmp_pd::<_CMP_GT_OQ>(rows_hi, kk),
+        ];
+        let inv = _mm256_set1_pd(1.0 / d);
+        let vecs = if two { 2 } else { 1 };
+        let mut colk = [_mm256_setzero_pd(); 2];
+        for (h, ck) in colk.iter_mut().enumerate().take(vecs) {
+            let ptr = m[k].as_mut_ptr().add(4 * h);
+            let c = _mm256_loadu_pd(ptr);
+            *ck = _mm256_blendv_pd(c, _mm256_mul_pd(c, inv), below[h]);
+            _mm256_storeu_pd(ptr, *ck);
+        }
+        for col in m.iter_mut().skip(k + 1) {
+            let f = col[k];
+            if f != 0.0 {
+                let vf = _mm256_set1_pd(f);
+                for (h, ck) in colk.iter().enumerate().take(vecs) {
+                    let ptr = col.as_mut_ptr().add(4 * h);
+                    let c = _mm256_loadu_pd(ptr);
+                    let upd = _mm256_sub_pd(c, _mm256_mul_pd(*ck, vf));
+                    _mm256_storeu_pd(ptr, _mm256_blendv_pd(c, upd, below[h]));
+                }
+            }
+        }
+    }
+    for (j, col) in m.iter().enumerate() {
+        a[j * N..j * N + N].copy_from_slice(&col[..N]);
+    }
+    // smallest |u_kk| over the largest, as lu_factor (same max/min sequence)
+    let (mut umax, mut umin) = (0.0f64, f64::INFINITY);
+    for (k, col) in m.iter().enumerate() {
+        umax = umax.max(col[k].abs());
+        umin = umin.min(col[k].abs());
+    }
+    if umax == 0.0 || !umin.is_finite() {
+        0.0
+    } else {
+        umin / umax
+    }
+}
+
 fn solve<const N: usize>(lu: &[f64], piv: &[usize], b: &mut [f64], nrhs: usize) {
     assert!(lu.len() >= N * N && piv.len() >= N && b.len() >= N * nrhs);
+
     let mut f = [[0.0f64; N]; N];
     for (j, col) in f.iter_mut().enumerate() {
         col.copy_from_slice(&lu[j * N..j * N + N]);
@@ -183,11 +273,28 @@ mod tests {
                 }
                 let (mut a1, mut a2) = (a.clone(), a.clone());
                 let (mut p1, mut p2) = (vec![0; n], vec![0; n]);
+                let (mut a3, mut p3) = (a.clone(), vec![0; n]);
                 let r1 = lu_factor(n, &mut a1, &mut p1);
                 let r2 = lu_factor_small(n, &mut a2, &mut p2);
                 assert!(
                     same(&a1, &a2) && p1 == p2 && r1.to_bits() == r2.to_bits(),
                     "n {n}"
+                );
+                // the portable path too (lu_factor_small takes AVX2 where the CPU has it)
+                let r3 = match n {
+                    1 => factor_scalar::<1>(&mut a3, &mut p3),
+                    2 => factor_scalar::<2>(&mut a3, &mut p3),
+                    3 => factor_scalar::<3>(&mut a3, &mut p3),
+                    4 => factor_scalar::<4>(&mut a3, &mut p3),
+                    5 => factor_scalar::<5>(&mut a3, &mut p3),
+                    6 => factor_scalar::<6>(&mut a3, &mut p3),
+                    7 => factor_scalar::<7>(&mut a3, &mut p3),
+                    8 => factor_scalar::<8>(&mut a3, &mut p3),
+                    _ => lu_factor(n, &mut a3, &mut p3),
+                };
+                assert!(
+                    same(&a1, &a3) && p1 == p3 && r1.to_bits() == r3.to_bits(),
+                    "n {n} (portable)"
                 );
                 for nrhs in [1, 3, 4, 6, 9] {
                     let mut b = data(n * nrhs, 100 + seed);

@@ -10,7 +10,7 @@
 //! `Bd = ∫₀^Ts e^{A s} ds B` (Van Loan 1978).
 use crate::validate::{check_finite, check_shape};
 use crate::RiccatiError;
-use ballast_linalg::{fro, lu_factor_small, lu_solve_small, mm};
+use ballast_linalg::{lu_factor_small, lu_solve_small, mm};
 use nalgebra::DMatrix;
 
 const THETA: [(usize, f64); 4] = [
@@ -181,17 +181,20 @@ impl Expm {
             mm(n, 1.0, v, v, 0.0, u);
             std::mem::swap(u, v);
         }
-        if !fro(v).is_finite() {
+        if !v.iter().all(|x| x.is_finite()) {
             return Err(RiccatiError::NonFinite {
                 matrix: "exp(A) (overflow)",
             });
         }
-        self.out.as_mut_slice().copy_from_slice(v);
+        let out = self.out.as_mut_slice();
+        out.copy_from_slice(v);
         if balanced {
-            // exp(A) = D exp(D⁻¹ A D) D⁻¹
-            for j in 0..n {
-                for i in 0..n {
-                    self.out[(i, j)] *= self.d[i] / self.d[j];
+            // exp(A) = D exp(D⁻¹ A D) D⁻¹ (D holds powers of two: d_i / d_j = d_i · (1 / d_j)
+            // exactly)
+            for (col, dj) in out.chunks_exact_mut(n).zip(&self.d) {
+                let inv = 1.0 / dj;
+                for (o, di) in col.iter_mut().zip(&self.d) {
+                    *o *= di * inv;
                 }
             }
         }
