@@ -1,9 +1,11 @@
 //! Matrix products and elementwise helpers on column-major slices (`a[i + j * ld]`).
 //!
 //! [`gemm`] is register blocked (8×4 micro-kernel; AVX2/FMA selected at run time, portable
-//! fallback); no workspace, no allocation.
+//! fallback), with an unrolled kernel for `A` of at most 8 x 8 (`narrow.rs`, the 6 x 6 products
+//! of the paper arm's Riccati work); no workspace, no allocation.
 
 mod kernel;
+mod narrow;
 
 pub use kernel::FAER_MIN_FLOPS;
 pub(crate) use kernel::{gemm_ptr, Op};
@@ -97,7 +99,7 @@ pub fn mm(n: usize, alpha: f64, a: &[f64], b: &[f64], beta: f64, c: &mut [f64]) 
         assert!(a.len() >= n * n && b.len() >= n * n && c.len() >= n * n);
         // SAFETY: bounds asserted above; `c` is a unique borrow (disjoint from `a` and `b`).
         if unsafe {
-            kernel::narrow_ptr(
+            narrow::narrow_ptr(
                 n,
                 n,
                 n,
