@@ -482,10 +482,11 @@ pub(super) unsafe fn gemm_impl<const F: bool>(
 }
 
 #[cfg(test)]
-mod tests {
+pub(super) mod tests {
     use super::*;
 
-    fn data(len: usize, seed: u64) -> Vec<f64> {
+    /// Deterministic entries in [−0.5, 0.5) (a 64-bit LCG), shared by the product tests.
+    pub(in crate::product) fn data(len: usize, seed: u64) -> Vec<f64> {
         let mut s = seed;
         (0..len)
             .map(|_| {

@@ -138,20 +138,9 @@ unsafe fn narrow_fma<const TWO: bool, const K: usize>(
 
 #[cfg(test)]
 mod tests {
+    use super::super::kernel::tests::data;
     use super::super::kernel::{gemm_impl, Op};
     use super::*;
-
-    fn data(len: usize, seed: u64) -> Vec<f64> {
-        let mut s = seed;
-        (0..len)
-            .map(|_| {
-                s = s
-                    .wrapping_mul(6364136223846793005)
-                    .wrapping_add(1442695040888963407);
-                ((s >> 11) as f64 / (1u64 << 53) as f64) - 0.5
-            })
-            .collect()
-    }
 
     /// The unrolled narrow kernel equals the general one bit for bit for every row count and
     /// depth it takes (and a few column counts), every kind of `β` (0 over a NaN, 1, other) and
