@@ -1,11 +1,12 @@
-//! The one run-time CPU test of the crate: whether the kernels compiled with
-//! `#[target_feature(enable = "avx2,fma")]` may run (products, the small-n Schur form, the
-//! QR's delayed flushes, the right-solve). Cached after the first call.
+//! The one run-time CPU test of the workspace: whether the code compiled with
+//! `#[target_feature(enable = "avx2,fma")]` (or `"avx2"`) may run (here: products, the small-n
+//! Schur form, the QR's delayed flushes, the right-solve, the small LU; in the crates above:
+//! the hot paths compiled twice, e.g. `expm`). Cached after the first call.
 
 /// AVX2 and FMA both present (x86-64), cached in a relaxed atomic (0 = unknown, 1 = yes, 2 = no).
 #[cfg(target_arch = "x86_64")]
 #[inline]
-pub(crate) fn has_avx2_fma() -> bool {
+pub fn has_avx2_fma() -> bool {
     use std::sync::atomic::{AtomicU8, Ordering};
     static STATE: AtomicU8 = AtomicU8::new(0);
     match STATE.load(Ordering::Relaxed) {

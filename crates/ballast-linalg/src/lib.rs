@@ -50,6 +50,8 @@ pub use cholesky::{
     chol_lsolve, chol_ltsolve, chol_solve, cholesky, cholesky_checked, NotPositiveDefinite,
 };
 pub use controllability::{is_controllable, ControllabilityTest};
+#[cfg(target_arch = "x86_64")]
+pub use cpu::has_avx2_fma;
 pub use dd::{dd_fma, dd_product, dd_refined_gain, two_sum};
 pub use lu::{lu_factor, lu_scratch, lu_solve, lu_solve_t};
 pub use lu_small::{lu_factor_small, lu_solve_small};
