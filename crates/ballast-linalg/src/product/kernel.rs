@@ -54,14 +54,6 @@ pub(crate) unsafe fn gemm_ptr(
     #[cfg(target_arch = "x86_64")]
     {
         if crate::cpu::has_avx2_fma() {
-            // SAFETY: the caller's contract.
-            if op == Op::N
-                && unsafe {
-                    super::narrow::narrow_ptr(m, n, k, alpha, a, lda, b, ldb, beta, c, ldc)
-                }
-            {
-                return;
-            }
             // SAFETY: the CPU supports avx2 and fma (checked at run time); the caller's contract.
             unsafe { gemm_fma(m, n, k, alpha, a, lda, op, b, ldb, beta, c, ldc) };
             return;
@@ -486,7 +478,7 @@ pub(super) mod tests {
     use super::*;
 
     /// Deterministic entries in [−0.5, 0.5) (a 64-bit LCG), shared by the product tests.
-    pub(in crate::product) fn data(len: usize, seed: u64) -> Vec<f64> {
+    pub(crate) fn data(len: usize, seed: u64) -> Vec<f64> {
         let mut s = seed;
         (0..len)
             .map(|_| {

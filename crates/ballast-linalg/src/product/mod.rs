@@ -75,6 +75,26 @@ fn gemm_checked(
     assert!(k == 0 || b.len() >= ldb * (n - 1) + k);
     assert!(c.len() >= ldc * (n - 1) + m);
     // SAFETY: bounds asserted above; `c` is a unique borrow, so it overlaps neither `a` nor `b`.
+    if op == Op::N
+        && unsafe {
+            narrow::narrow_ptr(
+                m,
+                n,
+                k,
+                alpha,
+                a.as_ptr(),
+                lda,
+                b.as_ptr(),
+                ldb,
+                beta,
+                c.as_mut_ptr(),
+                ldc,
+            )
+        }
+    {
+        return;
+    }
+    // SAFETY: as above.
     unsafe {
         gemm_ptr(
             m,
