@@ -12,7 +12,7 @@
 /// # Safety
 /// As [`super::kernel::gemm_ptr`] with `op = N`.
 #[allow(clippy::too_many_arguments)]
-#[inline]
+#[inline(always)]
 pub(crate) unsafe fn narrow_ptr(
     m: usize,
     n: usize,
