@@ -39,7 +39,7 @@ pub fn aba<'d>(
     let o = m.v_offset();
     let root = Root::new(m, &pose, Some(qd), None);
     let Some(c) = &m.coupling else {
-        aba_inner(m, d, qj, &qd[o..], tau, &root)?;
+        aba_inner(m, d, (qj, &qd[o..], tau, &root))?;
         return Ok(&d.qdd);
     };
     // coupled mimic joints: the tree's ABA does not apply; q̈ = (Gᵀ M G)⁻¹ (τ − Gᵀ nle)
@@ -56,15 +56,39 @@ pub fn aba<'d>(
     Ok(&d.qdd)
 }
 
+/// The arguments of [`aba_inner`]: `(q, q̇, τ)` (joint coordinates, joint velocities, the whole
+/// nv vector `τ`) and the root motion.
+type Args<'a> = (&'a [f64], &'a [f64], &'a [f64], &'a Root);
+
 /// ABA into `d.qdd`; `tau` is the whole (nv) vector, `root` holds the base velocity and
-/// `−g` in the base frame (a fixed base: zero velocity, `a = (0, −g)`).
-fn aba_inner(
+/// `−g` in the base frame (a fixed base: zero velocity, `a = (0, −g)`). Compiled twice: for
+/// AVX2 (VEX three-operand code, the same IEEE operations in the same order, so the same
+/// results bit for bit) when the CPU has it, and for the baseline x86-64 otherwise.
+fn aba_inner(m: &Model, d: &mut Data, args: Args<'_>) -> Result<(), DynamicsError> {
+    #[cfg(target_arch = "x86_64")]
+    if super::has_avx2() {
+        #[allow(unsafe_code)]
+        // SAFETY: the CPU supports AVX2 (checked just above), the only requirement of the
+        // `#[target_feature(enable = "avx2")]` function; it is otherwise safe.
+        return unsafe { aba_avx2(m, d, args) };
+    }
+    aba_tree::<false>(m, d, args)
+}
+
+/// [`aba_tree`] compiled for AVX2.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn aba_avx2(m: &Model, d: &mut Data, args: Args<'_>) -> Result<(), DynamicsError> {
+    aba_tree::<true>(m, d, args)
+}
+
+/// The articulated-body algorithm's three passes; `INLINE` inlines the elementary transform
+/// (the AVX2 build, where that is cheaper on every robot measured; out of line otherwise).
+#[inline(always)]
+fn aba_tree<const INLINE: bool>(
     m: &Model,
     d: &mut Data,
-    q: &[f64],
-    qd: &[f64],
-    tau: &[f64],
-    root: &Root,
+    (q, qd, tau, root): Args<'_>,
 ) -> Result<(), DynamicsError> {
     let n = m.bodies.len();
     let o = m.v_offset();
@@ -142,6 +166,9 @@ fn aba_inner(
                 None => (&mut d.base_ia, &mut d.base_pa),
             };
             match elementary_axis(b) {
+                Some(0) if INLINE => accumulate::<0>(l, &iai, &pai, ia_p, pa_p),
+                Some(1) if INLINE => accumulate::<1>(l, &iai, &pai, ia_p, pa_p),
+                Some(_) if INLINE => accumulate::<2>(l, &iai, &pai, ia_p, pa_p),
                 Some(0) => accumulate_elementary::<0>(l, &iai, &pai, ia_p, pa_p),
                 Some(1) => accumulate_elementary::<1>(l, &iai, &pai, ia_p, pa_p),
                 Some(_) => accumulate_elementary::<2>(l, &iai, &pai, ia_p, pa_p),
@@ -194,6 +221,18 @@ fn aba_inner(
 /// saves, callgrind).
 #[inline(never)]
 fn accumulate_elementary<const K: usize>(
+    li: &Pose,
+    ia: &ArtInertia,
+    pa: &Force,
+    ia_p: &mut ArtInertia,
+    pa_p: &mut Force,
+) {
+    accumulate::<K>(li, ia, pa, ia_p, pa_p);
+}
+
+/// [`accumulate_elementary`], inlined.
+#[inline(always)]
+fn accumulate<const K: usize>(
     li: &Pose,
     ia: &ArtInertia,
     pa: &Force,

@@ -44,6 +44,14 @@ pub use minv::mass_matrix_inverse;
 pub use rnea::{gravity, nonlinear_effects, rnea};
 pub use rnea_batch::{rnea_batch, RneaBatch};
 
+/// Whether the kernels compiled with `#[target_feature(enable = "avx2")]` (ABA, the batched
+/// RNEA, ...) may run; `std` caches the CPU test.
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+pub(super) fn has_avx2() -> bool {
+    std::arch::is_x86_feature_detected!("avx2")
+}
+
 pub(super) fn check_data(m: &Model, d: &Data) -> Result<(), DynamicsError> {
     if d.nv != m.nv() || d.li.len() != m.bodies.len() || d.full.is_some() != m.coupling.is_some() {
         return Err(DynamicsError::DimensionMismatch {

@@ -251,7 +251,7 @@ fn dispatch(
     n: usize,
 ) {
     #[cfg(target_arch = "x86_64")]
-    if std::arch::is_x86_feature_detected!("avx2") {
+    if super::has_avx2() {
         // SAFETY: the CPU supports AVX2 (checked just above), the only requirement of a
         // `#[target_feature(enable = "avx2")]` function; `blocks_avx2` is otherwise safe.
         unsafe { blocks_avx2(m, ws, q, qd, qdd, tau, n) };
