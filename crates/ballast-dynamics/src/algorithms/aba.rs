@@ -60,26 +60,11 @@ pub fn aba<'d>(
 /// nv vector `τ`) and the root motion.
 type Args<'a> = (&'a [f64], &'a [f64], &'a [f64], &'a Root);
 
-/// ABA into `d.qdd`; `tau` is the whole (nv) vector, `root` holds the base velocity and
-/// `−g` in the base frame (a fixed base: zero velocity, `a = (0, −g)`). Compiled twice: for
-/// AVX2 (VEX three-operand code, the same IEEE operations in the same order, so the same
-/// results bit for bit) when the CPU has it, and for the baseline x86-64 otherwise.
-fn aba_inner(m: &Model, d: &mut Data, args: Args<'_>) -> Result<(), DynamicsError> {
-    #[cfg(target_arch = "x86_64")]
-    if super::has_avx2() {
-        #[allow(unsafe_code)]
-        // SAFETY: the CPU supports AVX2 (checked just above), the only requirement of the
-        // `#[target_feature(enable = "avx2")]` function; it is otherwise safe.
-        return unsafe { aba_avx2(m, d, args) };
-    }
-    aba_tree::<false>(m, d, args)
-}
-
-/// [`aba_tree`] compiled for AVX2.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-fn aba_avx2(m: &Model, d: &mut Data, args: Args<'_>) -> Result<(), DynamicsError> {
-    aba_tree::<true>(m, d, args)
+avx2_dispatch! {
+    /// ABA into `d.qdd`; `tau` is the whole (nv) vector, `root` holds the base velocity and
+    /// `−g` in the base frame (a fixed base: zero velocity, `a = (0, −g)`).
+    fn aba_inner(m: &Model, d: &mut Data, args: Args<'_>) -> Result<(), DynamicsError>
+        = aba_tree::<true>, aba_tree::<false>
 }
 
 /// The articulated-body algorithm's three passes; `INLINE` inlines the elementary transform

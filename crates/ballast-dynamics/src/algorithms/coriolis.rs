@@ -73,7 +73,14 @@ fn coriolis_b22(ic: &crate::spatial::Inertia, vw: &Motion) -> (crate::spatial::M
     (b22 * 0.5, h0)
 }
 
-fn coriolis_inner(m: &Model, d: &mut Data, q: &[f64], qd: &[f64], vb: &Motion) {
+avx2_dispatch! {
+    /// [`coriolis_tree`] (AVX2 when the CPU has it).
+    fn coriolis_inner(m: &Model, d: &mut Data, q: &[f64], qd: &[f64], vb: &Motion)
+        = coriolis_tree, coriolis_tree
+}
+
+#[inline(always)]
+fn coriolis_tree(m: &Model, d: &mut Data, q: &[f64], qd: &[f64], vb: &Motion) {
     let n = m.bodies.len();
     let o = m.v_offset();
     world_quantities(m, d, q);

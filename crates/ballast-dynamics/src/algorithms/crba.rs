@@ -47,7 +47,13 @@ fn set_base_column(mat: &mut DMatrix<f64>, k: usize, f: &Force) {
     }
 }
 
-fn crba_inner(m: &Model, d: &mut Data, q: &[f64]) {
+avx2_dispatch! {
+    /// [`crba_tree`] (AVX2 when the CPU has it).
+    fn crba_inner(m: &Model, d: &mut Data, q: &[f64]) = crba_tree, crba_tree
+}
+
+#[inline(always)]
+fn crba_tree(m: &Model, d: &mut Data, q: &[f64]) {
     world_quantities(m, d, q);
     let n = m.bodies.len();
     let o = m.v_offset();

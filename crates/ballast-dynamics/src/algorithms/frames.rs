@@ -33,10 +33,16 @@ pub(super) fn fk_any(
     Ok(())
 }
 
+avx2_dispatch! {
+    /// [`forward_kinematics_tree`] (AVX2 when the CPU has it).
+    fn forward_kinematics_inner(m: &Model, d: &mut Data, q: &[f64], root: &Pose)
+        = forward_kinematics_tree, forward_kinematics_tree
+}
+
 /// World placements `o` (the relative ones are not needed by the callers: `rnea`, `gravity`
 /// and `aba` compute theirs). `root` places the floating base (ignored for a fixed base).
 #[inline(always)]
-fn forward_kinematics_inner(m: &Model, d: &mut Data, q: &[f64], root: &Pose) {
+fn forward_kinematics_tree(m: &Model, d: &mut Data, q: &[f64], root: &Pose) {
     let floating = m.base.is_some();
     for (i, b) in m.bodies.iter().enumerate() {
         let parent = match b.parent {

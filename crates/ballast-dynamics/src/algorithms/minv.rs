@@ -46,7 +46,14 @@ pub fn mass_matrix_inverse<'d>(
     Ok(&d.minv)
 }
 
-fn recursive_inverse(m: &Model, d: &mut Data, q: &[f64]) -> Result<(), DynamicsError> {
+avx2_dispatch! {
+    /// [`recursive_tree`] (AVX2 when the CPU has it).
+    fn recursive_inverse(m: &Model, d: &mut Data, q: &[f64]) -> Result<(), DynamicsError>
+        = recursive_tree, recursive_tree
+}
+
+#[inline(always)]
+fn recursive_tree(m: &Model, d: &mut Data, q: &[f64]) -> Result<(), DynamicsError> {
     world_quantities(m, d, q);
     let n = m.bodies.len();
     let o = m.v_offset();

@@ -21,6 +21,32 @@
 //! world-frame quantities of CRBA and the Coriolis matrix.
 use nalgebra::DMatrix;
 
+/// `fn $name(args) -> R` running `$avx(args)` compiled for AVX2 when the CPU has it
+/// ([`has_avx2`]) and `$base(args)` otherwise. AVX2 here only means VEX three-operand code
+/// and wider moves: the same IEEE operations in the same order (no FMA), so the same
+/// results bit for bit, with fewer instructions. `$avx`, `$base` are `#[inline(always)]`.
+macro_rules! avx2_dispatch {
+    ($(#[$doc:meta])* $vis:vis fn $name:ident($($a:ident: $t:ty),* $(,)?) $(-> $r:ty)?
+        = $avx:path, $base:path) => {
+        $(#[$doc])*
+        $vis fn $name($($a: $t),*) $(-> $r)? {
+            #[cfg(target_arch = "x86_64")]
+            #[target_feature(enable = "avx2")]
+            fn avx2($($a: $t),*) $(-> $r)? {
+                $avx($($a),*)
+            }
+            #[cfg(target_arch = "x86_64")]
+            if $crate::algorithms::has_avx2() {
+                // SAFETY: the CPU supports AVX2 (checked just above), the only requirement
+                // of the `#[target_feature(enable = "avx2")]` function; it is otherwise safe.
+                #[allow(unsafe_code)]
+                return unsafe { avx2($($a),*) };
+            }
+            $base($($a),*)
+        }
+    };
+}
+
 use crate::data::{Data, Full};
 use crate::error::DynamicsError;
 use crate::joint::{body_placement, subspace, Coupling, Kind};

@@ -49,6 +49,19 @@ pub(super) fn rnea_inner(
     qdd: Option<&[f64]>,
     root: &Root,
 ) {
+    rnea_avx2_or_not(m, d, (q, qd, qdd, root));
+}
+
+/// The arguments of [`rnea_tree`]: `(q, q̇, q̈, root)`.
+type Args<'a> = (&'a [f64], &'a [f64], Option<&'a [f64]>, &'a Root);
+
+avx2_dispatch! {
+    /// [`rnea_tree`] (AVX2 when the CPU has it).
+    fn rnea_avx2_or_not(m: &Model, d: &mut Data, args: Args<'_>) = rnea_tree, rnea_tree
+}
+
+#[inline(always)]
+fn rnea_tree(m: &Model, d: &mut Data, (q, qd, qdd, root): Args<'_>) {
     for (i, b) in m.bodies.iter().enumerate() {
         let li = body_placement(&b.tree, b.kind, &b.axis, q[i]);
         d.li[i] = li;
@@ -121,10 +134,15 @@ pub fn gravity<'d>(
     Ok(&d.g)
 }
 
+avx2_dispatch! {
+    /// [`gravity_tree`] (AVX2 when the CPU has it).
+    fn gravity_inner(m: &Model, d: &mut Data, q: &[f64], g0: V3) = gravity_tree, gravity_tree
+}
+
 /// Gravity torques of the bodies into `d.uu` (and the base's into `d.base_f`); `g0` is the
 /// linear "acceleration" `−g` in the frame the tree hangs from.
 #[inline(always)]
-fn gravity_inner(m: &Model, d: &mut Data, q: &[f64], g0: V3) {
+fn gravity_tree(m: &Model, d: &mut Data, q: &[f64], g0: V3) {
     // body-frame "acceleration" of gravity (linear part only) and force
     for (i, b) in m.bodies.iter().enumerate() {
         let li = body_placement(&b.tree, b.kind, &b.axis, q[i]);
