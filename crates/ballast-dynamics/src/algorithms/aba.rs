@@ -7,8 +7,8 @@
 use nalgebra::DVector;
 
 use super::articulated::{
-    act_force, elementary_axis, elementary_placement, pivot, project, transform, Elementary,
-    General,
+    act_force, elementary_axis, elementary_placement, pivot, project, transform, AxisOffset,
+    Elementary, General, Offset, Rotation, Shift,
 };
 use super::crba::{crba_any, factor_mass_matrix, solve_factored};
 use super::rnea::rnea_inner;
@@ -158,9 +158,9 @@ fn aba_tree<const INLINE: bool>(
                 Some(1) => accumulate_elementary::<1>(l, &iai, &pai, ia_p, pa_p),
                 Some(_) => accumulate_elementary::<2>(l, &iai, &pai, ia_p, pa_p),
                 None => {
-                    let r = General(&l.r);
-                    ia_p.add_assign(&transform(&r, &l.p, &iai));
-                    pa_p.add_assign(&act_force(&r, &l.p, &pai));
+                    let (r, p) = (General(&l.r), Offset(&l.p));
+                    ia_p.add_assign(&transform(&r, &p, &iai));
+                    pa_p.add_assign(&act_force(&r, &p, &pai));
                 }
             }
         }
@@ -225,8 +225,27 @@ fn accumulate<const K: usize>(
     pa_p: &mut Force,
 ) {
     let r = Elementary::<K>::of(&li.r);
-    ia_p.add_assign(&transform(&r, &li.p, ia));
-    pa_p.add_assign(&act_force(&r, &li.p, pa));
+    let p = &li.p;
+    match (p.x == 0.0, p.y == 0.0, p.z == 0.0) {
+        (_, true, true) => shifted(&r, &AxisOffset::<0>(p.x), ia, pa, ia_p, pa_p),
+        (true, _, true) => shifted(&r, &AxisOffset::<1>(p.y), ia, pa, ia_p, pa_p),
+        (true, true, _) => shifted(&r, &AxisOffset::<2>(p.z), ia, pa, ia_p, pa_p),
+        _ => shifted(&r, &Offset(p), ia, pa, ia_p, pa_p),
+    }
+}
+
+/// `I^A_λ += X* I^A X⁻¹`, `p^A_λ += X* p^A` for the placement `(r, p)`.
+#[inline(always)]
+fn shifted(
+    r: &impl Rotation,
+    p: &impl Shift,
+    ia: &ArtInertia,
+    pa: &Force,
+    ia_p: &mut ArtInertia,
+    pa_p: &mut Force,
+) {
+    ia_p.add_assign(&transform(r, p, ia));
+    pa_p.add_assign(&act_force(r, p, pa));
 }
 
 /// `a = IA⁻¹ (τ_base − pA)` for the 6 × 6 articulated inertia of the floating base

@@ -129,13 +129,60 @@ impl<const K: usize> Rotation for Elementary<K> {
     }
 }
 
+/// The origin offset `p` of a body's placement in its parent, `p × x` and `x × p`.
+pub(super) trait Shift {
+    /// `p × x`.
+    fn p_cross(&self, x: &V3) -> V3;
+    /// `x × p`.
+    fn cross_p(&self, x: &V3) -> V3;
+}
+
+/// A general offset.
+pub(super) struct Offset<'a>(pub &'a V3);
+
+impl Shift for Offset<'_> {
+    #[inline(always)]
+    fn p_cross(&self, x: &V3) -> V3 {
+        self.0.cross(x)
+    }
+    #[inline(always)]
+    fn cross_p(&self, x: &V3) -> V3 {
+        x.cross(self.0)
+    }
+}
+
+/// An offset along the coordinate axis `e_M`, `p = p_M e_M` (links along one axis, as in
+/// DH-style URDFs): with `(M, M1, M2)` cyclic, `(p × x)_M1 = −p_M x_M2`,
+/// `(p × x)_M2 = p_M x_M1`, `(p × x)_M = 0`, the same products as the general cross product
+/// (its other terms are `0 · x`), 2 multiplications instead of 6.
+pub(super) struct AxisOffset<const M: usize>(pub f64);
+
+impl<const M: usize> Shift for AxisOffset<M> {
+    #[inline(always)]
+    fn p_cross(&self, x: &V3) -> V3 {
+        let (m1, m2) = ((M + 1) % 3, (M + 2) % 3);
+        let mut y = V3::zeros();
+        y[m1] = -(self.0 * x[m2]);
+        y[m2] = self.0 * x[m1];
+        y
+    }
+    #[inline(always)]
+    fn cross_p(&self, x: &V3) -> V3 {
+        let (m1, m2) = ((M + 1) % 3, (M + 2) % 3);
+        let mut y = V3::zeros();
+        y[m1] = x[m2] * self.0;
+        y[m2] = -(x[m1] * self.0);
+        y
+    }
+}
+
 /// Force from child to parent coordinates of the placement `(R, p)`.
 #[inline(always)]
-pub(super) fn act_force(r: &impl Rotation, p: &V3, f: &Force) -> Force {
+pub(super) fn act_force(r: &impl Rotation, p: &impl Shift, f: &Force) -> Force {
     let ff = r.rot(&f.f);
     Force {
         f: ff,
-        n: r.rot(&f.n) + p.cross(&ff),
+        n: r.rot(&f.n) + p.p_cross(&ff),
     }
 }
 
@@ -143,25 +190,25 @@ pub(super) fn act_force(r: &impl Rotation, p: &V3, f: &Force) -> Force {
 /// column `j` of `P avᵀ` is `p × (row j of av)`, the row `i` of `av' P` is
 /// `(row i of av') × p`.
 #[inline(always)]
-pub(super) fn transform(r: &impl Rotation, p: &V3, ia: &ArtInertia) -> ArtInertia {
+pub(super) fn transform(r: &impl Rotation, p: &impl Shift, ia: &ArtInertia) -> ArtInertia {
     let aa = r.rot_sym(&ia.aa);
     let vv = r.rot_sym(&ia.vv);
     let av = r.rot_gen(&ia.av);
     let av_p = M3::from_columns(&[
-        av.column(0) + p.cross(&vv.column(0)),
-        av.column(1) + p.cross(&vv.column(1)),
-        av.column(2) + p.cross(&vv.column(2)),
+        av.column(0) + p.p_cross(&vv.column(0).into_owned()),
+        av.column(1) + p.p_cross(&vv.column(1).into_owned()),
+        av.column(2) + p.p_cross(&vv.column(2).into_owned()),
     ]);
     let row = |m: &M3, i: usize| V3::new(m[(i, 0)], m[(i, 1)], m[(i, 2)]);
     let x = [
-        p.cross(&row(&av, 0)),
-        p.cross(&row(&av, 1)),
-        p.cross(&row(&av, 2)),
+        p.p_cross(&row(&av, 0)),
+        p.p_cross(&row(&av, 1)),
+        p.p_cross(&row(&av, 2)),
     ];
     let y = [
-        row(&av_p, 0).cross(p),
-        row(&av_p, 1).cross(p),
-        row(&av_p, 2).cross(p),
+        p.cross_p(&row(&av_p, 0)),
+        p.cross_p(&row(&av_p, 1)),
+        p.cross_p(&row(&av_p, 2)),
     ];
     ArtInertia {
         aa: sym(|i, j| aa[(i, j)] + x[j][i] - y[i][j]),
@@ -255,7 +302,7 @@ mod tests {
             p,
         };
         close(
-            &transform(&General(&pose.r), &p, &ia),
+            &transform(&General(&pose.r), &Offset(&p), &ia),
             &ia.transformed(&pose),
         );
         for k in 0..3 {
@@ -267,22 +314,56 @@ mod tests {
             };
             let want = ia.transformed(&pose);
             let got = match k {
-                0 => transform(&Elementary::<0>::of(&pose.r), &p, &ia),
-                1 => transform(&Elementary::<1>::of(&pose.r), &p, &ia),
-                _ => transform(&Elementary::<2>::of(&pose.r), &p, &ia),
+                0 => transform(&Elementary::<0>::of(&pose.r), &Offset(&p), &ia),
+                1 => transform(&Elementary::<1>::of(&pose.r), &Offset(&p), &ia),
+                _ => transform(&Elementary::<2>::of(&pose.r), &Offset(&p), &ia),
             };
             close(&got, &want);
             let f = Force {
                 n: V3::new(0.2, -0.1, 0.3),
                 f: V3::new(-0.4, 0.5, 0.1),
             };
-            let fg = act_force(&General(&pose.r), &p, &f);
+            let fg = act_force(&General(&pose.r), &Offset(&p), &f);
             let fe = match k {
-                0 => act_force(&Elementary::<0>::of(&pose.r), &p, &f),
-                1 => act_force(&Elementary::<1>::of(&pose.r), &p, &f),
-                _ => act_force(&Elementary::<2>::of(&pose.r), &p, &f),
+                0 => act_force(&Elementary::<0>::of(&pose.r), &Offset(&p), &f),
+                1 => act_force(&Elementary::<1>::of(&pose.r), &Offset(&p), &f),
+                _ => act_force(&Elementary::<2>::of(&pose.r), &Offset(&p), &f),
             };
             assert!((fg.n - fe.n).amax() < 1e-15 && (fg.f - fe.f).amax() < 1e-15);
+        }
+    }
+
+    #[test]
+    fn axis_offsets_are_the_general_offset_exactly() {
+        let ia = inertia();
+        let r = General(&axis_angle(&V3::new(0.48, 0.6, 0.64), 0.9));
+        let f = Force {
+            n: V3::new(0.2, -0.1, 0.3),
+            f: V3::new(-0.4, 0.5, 0.1),
+        };
+        for k in 0..3 {
+            let mut p = V3::zeros();
+            p[k] = -0.37;
+            let (want, fw) = (
+                transform(&r, &Offset(&p), &ia),
+                act_force(&r, &Offset(&p), &f),
+            );
+            let (got, fa) = match k {
+                0 => (
+                    transform(&r, &AxisOffset::<0>(p[k]), &ia),
+                    act_force(&r, &AxisOffset::<0>(p[k]), &f),
+                ),
+                1 => (
+                    transform(&r, &AxisOffset::<1>(p[k]), &ia),
+                    act_force(&r, &AxisOffset::<1>(p[k]), &f),
+                ),
+                _ => (
+                    transform(&r, &AxisOffset::<2>(p[k]), &ia),
+                    act_force(&r, &AxisOffset::<2>(p[k]), &f),
+                ),
+            };
+            assert_eq!((got.aa, got.av, got.vv), (want.aa, want.av, want.vv));
+            assert_eq!((fa.n, fa.f), (fw.n, fw.f));
         }
     }
 }
