@@ -28,16 +28,15 @@ pub fn aba<'d>(
     qd: &[f64],
     tau: &[f64],
 ) -> Result<&'d DVector<f64>, DynamicsError> {
-    let (pose, qj) = if fixed_base_args_ok(m, d, q, qd, tau) {
-        (Pose::IDENTITY, q)
+    let (root, qj) = if fixed_base_args_ok(m, d, q, qd, tau) {
+        (Root::fixed(m), q)
     } else {
         let (pose, qj) = check_q(m, d, q)?;
         check(m, d, qd, "qd")?;
         check(m, d, tau, "tau")?;
-        (pose, qj)
+        (Root::new(m, &pose, Some(qd), None), qj)
     };
     let o = m.v_offset();
-    let root = Root::new(m, &pose, Some(qd), None);
     let Some(c) = &m.coupling else {
         aba_inner(m, d, (qj, &qd[o..], tau, &root))?;
         return Ok(&d.qdd);

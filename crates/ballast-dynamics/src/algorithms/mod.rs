@@ -144,17 +144,22 @@ pub(super) fn check_q<'q>(
 #[inline(always)]
 pub(super) fn fixed_base_args_ok(m: &Model, d: &Data, q: &[f64], x: &[f64], y: &[f64]) -> bool {
     let nv = m.nv();
-    let finite = |z: &[f64]| z.iter().fold(0.0, |acc, &v| acc + v * 0.0) == 0.0;
+    // one pass over the three (a fixed base has nq = nv): `0 · x` is NaN for ±inf and NaN
+    let finite = |q: &[f64], x: &[f64], y: &[f64]| {
+        let mut acc = 0.0;
+        for i in 0..nv {
+            acc += (q[i] * 0.0 + x[i] * 0.0) + y[i] * 0.0;
+        }
+        acc == 0.0
+    };
     m.base.is_none()
         && d.nv == nv
         && d.li.len() == m.bodies.len()
         && d.full.is_some() == m.coupling.is_some()
-        && q.len() == m.nq()
+        && q.len() == nv
         && x.len() == nv
         && y.len() == nv
-        && finite(q)
-        && finite(x)
-        && finite(y)
+        && finite(&q[..nv], &x[..nv], &y[..nv])
 }
 
 /// [`check_q`] for the algorithms that do not depend on the base placement (CRBA, `M⁻¹`,
@@ -306,6 +311,14 @@ pub(super) struct Root {
 }
 
 impl Root {
+    /// [`Root::new`] of a fixed base: at rest, `a = (0, −g)`.
+    #[inline(always)]
+    pub(super) fn fixed(m: &Model) -> Root {
+        let mut a = Motion::ZERO;
+        a.v -= m.gravity;
+        Root { v: Motion::ZERO, a }
+    }
+
     /// From the base pose and the base parts of `v`, `v̇` (zero and ignored for a fixed base).
     pub(super) fn new(m: &Model, pose: &Pose, qd: Option<&[f64]>, qdd: Option<&[f64]>) -> Root {
         let mut a = qdd.map_or(Motion::ZERO, |x| base_motion(m, x));
