@@ -71,11 +71,12 @@ pub use rnea::{gravity, nonlinear_effects, rnea};
 pub use rnea_batch::{rnea_batch, RneaBatch};
 
 /// Whether the kernels compiled with `#[target_feature(enable = "avx2")]` (ABA, the batched
-/// RNEA, ...) may run; `std` caches the CPU test.
+/// RNEA, ...) may run: the workspace's one cached CPU test, `ballast_linalg::has_avx2_fma`
+/// (AVX2 and FMA; these builds use only AVX2).
 #[cfg(target_arch = "x86_64")]
 #[inline(always)]
 pub(super) fn has_avx2() -> bool {
-    std::arch::is_x86_feature_detected!("avx2")
+    ballast_linalg::has_avx2_fma()
 }
 
 pub(super) fn check_data(m: &Model, d: &Data) -> Result<(), DynamicsError> {
