@@ -83,9 +83,10 @@ pub(super) fn small_solve(
     }
 }
 
-/// [`small_solve`] for `dim = D`.
+/// [`small_solve`] for `dim = D` (callers with a compile-time size call it directly: inlined,
+/// no dispatch).
 #[inline(always)]
-fn solve_fixed<const D: usize>(
+pub(super) fn solve_fixed<const D: usize>(
     k: &mut [[f64; 4]; 4],
     b: &mut [f64; 4],
     tol: f64,

@@ -7,7 +7,7 @@
 //! two products, `C_IJ −= T_{<I,I}ᵀ Y_{<I,J} + Y_{I,<J} T_{<J,J}`, and only the sums inside the
 //! tile are left to the recurrence (LAPACK `dtrsyl3`'s idea; the recurrence's dot products read
 //! a column of `T` and of `Y` each, scalar, while the products run at matrix-product speed).
-use super::small::{block_kron, block_size, small_solve};
+use super::small::{block_kron_fixed, block_size, solve_fixed};
 use crate::RiccatiError;
 use ballast_linalg::{gemm, gemm_tn};
 
@@ -100,78 +100,121 @@ fn lyap_sym_tile(
         let mut j0 = i0.max(jb.0);
         while j0 < jb.1 {
             let q = block_size(n, t, j0);
-            let mut rhs = [0.0f64; 4];
-            for cc in 0..q {
-                for rr in 0..p {
-                    let (r, col) = (i0 + rr, j0 + cc);
-                    // Σ_k T(k,r) Y(k,col) + Σ_l Y(l,r) T(l,col)  (Y symmetric)
-                    let tr = &t[r * n + ib.0..r * n + i0];
-                    let yc = &c[col * n + ib.0..col * n + i0];
-                    let mut s: f64 = tr.iter().zip(yc).map(|(a, b)| a * b).sum();
-                    let yr = &c[r * n + jb.0..r * n + j0];
-                    let tc = &t[col * n + jb.0..col * n + j0];
-                    s += yr.iter().zip(tc).map(|(a, b)| a * b).sum::<f64>();
-                    rhs[rr + cc * p] = c[r + col * n] - s;
-                }
-            }
-            if p == 1 && q == 1 {
-                // 1x1 block: (T(i,i) + T(j,j)) y = rhs (as `small_solve` with dim 1)
-                let d = t[i0 + i0 * n] + t[j0 + j0 * n];
-                if !(d.abs() > tol) {
-                    return Err(RiccatiError::SingularOperator {
-                        operator: "lyapunov",
-                        reason: format!(
-                            "eigenvalues at blocks {i0} and {j0} give a (numerically) singular \
-                             operator (λi + λj ≈ 0)"
-                        ),
-                    });
-                }
-                let v = rhs[0] / d;
-                c[i0 + j0 * n] = v;
-                c[j0 + i0 * n] = v;
-                j0 += 1;
-                continue;
-            }
-            let dim = p * q;
-            let direct = if dim == 4 {
-                // two 2x2 blocks: T_IIᵀ Y + Y T_JJ = rhs directly (well-conditioned case)
-                let at = |r: usize, c: usize| t[i0 + c + (i0 + r) * n];
-                let bt = |r: usize, c: usize| t[j0 + r + (j0 + c) * n];
-                sylvester_2x2(
-                    [[at(0, 0), at(0, 1)], [at(1, 0), at(1, 1)]],
-                    [[bt(0, 0), bt(0, 1)], [bt(1, 0), bt(1, 1)]],
-                    [[rhs[0], rhs[2]], [rhs[1], rhs[3]]],
-                )
-                .map(|y| [y[0][0], y[1][0], y[0][1], y[1][1]])
-            } else {
-                None
-            };
-            let sol = match direct {
-                Some(y) => Some(y),
-                None => {
-                    let mut kmat = block_kron(n, t, (i0, p), (j0, q), false);
-                    small_solve(dim, &mut kmat, &mut rhs, tol)
-                }
-            };
-            let sol = sol.ok_or_else(|| RiccatiError::SingularOperator {
-                operator: "lyapunov",
-                reason: format!(
-                    "eigenvalues at blocks {i0} and {j0} give a (numerically) singular operator \
-                         (λi + λj ≈ 0)"
-                ),
-            })?;
-            for cc in 0..q {
-                for rr in 0..p {
-                    let v = sol[rr + cc * p];
-                    c[i0 + rr + (j0 + cc) * n] = v;
-                    c[j0 + cc + (i0 + rr) * n] = v;
-                }
+            let blocks = (ib.0, jb.0, i0, j0);
+            match (p, q) {
+                (1, 1) => block_pair::<1, 1>(n, t, c, tol, blocks)?,
+                (1, _) => block_pair::<1, 2>(n, t, c, tol, blocks)?,
+                (_, 1) => block_pair::<2, 1>(n, t, c, tol, blocks)?,
+                _ => block_pair::<2, 2>(n, t, c, tol, blocks)?,
             }
             j0 += q;
         }
         i0 += p;
     }
     Ok(())
+}
+
+/// One block pair `(I, J)` of [`lyap_sym_tile`] (sizes `P`, `Q`; `blocks` = (tile row start,
+/// tile column start, `i0`, `j0`)): the right-hand side, the small solve, `Y_IJ` and its
+/// mirror written into `c`. The sums of all `P·Q` entries run in one loop over `k` (each
+/// entry's own sum in the order of before, from `−0.0` as `Iterator::sum`: bit for bit the
+/// per-entry dot products), so the columns of `T` and `Y` are read once per pair.
+#[inline(always)]
+fn block_pair<const P: usize, const Q: usize>(
+    n: usize,
+    t: &[f64],
+    c: &mut [f64],
+    tol: f64,
+    blocks: (usize, usize, usize, usize),
+) -> Result<(), RiccatiError> {
+    let (ib0, jb0, i0, j0) = blocks;
+    // s1(rr, cc) = Σ_{ib0 ≤ k < i0} T(k, i0+rr) Y(k, j0+cc)
+    let l1 = i0 - ib0;
+    let s1 = column_dots::<P, Q>(
+        std::array::from_fn(|rr| &t[(i0 + rr) * n + ib0..][..l1]),
+        std::array::from_fn(|cc| &c[(j0 + cc) * n + ib0..][..l1]),
+    );
+    // s2(rr, cc) = Σ_{jb0 ≤ l < j0} Y(l, i0+rr) T(l, j0+cc)  (Y symmetric)
+    let l2 = j0 - jb0;
+    let s2 = column_dots::<P, Q>(
+        std::array::from_fn(|rr| &c[(i0 + rr) * n + jb0..][..l2]),
+        std::array::from_fn(|cc| &t[(j0 + cc) * n + jb0..][..l2]),
+    );
+    let mut rhs = [0.0f64; 4];
+    for cc in 0..Q {
+        for rr in 0..P {
+            let k = rr + cc * P;
+            rhs[k] = c[i0 + rr + (j0 + cc) * n] - (s1[k] + s2[k]);
+        }
+    }
+    let singular = || RiccatiError::SingularOperator {
+        operator: "lyapunov",
+        reason: format!(
+            "eigenvalues at blocks {i0} and {j0} give a (numerically) singular operator \
+             (λi + λj ≈ 0)"
+        ),
+    };
+    if P == 1 && Q == 1 {
+        // 1x1 block: (T(i,i) + T(j,j)) y = rhs (as `small_solve` with dim 1)
+        let d = t[i0 + i0 * n] + t[j0 + j0 * n];
+        if !(d.abs() > tol) {
+            return Err(singular());
+        }
+        let v = rhs[0] / d;
+        c[i0 + j0 * n] = v;
+        c[j0 + i0 * n] = v;
+        return Ok(());
+    }
+    let direct = if P == 2 && Q == 2 {
+        // two 2x2 blocks: T_IIᵀ Y + Y T_JJ = rhs directly (well-conditioned case)
+        let at = |r: usize, c: usize| t[i0 + c + (i0 + r) * n];
+        let bt = |r: usize, c: usize| t[j0 + r + (j0 + c) * n];
+        sylvester_2x2(
+            [[at(0, 0), at(0, 1)], [at(1, 0), at(1, 1)]],
+            [[bt(0, 0), bt(0, 1)], [bt(1, 0), bt(1, 1)]],
+            [[rhs[0], rhs[2]], [rhs[1], rhs[3]]],
+        )
+        .map(|y| [y[0][0], y[1][0], y[0][1], y[1][1]])
+    } else {
+        None
+    };
+    let sol = match direct {
+        Some(y) => y,
+        None => {
+            let mut kmat = block_kron_fixed::<P, Q>(n, t, i0, j0, false);
+            // `small_solve` of dimension P·Q, inlined
+            let sol = if P * Q == 2 {
+                solve_fixed::<2>(&mut kmat, &mut rhs, tol)
+            } else {
+                solve_fixed::<4>(&mut kmat, &mut rhs, tol)
+            };
+            sol.ok_or_else(singular)?
+        }
+    };
+    for cc in 0..Q {
+        for rr in 0..P {
+            let v = sol[rr + cc * P];
+            c[i0 + rr + (j0 + cc) * n] = v;
+            c[j0 + cc + (i0 + rr) * n] = v;
+        }
+    }
+    Ok(())
+}
+
+/// `s(rr, cc) = Σ_k u_rr(k) v_cc(k)` for `P` columns `u` and `Q` columns `v` of one length, in
+/// one loop over `k`; each sum from `−0.0` in the order of `k` (as `Iterator::sum`).
+#[inline(always)]
+fn column_dots<const P: usize, const Q: usize>(u: [&[f64]; P], v: [&[f64]; Q]) -> [f64; 4] {
+    let mut s = [-0.0f64; 4];
+    let len = u[0].len();
+    for k in 0..len {
+        for cc in 0..Q {
+            for rr in 0..P {
+                s[rr + cc * P] += u[rr][k] * v[cc][k];
+            }
+        }
+    }
+    s
 }
 
 /// `A Y + Y B = R` for 2x2 `A`, `B`, `R` (`[row][col]`) without the 4x4 Kronecker system:
