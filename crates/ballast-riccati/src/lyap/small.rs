@@ -91,6 +91,9 @@ pub(super) fn solve_fixed<const D: usize>(
     b: &mut [f64; 4],
     tol: f64,
 ) -> Option<[f64; 4]> {
+    if D == 2 {
+        return solve_2(k, b, tol);
+    }
     let mut colperm = [0usize, 1, 2, 3];
     for s in 0..D {
         let (mut pi, mut pj, mut best) = (s, s, -1.0);
@@ -136,5 +139,44 @@ pub(super) fn solve_fixed<const D: usize>(
     for s in 0..D {
         x[colperm[s]] = y[s];
     }
+    Some(x)
+}
+
+/// [`solve_fixed`] for `D = 2` on scalars: the same pivot (the first entry of largest
+/// magnitude in row-major order), the same elimination and back substitution, without the
+/// row and column swaps in memory (bit for bit the general elimination).
+#[inline(always)]
+fn solve_2(k: &[[f64; 4]; 4], b: &[f64; 4], tol: f64) -> Option<[f64; 4]> {
+    let a = [[k[0][0], k[0][1]], [k[1][0], k[1][1]]];
+    // the first entry of largest magnitude, row-major (a NaN never wins)
+    let (mut at, mut best) = (0usize, -1.0);
+    for (idx, v) in [a[0][0], a[0][1], a[1][0], a[1][1]].iter().enumerate() {
+        if v.abs() > best {
+            best = v.abs();
+            at = idx;
+        }
+    }
+    let (pi, pj) = (at >> 1, at & 1);
+    if !(best > tol) {
+        return None;
+    }
+    // the system after the swaps: m(r, c) = a(r ^ pi, c ^ pj), right-hand side likewise
+    let (p00, p01) = (a[pi][pj], a[pi][pj ^ 1]);
+    let (p10, p11) = (a[pi ^ 1][pj], a[pi ^ 1][pj ^ 1]);
+    let (b0, mut b1) = (b[pi], b[pi ^ 1]);
+    let mut q11 = p11;
+    let f = p10 / p00;
+    if f != 0.0 {
+        q11 -= f * p01;
+        b1 -= f * b0;
+    }
+    if !(q11.abs() > tol) {
+        return None;
+    }
+    let y1 = b1 / q11;
+    let y0 = (b0 - p01 * y1) / p00;
+    let mut x = [0.0f64; 4];
+    x[pj] = y0;
+    x[pj ^ 1] = y1;
     Some(x)
 }

@@ -11,6 +11,21 @@ use super::small::{block_kron_fixed, block_size, solve_fixed};
 use crate::RiccatiError;
 use ballast_linalg::{gemm, gemm_tn};
 
+/// `small_sizes!(n, f, (args))`: `f::<n>(args)` for `n` in 3..=16 (the one-tile recurrence
+/// compiled for that size: fixed strides, fewer bounds checks), else `f::<0>(args)` (any size);
+/// as `small_n!` of `ballast-linalg`'s Schur module.
+macro_rules! small_sizes {
+    ($n:expr, $f:ident, $args:tt) => {
+        small_sizes!(@ $n, $f, $args, 3 4 5 6 7 8 9 10 11 12 13 14 15 16)
+    };
+    (@ $n:expr, $f:ident, $args:tt, $($k:literal)*) => {
+        match $n {
+            $($k => $f::<$k> $args,)*
+            _ => $f::<0> $args,
+        }
+    };
+}
+
 /// Smallest n of the tiled kernel (below it, the one-tile recurrence; every caller with
 /// n < 128 gets the results of before bit for bit).
 pub(super) const LYAP_BLOCKED_MIN: usize = 128;
@@ -37,7 +52,7 @@ pub(super) fn quasi_lyap_sym(
     w: &mut [f64],
 ) -> Result<(), RiccatiError> {
     if n < LYAP_BLOCKED_MIN {
-        return lyap_sym_tile(n, t, c, tol, (0, n), (0, n));
+        return small_sizes!(n, lyap_sym_tile, (n, t, c, tol, (0, n), (0, n)));
     }
     let mut i0 = 0;
     while i0 < n {
@@ -63,7 +78,7 @@ pub(super) fn quasi_lyap_sym(
                 let col = (j0 + cc) * n;
                 c[col + i0..col + i1].copy_from_slice(&w[cc * p..(cc + 1) * p]);
             }
-            lyap_sym_tile(n, t, c, tol, (i0, i1), (j0, j1))?;
+            lyap_sym_tile::<0>(n, t, c, tol, (i0, i1), (j0, j1))?;
             j0 = j1;
         }
         i0 = i1;
@@ -85,8 +100,9 @@ fn tile_end(n: usize, t: &[f64], start: usize) -> usize {
 /// `J ≥ I`, row by row, each mirrored at once, so every entry `Y(k, l)` the recurrence reads is
 /// available in both triangles (column access only). The sums run over the tile only
 /// (`ib.0 ≤ k < i0`, `jb.0 ≤ l < j0`): the rest of them is already subtracted from `C` (the
-/// whole matrix as one tile: the plain recurrence).
-fn lyap_sym_tile(
+/// whole matrix as one tile: the plain recurrence). `N` > 0 is `n` known at compile time, `N`
+/// = 0 any `n` (the same operations).
+fn lyap_sym_tile<const N: usize>(
     n: usize,
     t: &[f64],
     c: &mut [f64],
@@ -94,6 +110,8 @@ fn lyap_sym_tile(
     ib: (usize, usize),
     jb: (usize, usize),
 ) -> Result<(), RiccatiError> {
+    let n = if N > 0 { N } else { n };
+    let (t, c) = (&t[..n * n], &mut c[..n * n]);
     let mut i0 = ib.0;
     while i0 < ib.1 {
         let p = block_size(n, t, i0);
@@ -300,6 +318,51 @@ mod tests {
         assert!(sylvester_2x2(a, b, r).is_none());
     }
 
+    /// The size-specialized recurrence (n = 3..=16 through `quasi_lyap_sym`) computes bit for
+    /// bit what the any-size one does (complex-pair blocks at every third position).
+    #[test]
+    fn size_specialized_recurrence_is_bit_for_bit() {
+        for n in [3usize, 4, 6, 7, 11, 16] {
+            let t = quasi_triangular(n);
+            let c: Vec<f64> = (0..n * n)
+                .map(|k| ((k / n + k % n) as f64 * 0.3).cos() + ((k / n) * (k % n)) as f64 * 1e-3)
+                .collect();
+            let (mut y1, mut y2) = (c.clone(), c.clone());
+            quasi_lyap_sym(n, t.as_slice(), &mut y1, 1e-300, &mut []).unwrap();
+            lyap_sym_tile::<0>(n, t.as_slice(), &mut y2, 1e-300, (0, n), (0, n)).unwrap();
+            assert!(
+                y1.iter().zip(&y2).all(|(a, b)| a.to_bits() == b.to_bits()),
+                "n={n}"
+            );
+        }
+    }
+
+    /// An upper quasi-triangular n x n test matrix: a 2x2 block (complex pair) at every third
+    /// position and a dense, non-normal upper part.
+    fn quasi_triangular(n: usize) -> nalgebra::DMatrix<f64> {
+        let mut t = nalgebra::DMatrix::from_fn(n, n, |i, j| {
+            if i < j {
+                ((3 * i + 5 * j) as f64 * 0.71).sin() / (n as f64).sqrt()
+            } else {
+                0.0
+            }
+        });
+        let mut i = 0;
+        while i < n {
+            let d = -1.0 - 0.5 * ((i as f64) * 0.37).cos();
+            t[(i, i)] = d;
+            if i % 3 == 0 && i + 1 < n {
+                t[(i + 1, i + 1)] = d;
+                t[(i, i + 1)] = 0.7;
+                t[(i + 1, i)] = -0.4;
+                i += 2;
+            } else {
+                i += 1;
+            }
+        }
+        t
+    }
+
     /// The tiled kernel (n ≥ 128; a quasi-triangular `T` with a 2x2 block (complex pair) at
     /// every third position, so blocks straddle the tile boundaries 64, 128, …, and a dense,
     /// non-normal upper part) agrees with the one-tile recurrence to rounding and solves its
@@ -308,26 +371,7 @@ mod tests {
     fn tiled_kernel_matches_the_recurrence() {
         use nalgebra::DMatrix;
         for n in [128usize, 150, 203] {
-            let mut t = DMatrix::from_fn(n, n, |i, j| {
-                if i < j {
-                    ((3 * i + 5 * j) as f64 * 0.71).sin() / (n as f64).sqrt()
-                } else {
-                    0.0
-                }
-            });
-            let mut i = 0;
-            while i < n {
-                let d = -1.0 - 0.5 * ((i as f64) * 0.37).cos();
-                t[(i, i)] = d;
-                if i % 3 == 0 && i + 1 < n {
-                    t[(i + 1, i + 1)] = d;
-                    t[(i, i + 1)] = 0.7;
-                    t[(i + 1, i)] = -0.4;
-                    i += 2;
-                } else {
-                    i += 1;
-                }
-            }
+            let t = quasi_triangular(n);
             assert_eq!(tile_end(n, t.as_slice(), 0), 65, "a 2x2 block straddles 64");
             let c = DMatrix::from_fn(n, n, |i, j| {
                 ((i + j) as f64 * 0.3).cos() + (i * j) as f64 * 1e-3
@@ -336,7 +380,7 @@ mod tests {
             let mut y2 = c.clone();
             let mut w = vec![0.0; lyap_sym_scratch(n)];
             quasi_lyap_sym(n, t.as_slice(), y1.as_mut_slice(), 1e-300, &mut w).unwrap();
-            lyap_sym_tile(n, t.as_slice(), y2.as_mut_slice(), 1e-300, (0, n), (0, n)).unwrap();
+            lyap_sym_tile::<0>(n, t.as_slice(), y2.as_mut_slice(), 1e-300, (0, n), (0, n)).unwrap();
             let d = (&y1 - &y2).norm() / y2.norm();
             assert!(d < 1e-13, "n={n}: {d:e}");
             let r = t.transpose() * &y1 + &y1 * &t - &c;
