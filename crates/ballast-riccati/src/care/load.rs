@@ -35,6 +35,7 @@ impl Care {
         check_finite("A", a)?;
         check_finite("B", b)?;
         self.q.copy_from_slice(&w.q_sym);
+        self.q_fro = w.q_fro;
         self.s.copy_from_slice(&w.s_buf);
         self.rl.copy_from_slice(&w.rl);
         self.rlu.copy_from_slice(&w.rlu);
@@ -56,6 +57,7 @@ impl Care {
         let m = self.m;
         self.q.copy_from_slice(q.as_slice());
         symmetrize(self.n, &mut self.q);
+        self.q_fro = fro_fast(&self.q);
         match s {
             Some(s) => {
                 for (d, v) in self.s.iter_mut().zip(s.as_slice()) {
@@ -90,7 +92,7 @@ impl Care {
         }
         transpose(n, n, &self.a, &mut self.at);
         self.b.copy_from_slice(b.as_slice());
-        if self.r_diag && self.s.iter().all(|v| *v == 0.0) {
+        let nq = if self.r_diag && self.s.iter().all(|v| *v == 0.0) {
             // diagonal R, no cross term (the SDRE's usual weights): `R⁻¹Bᵀ` by divisions and
             // `Ar = A`, `Qr = Q` directly, without the Cholesky solves of the general folding
             for j in 0..n {
@@ -103,10 +105,13 @@ impl Care {
             self.mn2.fill(0.0);
             self.ar.copy_from_slice(&self.a);
             self.qr.copy_from_slice(&self.q);
+            // ‖Qr‖ = ‖Q‖ (the same entries)
+            self.q_fro
         } else {
             self.fold();
-        }
-        let (na, ng, nq) = (fro_fast(&self.ar), fro_fast(&self.g), fro_fast(&self.qr));
+            fro_fast(&self.qr)
+        };
+        let (na, ng) = (fro_fast(&self.ar), fro_fast(&self.g));
         self.hnorm = na + (ng * nq).sqrt();
         self.sol.iterations = 0;
     }

@@ -143,14 +143,25 @@ impl Care {
         gemm(n, n, m, 1.0, &self.xbs, n, gain, m, 0.0, &mut self.t2, n);
         symmetrize(n, &mut self.t2);
         let nquad = fro_fast(&self.t2);
-        let nq = fro_fast(&self.q);
+        let nq = self.q_fro;
+        // Res = t1 + t1ᵀ − t2 + Q is exactly symmetric (t2 and Q are, and the sum of the two
+        // t1 entries commutes): the lower triangle, then both entries set to `0.5 (v + v)`, what
+        // `symmetrize` makes of them (bit for bit the full evaluation and `symmetrize`)
+        let (t1, t2, q, res) = (
+            &self.t1[..n * n],
+            &self.t2[..n * n],
+            &self.q[..n * n],
+            &mut self.res[..n * n],
+        );
         for j in 0..n {
-            for i in 0..n {
-                self.res[i + j * n] = self.t1[i + j * n] + self.t1[j + i * n] - self.t2[i + j * n]
-                    + self.q[i + j * n];
+            res[j + j * n] = t1[j + j * n] + t1[j + j * n] - t2[j + j * n] + q[j + j * n];
+            for i in (j + 1)..n {
+                let v = t1[i + j * n] + t1[j + i * n] - t2[i + j * n] + q[i + j * n];
+                let v = 0.5 * (v + v);
+                res[i + j * n] = v;
+                res[j + i * n] = v;
             }
         }
-        symmetrize(n, &mut self.res);
         let den = 2.0 * nax + nquad + nq;
         let rel = if den > 0.0 {
             fro_fast(&self.res) / den
