@@ -156,6 +156,8 @@ pub struct Care {
     /// `pcert` holds a verified `P ≻ 0` of an earlier certificate (reused: any `P ≻ 0` that
     /// satisfies the certificate's inequality proves it, whichever closed loop it came from)
     pcert_valid: bool,
+    /// `‖pcert‖_F` ([`fro_fast`]) while `pcert_valid`
+    pcert_fro: f64,
     /// the weights of [`Care::set_weights`], as given and in the working buffers' form
     weights: Option<StoredWeights>,
 }
@@ -236,6 +238,7 @@ impl Care {
                 closed_loop_max_real_part: 0.0,
             },
             pcert_valid: false,
+            pcert_fro: 0.0,
             weights: None,
         }
     }

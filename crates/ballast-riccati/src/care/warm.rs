@@ -323,6 +323,7 @@ impl Care {
         }
         symmetrize(n, &mut self.pcert);
         let np = fro_fast(&self.pcert);
+        self.pcert_fro = np;
         self.t3.copy_from_slice(&self.pcert);
         if !np.is_finite() || !cholesky(n, &mut self.t3, 0.0) {
             return false;
@@ -336,18 +337,26 @@ impl Care {
     /// [`Care::shifted_lyapunov_certificate`].
     pub(super) fn lyapunov_decrease(&mut self, margin: f64) -> bool {
         let n = self.n;
-        let np = fro_fast(&self.pcert);
-        // t3 = P Acl; W = −(t3 + t3ᵀ) − 2 margin P − rounding·I
+        let np = self.pcert_fro;
+        // t3 = P Acl; W = −(t3 + t3ᵀ) − 2 margin P − rounding·I, exactly symmetric (P is): its
+        // lower triangle only, all the Cholesky factorization reads
         mm(n, 1.0, &self.pcert, &self.acl, 0.0, &mut self.t3);
         let round = 4.0 * n as f64 * f64::EPSILON * fro_fast(&self.acl) * np;
+        let (t3, p, w) = (
+            &self.t3[..n * n],
+            &self.pcert[..n * n],
+            &mut self.t2[..n * n],
+        );
+        let mut finite = true;
         for j in 0..n {
-            for i in 0..n {
-                self.t2[i + j * n] = -(self.t3[i + j * n] + self.t3[j + i * n])
-                    - 2.0 * margin * self.pcert[i + j * n];
+            for i in j..n {
+                let v = -(t3[i + j * n] + t3[j + i * n]) - 2.0 * margin * p[i + j * n];
+                let v = if i == j { v - round } else { v };
+                finite &= v.is_finite();
+                w[i + j * n] = v;
             }
-            self.t2[j + j * n] -= round;
         }
-        self.t2.iter().all(|v| v.is_finite()) && cholesky(n, &mut self.t2, 0.0)
+        finite && cholesky(n, w, 0.0)
     }
 }
 
