@@ -21,6 +21,7 @@ macro_rules! small_n {
 
 mod hessenberg;
 mod qr;
+mod small;
 
 pub use hessenberg::{hessenberg, hessenberg_scratch, HESS_BLOCKED_MIN, HESS_NB, HESS_NX};
 pub use qr::schur_hqr;
@@ -86,10 +87,15 @@ impl Eigenvalues {
         if n == 0 {
             return true;
         }
-        if a.iter().any(|v| !v.is_finite()) {
+        // copy and test: no early exit, so that it vectorizes
+        let mut finite = true;
+        for (h, &v) in self.h.iter_mut().zip(a) {
+            *h = v;
+            finite &= v.is_finite();
+        }
+        if !finite {
             return false;
         }
-        self.h.copy_from_slice(a);
         balance(n, &mut self.h);
         hessenberg(n, &mut self.h, None, &mut self.v, &mut self.w);
         schur_hqr(n, &mut self.h, None, &mut self.wr, &mut self.wi)

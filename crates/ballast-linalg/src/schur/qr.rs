@@ -76,44 +76,76 @@ unsafe fn hqr_avx2<const N: usize>(
     hqr_impl::<N>(n, h, z, wr, wi, delay)
 }
 
-/// The sweep; `N` > 0 is `n` known at compile time (the small sizes, see `small_n!`: the same
-/// operations, fewer index computations and bounds checks), `N` = 0 any `n`.
+/// `N` > 0: n known at compile time (the small sizes, see `small_n!`; [`super::small::Fixed`],
+/// fewer index computations and bounds checks, no delayed updates), `N` = 0 any n ([`Dyn`]).
 #[inline(always)]
 fn hqr_impl<const N: usize>(
     n: usize,
     h: &mut [f64],
-    mut z: Option<&mut [f64]>,
+    z: Option<&mut [f64]>,
     wr: &mut [f64],
     wi: &mut [f64],
     delay: bool,
 ) -> bool {
-    let n = if N > 0 { N } else { n };
-    let idx = |i: usize, j: usize| i + j * n;
+    if N > 0 {
+        let (wr, wi) = (&mut wr[..N], &mut wi[..N]);
+        return if z.is_some() {
+            iterate(&mut super::small::Fixed::<N, true>::new(h, z), wr, wi)
+        } else {
+            iterate(&mut super::small::Fixed::<N, false>::new(h, None), wr, wi)
+        };
+    }
     if n == 0 {
         return true;
     }
-    let want_t = z.is_some();
-    // n ≤ 16 never delays (QR_DELAY_MIN = 64): constant false, the chunk buffer unused
-    let delay = N == 0 && delay && want_t;
-    // immediate updates of the whole rows and columns
-    let full = want_t && !delay;
-    let mut pend = Pending {
-        k: [0; QR_DELAY_KB],
-        c: [[0.0; 5]; QR_DELAY_KB],
-        len: 0,
+    let mut s = Dyn {
+        n,
+        delay: delay && z.is_some(),
+        h,
+        z,
+        pend: Pending {
+            k: [0; QR_DELAY_KB],
+            c: [[0.0; 5]; QR_DELAY_KB],
+            len: 0,
+        },
+        k0: 0,
     };
-    // first reflector position of the pending chunk
-    let mut k0 = 0;
+    iterate(&mut s, wr, wi)
+}
+
+/// The matrix `H` (and `Z`) a QR iteration works on, with the reflector updates: n x n
+/// column-major of any n with the delayed updates ([`Dyn`]), or of a fixed n
+/// ([`super::small::Fixed`]).
+pub(super) trait Sweep {
+    /// n
+    fn n(&self) -> usize;
+    /// `h(i, j)`
+    fn get(&self, i: usize, j: usize) -> f64;
+    /// `h(i, j) = v`
+    fn set(&mut self, i: usize, j: usize, v: f64);
+    /// Apply the reflector at position `k` of a sweep over the window `l..=nu` (`v = [x, y,
+    /// z, q, r]`; two rows/columns when `last`) from both sides, and to Z.
+    fn reflect(&mut self, k: usize, l: usize, nu: usize, last: bool, v: [f64; 5]);
+    /// Position `k` of the sweep (window ending at `nu`) is done.
+    fn done(&mut self, _k: usize, _nu: usize) {}
+    /// The sweep (window ending at `nu`) is done.
+    fn end(&mut self, _nu: usize) {}
+}
+
+/// The iteration (EISPACK's `hqr` with LAPACK `dlahqr`'s shifts) on `s`.
+#[inline(always)]
+fn iterate<S: Sweep>(s: &mut S, wr: &mut [f64], wi: &mut [f64]) -> bool {
+    let n = s.n();
     // clean below the subdiagonal
     for j in 0..n {
         for i in (j + 2)..n {
-            h[idx(i, j)] = 0.0;
+            s.set(i, j, 0.0);
         }
     }
     let mut anorm = 0.0;
     for j in 0..n {
         for i in 0..=(j + 1).min(n - 1) {
-            anorm += h[idx(i, j)].abs();
+            anorm += s.get(i, j).abs();
         }
     }
     let eps = f64::EPSILON;
@@ -125,17 +157,17 @@ fn hqr_impl<const N: usize>(
         // look for a single small subdiagonal element
         let mut l = nu;
         while l >= 1 {
-            let mut s = h[idx(l - 1, l - 1)].abs() + h[idx(l, l)].abs();
-            if s == 0.0 {
-                s = anorm;
+            let mut t = s.get(l - 1, l - 1).abs() + s.get(l, l).abs();
+            if t == 0.0 {
+                t = anorm;
             }
-            if h[idx(l, l - 1)].abs() <= eps * s {
-                h[idx(l, l - 1)] = 0.0;
+            if s.get(l, l - 1).abs() <= eps * t {
+                s.set(l, l - 1, 0.0);
                 break;
             }
             l -= 1;
         }
-        let x = h[idx(nu, nu)];
+        let x = s.get(nu, nu);
         if l == nu {
             wr[nu] = x;
             wi[nu] = 0.0;
@@ -143,8 +175,8 @@ fn hqr_impl<const N: usize>(
             its = 0;
             continue;
         }
-        let y = h[idx(nu - 1, nu - 1)];
-        let w = h[idx(nu, nu - 1)] * h[idx(nu - 1, nu)];
+        let y = s.get(nu - 1, nu - 1);
+        let w = s.get(nu, nu - 1) * s.get(nu - 1, nu);
         if l == nu - 1 {
             // 2x2 block: eigenvalues
             let p = 0.5 * (y - x);
@@ -175,12 +207,11 @@ fn hqr_impl<const N: usize>(
         let (mut x, mut y, mut w) = (x, y, w);
         if its == 10 || its == 20 {
             // exceptional shift (in original coordinates)
-            let s = h[idx(nu, nu - 1)].abs() + h[idx(nu - 1, nu - 2)].abs();
-            x = h[idx(nu, nu)] + 0.75 * s;
+            let t = s.get(nu, nu - 1).abs() + s.get(nu - 1, nu - 2).abs();
+            x = s.get(nu, nu) + 0.75 * t;
             y = x;
-            w = -0.4375 * s * s;
-        }
-        if its != 10 && its != 20 {
+            w = -0.4375 * t * t;
+        } else {
             // real eigenvalues of the trailing 2x2: both shifts at the one closer to h(nu, nu)
             // (LAPACK's dlahqr), σ = x − w / (p ± √(p² + w))
             let p = 0.5 * (y - x);
@@ -204,43 +235,39 @@ fn hqr_impl<const N: usize>(
         let mut m = nu - 2;
         let (mut p, mut q, mut r);
         loop {
-            let zz = h[idx(m, m)];
+            let zz = s.get(m, m);
             let rr = x - zz;
             let ss = y - zz;
-            p = (rr * ss - w) / h[idx(m + 1, m)] + h[idx(m, m + 1)];
-            q = h[idx(m + 1, m + 1)] - zz - rr - ss;
-            r = h[idx(m + 2, m + 1)];
-            let s = p.abs() + q.abs() + r.abs();
-            p /= s;
-            q /= s;
-            r /= s;
+            p = (rr * ss - w) / s.get(m + 1, m) + s.get(m, m + 1);
+            q = s.get(m + 1, m + 1) - zz - rr - ss;
+            r = s.get(m + 2, m + 1);
+            let t = p.abs() + q.abs() + r.abs();
+            p /= t;
+            q /= t;
+            r /= t;
             if m == l {
                 break;
             }
-            let u = h[idx(m, m - 1)].abs() * (q.abs() + r.abs());
-            let v = p.abs() * (h[idx(m - 1, m - 1)].abs() + zz.abs() + h[idx(m + 1, m + 1)].abs());
+            let u = s.get(m, m - 1).abs() * (q.abs() + r.abs());
+            let v = p.abs() * (s.get(m - 1, m - 1).abs() + zz.abs() + s.get(m + 1, m + 1).abs());
             if u <= eps * v {
                 break;
             }
             m -= 1;
         }
         for i in (m + 2)..=nu {
-            h[idx(i, i - 2)] = 0.0;
+            s.set(i, i - 2, 0.0);
             if i != m + 2 {
-                h[idx(i, i - 3)] = 0.0;
+                s.set(i, i - 3, 0.0);
             }
         }
-        let mut k = m;
-        while k < nu {
+        for k in m..nu {
             let mut xk = 1.0;
+            let last = k == nu - 1;
             if k != m {
-                p = h[idx(k, k - 1)];
-                q = h[idx(k + 1, k - 1)];
-                r = if k != nu - 1 {
-                    h[idx(k + 2, k - 1)]
-                } else {
-                    0.0
-                };
+                p = s.get(k, k - 1);
+                q = s.get(k + 1, k - 1);
+                r = if !last { s.get(k + 2, k - 1) } else { 0.0 };
                 xk = p.abs() + q.abs() + r.abs();
                 if xk != 0.0 {
                     p /= xk;
@@ -248,88 +275,143 @@ fn hqr_impl<const N: usize>(
                     r /= xk;
                 }
             }
-            let s = (p * p + q * q + r * r).sqrt();
-            let s = if p < 0.0 { -s } else { s };
-            if s != 0.0 {
+            let t = (p * p + q * q + r * r).sqrt();
+            let t = if p < 0.0 { -t } else { t };
+            if t != 0.0 {
                 if k == m {
                     if l != m {
-                        h[idx(k, k - 1)] = -h[idx(k, k - 1)];
+                        s.set(k, k - 1, -s.get(k, k - 1));
                     }
                 } else {
-                    h[idx(k, k - 1)] = -s * xk;
+                    s.set(k, k - 1, -t * xk);
                 }
-                p += s;
-                let xx = p / s;
-                let yy = q / s;
-                let zz = r / s;
+                p += t;
+                let xx = p / t;
+                let yy = q / t;
+                let zz = r / t;
                 q /= p;
                 r /= p;
-                let last = k == nu - 1;
-                // row modification (all columns to the right; the window's only without T)
-                if delay && pend.len == 0 {
-                    k0 = k;
-                }
-                let jend = if full {
-                    n
-                } else if delay {
-                    nu.min(k0 + QR_DELAY_KB + 1) + 1
-                } else {
-                    nu + 1
-                };
-                let cols = h[k * n..jend * n].chunks_exact_mut(n);
-                if last {
-                    for col in cols {
-                        let c = &mut col[k..k + 2];
-                        let pp = c[0] + q * c[1];
-                        c[1] -= pp * yy;
-                        c[0] -= pp * xx;
-                    }
-                } else {
-                    for col in cols {
-                        let c = &mut col[k..k + 3];
-                        let pp = c[0] + q * c[1] + r * c[2];
-                        c[2] -= pp * zz;
-                        c[1] -= pp * yy;
-                        c[0] -= pp * xx;
-                    }
-                }
-                // column modification (all rows above; the window's only without T)
-                let mmin = nu.min(k + 3);
-                let ibeg = if full {
-                    0
-                } else if delay {
-                    k0
-                } else {
-                    l
-                };
-                reflect_columns(h, n, k, ibeg, mmin + 1, last, [xx, yy, zz], [q, r]);
-                if delay {
-                    pend.k[pend.len] = k;
-                    pend.c[pend.len] = [xx, yy, zz, q, r];
-                    pend.len += 1;
-                } else if let Some(z) = z.as_deref_mut() {
-                    reflect_columns(z, n, k, 0, n, last, [xx, yy, zz], [q, r]);
-                }
+                s.reflect(k, l, nu, last, [xx, yy, zz, q, r]);
             }
-            // the chunk's positions k0..k0+KB are done (some may have had no reflector)
-            if pend.len > 0 && k + 1 - k0 >= QR_DELAY_KB {
-                flush(n, h, z.as_deref_mut(), k0, nu, &pend);
-                pend.len = 0;
-            }
-            k += 1;
+            s.done(k, nu);
         }
-        if pend.len > 0 {
-            flush(n, h, z.as_deref_mut(), k0, nu, &pend);
-            pend.len = 0;
-        }
+        s.end(nu);
     }
     // zero everything below the subdiagonal that the sweeps may have left
     for j in 0..n {
         for i in (j + 2)..n {
-            h[idx(i, j)] = 0.0;
+            s.set(i, j, 0.0);
         }
     }
     true
+}
+
+/// [`Sweep`] on an n x n column-major `h` (and `z`) of any n: the row and column updates of
+/// each reflector at once, or with `delay` (and Z) collected in chunks of [`QR_DELAY_KB`]
+/// reflector positions and applied outside the chunk's diagonal block by [`flush`].
+struct Dyn<'a> {
+    n: usize,
+    h: &'a mut [f64],
+    z: Option<&'a mut [f64]>,
+    delay: bool,
+    pend: Pending,
+    /// first reflector position of the pending chunk
+    k0: usize,
+}
+
+impl Sweep for Dyn<'_> {
+    #[inline(always)]
+    fn n(&self) -> usize {
+        self.n
+    }
+
+    #[inline(always)]
+    fn get(&self, i: usize, j: usize) -> f64 {
+        self.h[i + j * self.n]
+    }
+
+    #[inline(always)]
+    fn set(&mut self, i: usize, j: usize, v: f64) {
+        self.h[i + j * self.n] = v;
+    }
+
+    #[inline(always)]
+    fn reflect(&mut self, k: usize, l: usize, nu: usize, last: bool, v: [f64; 5]) {
+        let [xx, yy, zz, q, r] = v;
+        let (n, delay) = (self.n, self.delay);
+        // immediate updates of the whole rows and columns
+        let full = self.z.is_some() && !delay;
+        // row modification (all columns to the right; the window's only without T)
+        if delay && self.pend.len == 0 {
+            self.k0 = k;
+        }
+        let k0 = self.k0;
+        let jend = if full {
+            n
+        } else if delay {
+            nu.min(k0 + QR_DELAY_KB + 1) + 1
+        } else {
+            nu + 1
+        };
+        let cols = self.h[k * n..jend * n].chunks_exact_mut(n);
+        if last {
+            for col in cols {
+                let c = &mut col[k..k + 2];
+                let pp = c[0] + q * c[1];
+                c[1] -= pp * yy;
+                c[0] -= pp * xx;
+            }
+        } else {
+            for col in cols {
+                let c = &mut col[k..k + 3];
+                let pp = c[0] + q * c[1] + r * c[2];
+                c[2] -= pp * zz;
+                c[1] -= pp * yy;
+                c[0] -= pp * xx;
+            }
+        }
+        // column modification (all rows above; the window's only without T)
+        let mmin = nu.min(k + 3);
+        let ibeg = if full {
+            0
+        } else if delay {
+            k0
+        } else {
+            l
+        };
+        reflect_columns(self.h, n, k, ibeg, mmin + 1, last, [xx, yy, zz], [q, r]);
+        if delay {
+            let p = &mut self.pend;
+            p.k[p.len] = k;
+            p.c[p.len] = v;
+            p.len += 1;
+        } else if let Some(z) = self.z.as_deref_mut() {
+            reflect_columns(z, n, k, 0, n, last, [xx, yy, zz], [q, r]);
+        }
+    }
+
+    #[inline(always)]
+    fn done(&mut self, k: usize, nu: usize) {
+        // the chunk's positions k0..k0+KB are done (some may have had no reflector)
+        if self.pend.len > 0 && k + 1 - self.k0 >= QR_DELAY_KB {
+            self.end(nu);
+        }
+    }
+
+    #[inline(always)]
+    fn end(&mut self, nu: usize) {
+        if self.pend.len > 0 {
+            flush(
+                self.n,
+                self.h,
+                self.z.as_deref_mut(),
+                self.k0,
+                nu,
+                &self.pend,
+            );
+            self.pend.len = 0;
+        }
+    }
 }
 
 /// Apply the Francis step's 3x3 (2x2 when `last`) reflector from the right to columns
