@@ -123,22 +123,53 @@ fn unblocked_impl<const N: usize>(
         // left: rows k+1.., columns k..n
         a[k + 1 + k * n] = beta;
         a[k + 2 + k * n..n + k * n].fill(0.0);
-        let vk = &v[k + 1..n];
-        for col in a[(k + 1) * n..n * n].chunks_exact_mut(n) {
-            let col = &mut col[k + 1..];
-            let mut s = 0.0;
-            for (vi, ci) in vk.iter().zip(col.iter()) {
-                s += vi * ci;
-            }
-            let s = s * tau;
-            for (ci, vi) in col.iter_mut().zip(vk) {
-                *ci -= s * vi;
-            }
+        if N > 0 {
+            left_fixed::<N>(k, a, &v[..N], tau);
+        } else {
+            left(n, k, a, v, tau);
         }
         // right: all rows, columns k+1..n:  A -= (A v) tau vᵀ, and Q the same
         reflect_right(n, k, a, v, tau, w);
         if let Some(q) = q.as_deref_mut() {
             reflect_right(n, k, q, v, tau, w);
+        }
+    }
+}
+
+/// From the left, rows `k+1..`, columns `k+1..` of the n x n `a`: `A −= v τ (vᵀ A)`, `v` in
+/// `v[k+1..n]`.
+#[inline(always)]
+fn left(n: usize, k: usize, a: &mut [f64], v: &[f64], tau: f64) {
+    let vk = &v[k + 1..n];
+    for col in a[(k + 1) * n..n * n].chunks_exact_mut(n) {
+        let col = &mut col[k + 1..];
+        let mut s = 0.0;
+        for (vi, ci) in vk.iter().zip(col.iter()) {
+            s += vi * ci;
+        }
+        let s = s * tau;
+        for (ci, vi) in col.iter_mut().zip(vk) {
+            *ci -= s * vi;
+        }
+    }
+}
+
+/// [`left`] for n = `N`: whole n-long columns, the rows `..=k` masked (the same operations on
+/// rows `k+1..`, none on the others).
+#[inline(always)]
+fn left_fixed<const N: usize>(k: usize, a: &mut [f64], v: &[f64], tau: f64) {
+    let v: &[f64; N] = v.try_into().expect("n");
+    let cols = a[..N * N].as_chunks_mut::<N>().0;
+    for col in &mut cols[k + 1..] {
+        let mut s = 0.0;
+        for i in 0..N {
+            let t = v[i] * col[i];
+            s += if i > k { t } else { 0.0 };
+        }
+        let s = s * tau;
+        for i in 0..N {
+            let u = col[i] - s * v[i];
+            col[i] = if i > k { u } else { col[i] };
         }
     }
 }
