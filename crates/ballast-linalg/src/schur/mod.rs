@@ -22,6 +22,7 @@ macro_rules! small_n {
 mod hessenberg;
 mod qr;
 mod small;
+mod sweep;
 
 pub use hessenberg::{hessenberg, hessenberg_scratch, HESS_BLOCKED_MIN, HESS_NB, HESS_NX};
 pub use qr::schur_hqr;

@@ -1,5 +1,8 @@
 //! The Francis double-shift QR iteration on an upper Hessenberg matrix: real Schur form
-//! `T = Zᵀ H Z`, or the eigenvalues only.
+//! `T = Zᵀ H Z`, or the eigenvalues only. Each step applies `P = I − τ w wᵀ`, `w = (1, q, r)`
+//! (3x3, 2x2 at the window's end) from both sides, `H ← P H P`, and `Z ← Z P`. The control flow
+//! (deflation, shifts, reflectors) is written once, over the matrix's [`Sweep`]: `Dyn` for any
+//! n, `small::Fixed` for n ≤ 16 (constant n).
 //!
 //! From [`QR_DELAY_MIN`] on, a sweep that computes `T` and `Z` works on chunks of
 //! [`QR_DELAY_KB`] consecutive reflector positions `k0..k0+KB`: each 3x3 reflector is applied at
@@ -12,6 +15,8 @@
 //! one bulge and without its products). Every entry receives the same operations in the same
 //! order as with the immediate updates (the parts are disjoint and each sees the reflectors in
 //! their order): the result is the same bit for bit.
+
+use super::sweep::Sweep;
 
 /// Francis double-shift QR on an upper Hessenberg `h` (n x n), giving the real Schur form
 /// `T = Zᵀ H Z` (quasi upper triangular, 1x1 and 2x2 diagonal blocks; every subdiagonal entry
@@ -111,25 +116,6 @@ fn hqr_impl<const N: usize>(
         k0: 0,
     };
     iterate(&mut s, wr, wi)
-}
-
-/// The matrix `H` (and `Z`) a QR iteration works on, with the reflector updates: n x n
-/// column-major of any n with the delayed updates ([`Dyn`]), or of a fixed n
-/// ([`super::small::Fixed`]).
-pub(super) trait Sweep {
-    /// n
-    fn n(&self) -> usize;
-    /// `h(i, j)`
-    fn get(&self, i: usize, j: usize) -> f64;
-    /// `h(i, j) = v`
-    fn set(&mut self, i: usize, j: usize, v: f64);
-    /// Apply the reflector at position `k` of a sweep over the window `l..=nu` (`v = [x, y,
-    /// z, q, r]`; two rows/columns when `last`) from both sides, and to Z.
-    fn reflect(&mut self, k: usize, l: usize, nu: usize, last: bool, v: [f64; 5]);
-    /// Position `k` of the sweep (window ending at `nu`) is done.
-    fn done(&mut self, _k: usize, _nu: usize) {}
-    /// The sweep (window ending at `nu`) is done.
-    fn end(&mut self, _nu: usize) {}
 }
 
 /// The iteration (EISPACK's `hqr` with LAPACK `dlahqr`'s shifts) on `s`.

@@ -1,8 +1,8 @@
 //! The QR iteration's matrix for n = `N` known at compile time (`small_n!`: 3..=16): `H` and `Z`
 //! as arrays of n-long columns, the reflector updates with constant n. The same operations in
-//! the same order as [`super::qr`]'s general `Dyn`, hence the same result bit for bit.
+//! the same order as the general `Dyn` (`qr.rs`), hence the same result bit for bit.
 
-use super::qr::Sweep;
+use super::sweep::Sweep;
 
 /// `H` (and `Z`), n = `N`, column-major: `h[j][i] = h(i, j)`; `T`: Z given (T and Z wanted,
 /// the full rows and columns updated), else the eigenvalues only (the active window).
