@@ -6,10 +6,12 @@
 use nalgebra::DMatrix;
 
 /// `small_n!(n, f, (args))`: `f::<n>(args)` for `n` in 3..=16 (compiled for that size), else
-/// `f::<0>(args)` (any size).
+/// `f::<0>(args)` (any size). Used by the small-n Schur form here and by the crates above for
+/// their own per-size kernels (e.g. ballast-riccati's symmetric Lyapunov tile).
+#[macro_export]
 macro_rules! small_n {
     ($n:expr, $f:ident, $args:tt) => {
-        small_n!(@ $n, $f, $args, 3 4 5 6 7 8 9 10 11 12 13 14 15 16)
+        $crate::small_n!(@ $n, $f, $args, 3 4 5 6 7 8 9 10 11 12 13 14 15 16)
     };
     (@ $n:expr, $f:ident, $args:tt, $($k:literal)*) => {
         match $n {

@@ -11,21 +11,6 @@ use super::small::{block_kron_fixed, block_size, solve_fixed};
 use crate::RiccatiError;
 use ballast_linalg::{gemm, gemm_tn};
 
-/// `small_sizes!(n, f, (args))`: `f::<n>(args)` for `n` in 3..=16 (the one-tile recurrence
-/// compiled for that size: fixed strides, fewer bounds checks), else `f::<0>(args)` (any size);
-/// as `small_n!` of `ballast-linalg`'s Schur module.
-macro_rules! small_sizes {
-    ($n:expr, $f:ident, $args:tt) => {
-        small_sizes!(@ $n, $f, $args, 3 4 5 6 7 8 9 10 11 12 13 14 15 16)
-    };
-    (@ $n:expr, $f:ident, $args:tt, $($k:literal)*) => {
-        match $n {
-            $($k => $f::<$k> $args,)*
-            _ => $f::<0> $args,
-        }
-    };
-}
-
 /// Smallest n of the tiled kernel (below it, the one-tile recurrence; every caller with
 /// n < 128 gets the results of before bit for bit).
 pub(super) const LYAP_BLOCKED_MIN: usize = 128;
@@ -52,7 +37,7 @@ pub(super) fn quasi_lyap_sym(
     w: &mut [f64],
 ) -> Result<(), RiccatiError> {
     if n < LYAP_BLOCKED_MIN {
-        return small_sizes!(n, lyap_sym_tile, (n, t, c, tol, (0, n), (0, n)));
+        return ballast_linalg::small_n!(n, lyap_sym_tile, (n, t, c, tol, (0, n), (0, n)));
     }
     let mut i0 = 0;
     while i0 < n {
