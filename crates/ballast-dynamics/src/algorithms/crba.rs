@@ -47,9 +47,10 @@ fn set_base_column(mat: &mut DMatrix<f64>, k: usize, f: &Force) {
     }
 }
 
-avx2_dispatch! {
-    /// [`crba_tree`] (AVX2 when the CPU has it).
-    fn crba_inner(m: &Model, d: &mut Data, q: &[f64]) = crba_tree, crba_tree
+/// [`crba_tree`] (baseline code only: its AVX2 build had fewer instructions but was 10–19 %
+/// slower in wall time on the Panda and the paper arm, side-by-side bench).
+fn crba_inner(m: &Model, d: &mut Data, q: &[f64]) {
+    crba_tree(m, d, q)
 }
 
 #[inline(always)]

@@ -46,10 +46,10 @@ pub fn mass_matrix_inverse<'d>(
     Ok(&d.minv)
 }
 
-avx2_dispatch! {
-    /// [`recursive_tree`] (AVX2 when the CPU has it).
-    fn recursive_inverse(m: &Model, d: &mut Data, q: &[f64]) -> Result<(), DynamicsError>
-        = recursive_tree, recursive_tree
+/// [`recursive_tree`] (baseline code only: its AVX2 build had fewer instructions but was 5–7 %
+/// slower in wall time, side-by-side bench).
+fn recursive_inverse(m: &Model, d: &mut Data, q: &[f64]) -> Result<(), DynamicsError> {
+    recursive_tree(m, d, q)
 }
 
 #[inline(always)]
