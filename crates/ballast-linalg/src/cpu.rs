@@ -1,7 +1,7 @@
 //! The one run-time CPU test of the workspace: whether the code compiled with
 //! `#[target_feature(enable = "avx2,fma")]` (or `"avx2"`) may run (here: products, the small-n
 //! Schur form, the QR's delayed flushes, the right-solve, the small LU; in the crates above:
-//! the hot paths compiled twice, e.g. `expm`). Cached after the first call.
+//! the hot paths compiled twice, e.g. ballast-dynamics' ABA). Cached after the first call.
 
 /// AVX2 and FMA both present (x86-64), cached in a relaxed atomic (0 = unknown, 1 = yes, 2 = no).
 #[cfg(target_arch = "x86_64")]

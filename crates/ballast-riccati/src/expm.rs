@@ -85,28 +85,6 @@ impl Expm {
 
     /// `exp(A)` of the column-major data in `self.a` into `self.out`.
     fn run(&mut self) -> Result<(), RiccatiError> {
-        #[cfg(target_arch = "x86_64")]
-        if ballast_linalg::has_avx2_fma() {
-            // SAFETY: the CPU supports avx2 (checked just above).
-            return unsafe { self.run_avx2() };
-        }
-        self.run_impl()
-    }
-
-    /// [`Expm::run_impl`] compiled for AVX2 (three-operand VEX code; no FMA, so the same
-    /// result bit for bit).
-    ///
-    /// # Safety
-    /// The CPU supports avx2.
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2")]
-    unsafe fn run_avx2(&mut self) -> Result<(), RiccatiError> {
-        self.run_impl()
-    }
-
-    /// Body of [`Expm::run`].
-    #[inline(always)]
-    fn run_impl(&mut self) -> Result<(), RiccatiError> {
         let n = self.n;
         let balanced = self.balance();
         let norm1 = (0..n)
@@ -225,7 +203,6 @@ impl Expm {
 
     /// Diagonal balancing `A ← D⁻¹ A D` with powers of two (Parlett & Reinsch 1969, without
     /// permutations); kept only if it reduces `‖A‖₁`. Exact in floating point.
-    #[inline(always)]
     fn balance(&mut self) -> bool {
         let n = self.n;
         let a = &mut self.a;

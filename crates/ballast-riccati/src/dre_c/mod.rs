@@ -151,7 +151,6 @@ impl FiniteHorizonCare {
     /// Route (a) preparation after the CARE: `P0 = F − Kss` and `W∞`. With `factored`, `lw`
     /// already holds the Schur form of `Aclᵀ` (the transposed view of the CARE's anchor,
     /// refactored at this solution); otherwise `Aclᵀ` is factored here.
-    #[inline(always)]
     fn prepare_rest(&mut self, f: &DMatrix<f64>, factored: bool) -> Result<(), RiccatiError> {
         let n = self.n;
         for i in 0..n * n {
@@ -173,7 +172,6 @@ impl FiniteHorizonCare {
     }
 
     /// K at time-to-go `tau` from the prepared data into `self.k`.
-    #[inline(always)]
     fn eval(&mut self, tau: f64) -> Result<(), RiccatiError> {
         let n = self.n;
         // E = exp(Acl τ)
@@ -297,44 +295,6 @@ impl FiniteHorizonCare {
         tau: f64,
         x0: Option<&DMatrix<f64>>,
     ) -> Result<&DMatrix<f64>, RiccatiError> {
-        #[cfg(target_arch = "x86_64")]
-        if ballast_linalg::has_avx2_fma() {
-            // SAFETY: the CPU supports avx2 (checked just above).
-            unsafe { self.warm_from_avx2(a, b, f, tau, x0)? };
-            return Ok(&self.k);
-        }
-        self.warm_from_impl(a, b, f, tau, x0)?;
-        Ok(&self.k)
-    }
-
-    /// [`FiniteHorizonCare::warm_from_impl`] compiled for AVX2 (three-operand VEX code for the
-    /// closed form's own loops; no FMA, so the same result bit for bit).
-    ///
-    /// # Safety
-    /// The CPU supports avx2.
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2")]
-    unsafe fn warm_from_avx2(
-        &mut self,
-        a: &DMatrix<f64>,
-        b: &DMatrix<f64>,
-        f: &DMatrix<f64>,
-        tau: f64,
-        x0: Option<&DMatrix<f64>>,
-    ) -> Result<(), RiccatiError> {
-        self.warm_from_impl(a, b, f, tau, x0)
-    }
-
-    /// The update of [`FiniteHorizonCare::warm_from`] into `self.k`.
-    #[inline(always)]
-    fn warm_from_impl(
-        &mut self,
-        a: &DMatrix<f64>,
-        b: &DMatrix<f64>,
-        f: &DMatrix<f64>,
-        tau: f64,
-        x0: Option<&DMatrix<f64>>,
-    ) -> Result<(), RiccatiError> {
         check_tau(tau)?;
         self.check_terminal_once(f)?;
         let warm = std::mem::replace(&mut self.kss_valid, false);
@@ -359,7 +319,8 @@ impl FiniteHorizonCare {
             None => false,
         };
         self.prepare_rest(f, factored)?;
-        self.eval(tau)
+        self.eval(tau)?;
+        Ok(&self.k)
     }
 
     /// [`check_terminal`], skipped when `f` equals the last `F` that passed it (entry by entry;
