@@ -478,6 +478,13 @@ impl Core {
     /// Fastest closed-loop pole of self.a − self.b · L (continuous), or of the discrete pair
     /// when `ts` is Some (self.a, self.b then hold A_d, B_d).
     pub fn poles(&mut self, ts: Option<f64>) {
+        self.poles_in_basis(ts, None);
+    }
+
+    /// [`Core::poles`], the eigenvalue problem taken in the orthogonal basis `u` when given
+    /// (`Eigenvalues::compute_similar`: the same eigenvalues, fewer QR sweeps when `u` is a
+    /// Schur basis of a nearby closed loop).
+    pub fn poles_in_basis(&mut self, ts: Option<f64>, u: Option<&[f64]>) {
         if !self.opts.compute_poles {
             self.diag.fastest_closed_loop_pole = f64::NAN;
             return;
@@ -491,7 +498,13 @@ impl Core {
             &self.diag.feedback,
             1.0,
         );
-        if !self.eig.compute(&self.acl) {
+        let ok = match u {
+            Some(u) if std::env::var_os("NOBASIS").is_none() => {
+                self.eig.compute_similar(self.acl.as_slice(), u)
+            }
+            _ => self.eig.compute(&self.acl),
+        };
+        if !ok {
             self.diag.fastest_closed_loop_pole = f64::NAN;
             return;
         }

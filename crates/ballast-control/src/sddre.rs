@@ -434,7 +434,15 @@ impl Controller for Sddre {
         if let Err(e) = self.solve(t, x, plant) {
             self.core.on_failure(e)?;
         }
-        self.core.apply_law(t, x, plant, u, true, true)
+        self.core.apply_law(t, x, plant, u, true, false)?;
+        // the closed loop of K(τ) is next to the one of Kss: its eigenvalue problem in the
+        // Schur basis of the latter starts nearly triangular
+        let basis = match self.route {
+            SddreRoute::ClosedForm => self.fh.closed_loop_schur_vectors(),
+            SddreRoute::Integration { .. } => None,
+        };
+        self.core.poles_in_basis(None, basis);
+        Ok(&self.core.diag)
     }
     fn name(&self) -> &str {
         self.core.label("sddre", "sddre+gc")

@@ -10,7 +10,8 @@
 //! then differs by that times the conditioning of W∞ and of I + P0 W(τ), well conditioned on
 //! these arms (the worst difference is printed), so 1e-10 has a wide margin yet fails on a
 //! warm CARE stopped early or converged to another solution. Warm share: at least 95 % of the
-//! updates (the first one is cold).
+//! updates (the first one is cold). The fastest-pole diagnostic of every update matches
+//! nalgebra's eigenvalues of A − B L.
 
 // joint values copied from the scenario files (4 decimals), not the π constants
 #![allow(clippy::approx_constant)]
@@ -73,7 +74,7 @@ fn run(case: &Case) {
     let steps = (case.duration / case.hold).round() as usize;
     let sub = ((case.hold / case.rk4_step).round() as usize).max(1);
     let h = case.hold / sub as f64;
-    let (mut worst, mut warm) = (0.0f64, 0usize);
+    let (mut worst, mut warm, mut worst_pole) = (0.0f64, 0usize, 0.0f64);
     for step in 0..=steps {
         let t = step as f64 * case.hold;
         let d = ctrl.control(t, &x, &mut plant, &mut u).expect(case.name);
@@ -81,7 +82,11 @@ fn run(case: &Case) {
         if d.riccati_warm == Some(true) {
             warm += 1;
         }
-        let kw = d.gain.clone();
+        let (kw, lw, pole) = (
+            d.gain.clone(),
+            d.feedback.clone(),
+            d.fastest_closed_loop_pole,
+        );
         plant.sdc(&x, &mut a, &mut b).unwrap();
         let tau = ctrl.time_to_go(t);
         let kc = cold
@@ -94,6 +99,22 @@ fn run(case: &Case) {
             case.name
         );
         worst = worst.max(rel);
+        // the pole diagnostic (computed in the Schur basis of the steady-state closed loop)
+        // against nalgebra's eigenvalues of A − B L: both backward stable, the fastest pole of
+        // these arms is well conditioned (simple, |λ| ≈ 10..400), so 1e-10 relative is wide
+        let acl = &a - &b * &lw;
+        let fastest = acl
+            .complex_eigenvalues()
+            .iter()
+            .fold(0.0f64, |m, z| m.max(z.re.abs()));
+        let pole_err = (pole - fastest).abs() / fastest;
+        assert!(
+            pole_err <= 1e-10,
+            "{}: fastest pole {} vs {fastest} at update {step}",
+            case.name,
+            pole
+        );
+        worst_pole = worst_pole.max(pole_err);
         if step == steps {
             break;
         }
@@ -115,7 +136,8 @@ fn run(case: &Case) {
     }
     let total = steps + 1;
     println!(
-        "{}: {total} updates, warm {warm}, worst warm/cold difference {worst:.2e}",
+        "{}: {total} updates, warm {warm}, worst warm/cold difference {worst:.2e}, worst pole \
+         difference {worst_pole:.2e}",
         case.name
     );
     assert_eq!(ctrl.riccati_warm_steps, warm, "{}", case.name);

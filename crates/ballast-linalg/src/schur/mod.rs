@@ -38,6 +38,10 @@ pub use qr::schur_hqr;
 pub struct Eigenvalues {
     n: usize,
     h: Vec<f64>,
+    /// `a u` of [`Eigenvalues::compute_similar`]
+    au: Vec<f64>,
+    /// `uᵀ` of [`Eigenvalues::compute_similar`]
+    ut: Vec<f64>,
     v: Vec<f64>,
     w: Vec<f64>,
     wr: Vec<f64>,
@@ -50,6 +54,8 @@ impl Eigenvalues {
         Eigenvalues {
             n,
             h: vec![0.0; n * n],
+            au: vec![0.0; n * n],
+            ut: vec![0.0; n * n],
             v: vec![0.0; hessenberg_scratch(n)],
             w: vec![0.0; hessenberg_scratch(n)],
             wr: vec![0.0; n],
@@ -100,6 +106,37 @@ impl Eigenvalues {
             return false;
         }
         balance(n, &mut self.h);
+        hessenberg(n, &mut self.h, None, &mut self.v, &mut self.w);
+        schur_hqr(n, &mut self.h, None, &mut self.wr, &mut self.wi)
+    }
+
+    /// The eigenvalues of `a` (column-major n × n) from the similar `uᵀ a u`, for an orthogonal
+    /// `u` (column-major n × n). When `u` is a real Schur basis of a nearby matrix (e.g. of the
+    /// CARE closed loop next to the closed loop of a finite-horizon gain), `uᵀ a u` is nearly
+    /// quasi-triangular and the QR iteration starts next to its fixed point: fewer sweeps than
+    /// [`Eigenvalues::compute_slice`]. Any orthogonal `u` gives the same eigenvalues, to the
+    /// backward error of the two products (`O(eps ‖a‖)`, the order of the QR's own); a `u` far
+    /// from orthogonal does not. No balancing: `uᵀ a u` has the norm of `a`, and balancing a
+    /// nearly triangular matrix would scale its small lower part up. False as
+    /// [`Eigenvalues::compute_slice`], or when `u` has the wrong length or is not finite.
+    pub fn compute_similar(&mut self, a: &[f64], u: &[f64]) -> bool {
+        let n = self.n;
+        if a.len() != n * n || u.len() != n * n {
+            return false;
+        }
+        if n == 0 {
+            return true;
+        }
+        let mut finite = true;
+        for (&x, &y) in a.iter().zip(u) {
+            finite &= x.is_finite() & y.is_finite();
+        }
+        if !finite {
+            return false;
+        }
+        crate::mm(n, 1.0, a, u, 0.0, &mut self.au);
+        crate::transpose(n, n, u, &mut self.ut);
+        crate::mm(n, 1.0, &self.ut, &self.au, 0.0, &mut self.h);
         hessenberg(n, &mut self.h, None, &mut self.v, &mut self.w);
         schur_hqr(n, &mut self.h, None, &mut self.wr, &mut self.wi)
     }
@@ -174,5 +211,95 @@ fn balance_impl<const N: usize>(n: usize, h: &mut [f64]) {
         if done {
             break;
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn random(n: usize, seed: &mut u64) -> Vec<f64> {
+        (0..n * n)
+            .map(|_| {
+                *seed ^= *seed << 13;
+                *seed ^= *seed >> 7;
+                *seed ^= *seed << 17;
+                (*seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+            })
+            .collect()
+    }
+
+    /// Real Schur vectors of `a`.
+    fn schur_vectors(n: usize, a: &[f64]) -> Vec<f64> {
+        let (mut h, mut z) = (a.to_vec(), vec![0.0; n * n]);
+        let (mut v, mut w) = (
+            vec![0.0; hessenberg_scratch(n)],
+            vec![0.0; hessenberg_scratch(n)],
+        );
+        hessenberg(n, &mut h, Some(&mut z), &mut v, &mut w);
+        let (mut wr, mut wi) = (vec![0.0; n], vec![0.0; n]);
+        assert!(schur_hqr(n, &mut h, Some(&mut z), &mut wr, &mut wi));
+        z
+    }
+
+    fn sorted(e: &Eigenvalues) -> Vec<(f64, f64)> {
+        let mut v: Vec<(f64, f64)> = e
+            .real()
+            .iter()
+            .copied()
+            .zip(e.imag().iter().copied())
+            .collect();
+        v.sort_by(|x, y| x.partial_cmp(y).unwrap());
+        v
+    }
+
+    /// The eigenvalues in a nearby Schur basis (the use: the closed loop of a finite-horizon
+    /// gain in the basis of the steady-state one) and in an unrelated orthogonal basis equal the
+    /// direct ones. Tolerance 1e-11 ‖A‖_max: both are backward stable (O(n eps ‖A‖)) and the
+    /// eigenvalue condition numbers of these random matrices stay below ~1e3.
+    #[test]
+    fn similar_basis_gives_the_same_eigenvalues() {
+        let mut seed = 7u64;
+        for &n in &[2usize, 3, 6, 7, 12, 20] {
+            let a = random(n, &mut seed);
+            let e = random(n, &mut seed);
+            let near: Vec<f64> = a.iter().zip(&e).map(|(x, y)| x + 1e-6 * y).collect();
+            let far = schur_vectors(n, &random(n, &mut seed));
+            let mut direct = Eigenvalues::new(n);
+            assert!(direct.compute_slice(&a));
+            let want = sorted(&direct);
+            let scale = a.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            for u in [schur_vectors(n, &near), far] {
+                let mut sim = Eigenvalues::new(n);
+                assert!(sim.compute_similar(&a, &u), "n = {n}");
+                for (g, w) in sorted(&sim).iter().zip(&want) {
+                    assert!(
+                        (g.0 - w.0).abs() <= 1e-11 * scale
+                            && (g.1.abs() - w.1.abs()).abs() <= 1e-11 * scale,
+                        "n = {n}: {g:?} vs {w:?}"
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn similar_refuses_bad_input() {
+        let n = 4;
+        let mut e = Eigenvalues::new(n);
+        let a = vec![1.0; n * n];
+        let mut u = vec![0.0; n * n];
+        for i in 0..n {
+            u[i + i * n] = 1.0;
+        }
+        assert!(e.compute_similar(&a, &u));
+        assert!(!e.compute_similar(&a[..n * n - 1], &u));
+        assert!(!e.compute_similar(&a, &u[..n]));
+        let mut bad = u.clone();
+        bad[3] = f64::NAN;
+        assert!(!e.compute_similar(&a, &bad));
+        let mut bad = a.clone();
+        bad[5] = f64::INFINITY;
+        assert!(!e.compute_similar(&bad, &u));
     }
 }

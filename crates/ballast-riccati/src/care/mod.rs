@@ -350,6 +350,12 @@ impl Care {
         self.anchor_kept.then_some(&self.ws)
     }
 
+    /// The Schur vectors `U` of the anchor kept by [`Care::anchor_at_solution`] (`Acl = U T Uᵀ`
+    /// at the last solution), or `None` when no anchor is kept.
+    pub(crate) fn anchor_vectors(&self) -> Option<&[f64]> {
+        self.anchor_kept.then(|| self.ws.vectors())
+    }
+
     /// Validate and fold data without solving (for the Riccati differential equation).
     pub(crate) fn load_only(
         &mut self,

@@ -80,6 +80,8 @@ pub struct FiniteHorizonCare {
     kss_valid: bool,
     /// The last preparation's CARE came from the warm path.
     last_warm: bool,
+    /// The last warm closed-form call kept the Schur form of its closed loop (the anchor).
+    basis_ready: bool,
     p0: Vec<f64>,
     winf: Vec<f64>,
     acl_tau: DMatrix<f64>,
@@ -114,6 +116,7 @@ impl FiniteHorizonCare {
             kss: DMatrix::zeros(n, n),
             kss_valid: false,
             last_warm: false,
+            basis_ready: false,
             p0: z(),
             winf: z(),
             acl_tau: DMatrix::zeros(n, n),
@@ -142,6 +145,7 @@ impl FiniteHorizonCare {
         check_terminal(self.n, f)?;
         self.kss_valid = false;
         self.last_warm = false;
+        self.basis_ready = false;
         let sol = self.care.solve(a, b, q, r, s)?;
         self.kss.copy_from(&sol.x);
         self.kss_valid = true;
@@ -299,6 +303,7 @@ impl FiniteHorizonCare {
         self.check_terminal_once(f)?;
         let warm = std::mem::replace(&mut self.kss_valid, false);
         self.last_warm = false;
+        self.basis_ready = false;
         let sol = if warm {
             self.care.solve_warm_ab(a, b, x0.unwrap_or(&self.kss))?
         } else {
@@ -318,6 +323,7 @@ impl FiniteHorizonCare {
             }
             None => false,
         };
+        self.basis_ready = factored;
         self.prepare_rest(f, factored)?;
         self.eval(tau)?;
         Ok(&self.k)
@@ -335,6 +341,19 @@ impl FiniteHorizonCare {
         self.f_checked.copy_from_slice(f.as_slice());
         self.f_checked_valid = true;
         Ok(())
+    }
+
+    /// The orthogonal real Schur vectors `U` (column-major n × n) of the closed loop
+    /// `Acl = A − B R⁻¹(BᵀKss + Sᵀ)` of the last warm closed-form call (`Acl = U T Uᵀ`, `T` quasi
+    /// upper triangular), or `None` when that call did not factor it (cold fallback, failure,
+    /// another entry point). Near the closed loop of the finite-horizon gain, `U` makes its
+    /// eigenvalue problem nearly triangular (`ballast_linalg::Eigenvalues::compute_similar`).
+    pub fn closed_loop_schur_vectors(&self) -> Option<&[f64]> {
+        if self.kss_valid && self.basis_ready {
+            self.care.anchor_vectors()
+        } else {
+            None
+        }
     }
 
     /// Forget the warm start: the next [`FiniteHorizonCare::closed_form_warm`] solves cold
@@ -370,6 +389,7 @@ impl FiniteHorizonCare {
         let n = self.n;
         check_terminal(n, f)?;
         self.last_warm = false;
+        self.basis_ready = false;
         self.care.load_only(a, b, q, r, s)?;
         let (ar, qr) = self.care.folded();
         let g = self.care.g_slice();

@@ -133,6 +133,11 @@ impl SchurLyap {
         Ok(())
     }
 
+    /// The orthogonal Schur vectors `U` (column-major n × n) of the last [`SchurLyap::factor`].
+    pub(crate) fn vectors(&self) -> &[f64] {
+        &self.u
+    }
+
     /// max Re λ of the last factored / eigenvalue matrix.
     pub(crate) fn max_real(&self) -> f64 {
         self.wr.iter().copied().fold(f64::NEG_INFINITY, f64::max)
