@@ -228,18 +228,22 @@ impl Plant for ArmPlant {
     ) -> Result<(), ControlError> {
         self.split(x)?;
         crate::plant::check_vec("u", u, self.nv)?;
+        crate::plant::check_vec("xdot", xdot, 2 * self.nv)?;
         let nv = self.nv;
         let (q, qd) = x.as_slice().split_at(nv);
-        let damping = &self.damping;
-        for i in 0..nv {
-            self.tau[i] = u[i] - damping[i] * qd[i];
+        let tau = self.tau.as_mut_slice();
+        for ((t, (&ui, &di)), &vi) in tau
+            .iter_mut()
+            .zip(u.as_slice().iter().zip(self.damping.as_slice()))
+            .zip(qd)
+        {
+            *t = ui - di * vi;
         }
-        let qdd = dynamics::aba(&self.model, &mut self.data, q, qd, self.tau.as_slice())
-            .map_err(|e| dyn_err(x, e))?;
-        for i in 0..nv {
-            xdot[i] = qd[i];
-            xdot[nv + i] = qdd[i];
-        }
+        let qdd =
+            dynamics::aba(&self.model, &mut self.data, q, qd, tau).map_err(|e| dyn_err(x, e))?;
+        let (xq, xv) = xdot.as_mut_slice().split_at_mut(nv);
+        xq.copy_from_slice(qd);
+        xv.copy_from_slice(&qdd.as_slice()[..nv]);
         Ok(())
     }
     fn input_bounds(&self) -> Option<(&DVector<f64>, &DVector<f64>)> {

@@ -53,19 +53,37 @@ impl Rk4 {
         h: f64,
     ) -> Result<(), SimError> {
         sys.rhs(t, x, &mut self.k1)?;
-        self.tmp.copy_from(x);
-        self.tmp.axpy(0.5 * h, &self.k1, 1.0);
+        stage(&mut self.tmp, x, 0.5 * h, &self.k1);
         sys.rhs(t + 0.5 * h, &self.tmp, &mut self.k2)?;
-        self.tmp.copy_from(x);
-        self.tmp.axpy(0.5 * h, &self.k2, 1.0);
+        stage(&mut self.tmp, x, 0.5 * h, &self.k2);
         sys.rhs(t + 0.5 * h, &self.tmp, &mut self.k3)?;
-        self.tmp.copy_from(x);
-        self.tmp.axpy(h, &self.k3, 1.0);
+        stage(&mut self.tmp, x, h, &self.k3);
         sys.rhs(t + h, &self.tmp, &mut self.k4)?;
-        for i in 0..x.len() {
-            x[i] += h / 6.0 * (self.k1[i] + 2.0 * self.k2[i] + 2.0 * self.k3[i] + self.k4[i]);
+        let w = h / 6.0;
+        let (k1, k2, k3, k4) = (
+            self.k1.as_slice(),
+            self.k2.as_slice(),
+            self.k3.as_slice(),
+            self.k4.as_slice(),
+        );
+        for (i, xi) in x.as_mut_slice().iter_mut().enumerate().take(k1.len()) {
+            *xi += w * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
         }
         Ok(())
+    }
+}
+
+/// `tmp = x + c k`, entry by entry (the stage states; the same arithmetic as nalgebra's
+/// `axpy(c, k, 1.0)` on a copy of `x`, on slices).
+#[inline(always)]
+fn stage(tmp: &mut DVector<f64>, x: &DVector<f64>, c: f64, k: &DVector<f64>) {
+    for ((t, &xi), &ki) in tmp
+        .as_mut_slice()
+        .iter_mut()
+        .zip(x.as_slice())
+        .zip(k.as_slice())
+    {
+        *t = c * ki + xi;
     }
 }
 
