@@ -499,10 +499,8 @@ impl Core {
             1.0,
         );
         let ok = match u {
-            Some(u) if std::env::var_os("NOBASIS").is_none() => {
-                self.eig.compute_similar(self.acl.as_slice(), u)
-            }
-            _ => self.eig.compute(&self.acl),
+            Some(u) => self.eig.compute_similar(self.acl.as_slice(), u),
+            None => self.eig.compute(&self.acl),
         };
         if !ok {
             self.diag.fastest_closed_loop_pole = f64::NAN;
