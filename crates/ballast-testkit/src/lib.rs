@@ -10,6 +10,7 @@
 //!   with [`allocations`] or [`count_allocations`]. Counting per thread means that whatever
 //!   the test harness's other threads allocate meanwhile never counts (a process-wide counter
 //!   once saw stray allocations in CI that a re-run did not reproduce).
+//! - [`uniform`]: fixed-seed pseudo-random test data.
 //! - [`repo_root`], [`data_dir`], [`models_dir`], [`scenarios_dir`]: absolute paths of the
 //!   repository's shared inputs, independent of the working directory of the test.
 //!
@@ -89,4 +90,18 @@ pub fn models_dir() -> PathBuf {
 /// `scenarios/`: the shipped scenario files.
 pub fn scenarios_dir() -> PathBuf {
     repo_root().join("scenarios")
+}
+
+/// `len` numbers uniform in [−1, 1) from the xorshift64 generator with state `seed` (updated;
+/// a fixed seed gives a fixed sequence on every machine): test matrices without a random
+/// number crate.
+pub fn uniform(len: usize, seed: &mut u64) -> Vec<f64> {
+    (0..len)
+        .map(|_| {
+            *seed ^= *seed << 13;
+            *seed ^= *seed >> 7;
+            *seed ^= *seed << 17;
+            (*seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        })
+        .collect()
 }

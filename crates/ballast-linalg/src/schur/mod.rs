@@ -219,14 +219,7 @@ mod tests {
     use super::*;
 
     fn random(n: usize, seed: &mut u64) -> Vec<f64> {
-        (0..n * n)
-            .map(|_| {
-                *seed ^= *seed << 13;
-                *seed ^= *seed >> 7;
-                *seed ^= *seed << 17;
-                (*seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-            })
-            .collect()
+        ballast_testkit::uniform(n * n, seed)
     }
 
     /// Real Schur vectors of `a`.

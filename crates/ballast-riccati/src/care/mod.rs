@@ -356,6 +356,13 @@ impl Care {
         self.anchor_kept.then(|| self.ws.vectors())
     }
 
+    /// The real Schur form `(T, U)` of the anchor kept by [`Care::anchor_at_solution`]
+    /// (`Acl = U T Uᵀ` at the last solution), or `None` when no anchor is kept.
+    pub(crate) fn anchor_schur(&self) -> Option<(&[f64], &[f64])> {
+        self.anchor_kept
+            .then(|| (&self.ws.t[..], self.ws.vectors()))
+    }
+
     /// Validate and fold data without solving (for the Riccati differential equation).
     pub(crate) fn load_only(
         &mut self,

@@ -178,16 +178,26 @@ impl FiniteHorizonCare {
     /// K at time-to-go `tau` from the prepared data into `self.k`.
     fn eval(&mut self, tau: f64) -> Result<(), RiccatiError> {
         let n = self.n;
-        // E = exp(Acl τ)
-        for (d, v) in self
-            .acl_tau
-            .as_mut_slice()
-            .iter_mut()
-            .zip(self.care.acl_slice())
-        {
-            *d = v * tau;
+        // E = exp(Acl τ); from the Schur form of Acl where the warm path kept it
+        let schur = if self.basis_ready {
+            self.care.anchor_schur()
+        } else {
+            None
+        };
+        let e = if let Some((t, u)) = schur {
+            self.ex.compute_schur(self.care.acl_slice(), t, u, tau)?
+        } else {
+            for (d, v) in self
+                .acl_tau
+                .as_mut_slice()
+                .iter_mut()
+                .zip(self.care.acl_slice())
+            {
+                *d = v * tau;
+            }
+            self.ex.compute(&self.acl_tau)?
         }
-        let e = self.ex.compute(&self.acl_tau)?.as_slice();
+        .as_slice();
         // W(τ) = W∞ − E W∞ Eᵀ   (t2)
         mm(n, 1.0, e, &self.winf, 0.0, &mut self.t1);
         transpose(n, n, e, &mut self.t3);

@@ -8,6 +8,8 @@
 //!
 //! `zoh`: `[[Ad, Bd], [0, I]] = exp([[A, B], [0, 0]] Ts)`, i.e. `Ad = e^{A Ts}` and
 //! `Bd = ∫₀^Ts e^{A s} ds B` (Van Loan 1978).
+mod parlett;
+
 use crate::validate::{check_finite, check_shape};
 use crate::RiccatiError;
 use ballast_linalg::{lu_factor_small, lu_solve_small, mm};
@@ -46,6 +48,8 @@ pub struct Expm {
     out: DMatrix<f64>,
     /// [`pade_coefficients`] of the degrees 3, 5, 7, 9, 13 (computed once, not per call)
     pade: [[f64; 14]; 5],
+    /// the diagonal blocks of [`Expm::compute_schur`]
+    blocks: Vec<parlett::Block>,
 }
 
 impl Expm {
@@ -66,6 +70,7 @@ impl Expm {
             d: vec![1.0; n],
             out: DMatrix::zeros(n, n),
             pade: [3, 5, 7, 9, 13].map(pade_coefficients),
+            blocks: Vec::with_capacity(n),
         }
     }
 
@@ -79,6 +84,35 @@ impl Expm {
         check_shape("A", a, self.n, self.n)?;
         check_finite("A", a)?;
         self.a.copy_from_slice(a.as_slice());
+        self.run()?;
+        Ok(&self.out)
+    }
+
+    /// `exp(M τ)` for `M = U T Uᵀ` given by its real Schur form (`t` quasi upper triangular
+    /// with complex pairs in its 2 × 2 blocks, `u` orthogonal; column-major n × n; `m` the
+    /// matrix itself): `U e^{Tτ} Uᵀ` by the block Parlett recurrence when the eigenvalues are
+    /// apart (module `parlett`), else scaling and squaring on `M τ`. No allocation.
+    pub(crate) fn compute_schur(
+        &mut self,
+        m: &[f64],
+        t: &[f64],
+        u: &[f64],
+        tau: f64,
+    ) -> Result<&DMatrix<f64>, RiccatiError> {
+        let n = self.n;
+        if parlett::expm_schur(n, t, tau, &mut self.v, &mut self.a2, &mut self.blocks) {
+            // out = U F Uᵀ
+            mm(n, 1.0, u, &self.v, 0.0, &mut self.u);
+            transpose_into(n, u, &mut self.t);
+            mm(n, 1.0, &self.u, &self.t, 0.0, self.out.as_mut_slice());
+            return Ok(&self.out);
+        }
+        for (d, &v) in self.a.iter_mut().zip(m) {
+            *d = v * tau;
+        }
+        if !self.a.iter().all(|v| v.is_finite()) {
+            return Err(RiccatiError::NonFinite { matrix: "A" });
+        }
         self.run()?;
         Ok(&self.out)
     }
@@ -287,6 +321,11 @@ fn combine(out: &mut [f64], k: [f64; 3], x: &[f64], y: &[f64], z: &[f64]) {
     }
 }
 
+/// `out = aᵀ` (n × n, column-major).
+fn transpose_into(n: usize, a: &[f64], out: &mut [f64]) {
+    ballast_linalg::transpose(n, n, a, out);
+}
+
 /// Allocating `exp(A)`.
 pub fn expm(a: &DMatrix<f64>) -> Result<DMatrix<f64>, RiccatiError> {
     Expm::new(a.nrows()).compute(a).cloned()
@@ -374,6 +413,22 @@ pub fn zoh(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Close eigenvalues: the Schur entry point refuses the recurrence and its result is
+    /// scaling and squaring's, bit for bit.
+    #[test]
+    fn schur_entry_falls_back_on_close_eigenvalues() {
+        let n = 3;
+        let eye: Vec<f64> = (0..9).map(|k| if k % 4 == 0 { 1.0 } else { 0.0 }).collect();
+        let t = vec![-1.0, 0.0, 0.0, 2.0, -1.0 - 1e-6, 0.0, 0.5, 1.0, -30.0];
+        let mut ex = Expm::new(n);
+        let got = ex.compute_schur(&t, &t, &eye, 2.0).unwrap().clone();
+        let want = ex
+            .compute(&(DMatrix::from_column_slice(n, n, &t) * 2.0))
+            .unwrap()
+            .clone();
+        assert_eq!(got, want);
+    }
 
     #[test]
     fn pade13_coefficients_match_higham() {

@@ -17,6 +17,7 @@ use crate::RiccatiError;
 use ballast_linalg::{fro, gemm, mm, transpose};
 use nalgebra::DMatrix;
 pub(crate) use schur::SchurLyap;
+pub(crate) use small::small_solve;
 
 /// Result of a Lyapunov/Stein solve.
 #[derive(Debug, Clone)]

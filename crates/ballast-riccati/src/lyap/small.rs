@@ -67,7 +67,7 @@ pub(super) fn block_kron_fixed<const P: usize, const Q: usize>(
 
 /// Gaussian elimination with complete pivoting on a `dim x dim` system (dim ≤ 4).
 #[inline]
-pub(super) fn small_solve(
+pub(crate) fn small_solve(
     dim: usize,
     k: &mut [[f64; 4]; 4],
     b: &mut [f64; 4],
