@@ -100,7 +100,9 @@ impl Expm {
         tau: f64,
     ) -> Result<&DMatrix<f64>, RiccatiError> {
         let n = self.n;
-        if parlett::expm_schur(n, t, tau, &mut self.v, &mut self.a2, &mut self.blocks) {
+        // τ = 0 by scaling and squaring: exactly I (U I Uᵀ would round)
+        if tau != 0.0 && parlett::expm_schur(n, t, tau, &mut self.v, &mut self.a2, &mut self.blocks)
+        {
             // out = U F Uᵀ
             mm(n, 1.0, u, &self.v, 0.0, &mut self.u);
             transpose_into(n, u, &mut self.t);

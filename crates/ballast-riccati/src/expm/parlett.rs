@@ -142,65 +142,87 @@ pub(super) fn expm_schur(
         let y = blk(jb);
         for ib in (0..jb).rev() {
             let x = blk(ib);
-            // C = F_ii S_ij − S_ij F_jj + Σ_{i<k<j} (F_ik S_kj − S_ik F_kj), p × q
-            let mut cm = [[0.0f64; 2]; 2];
-            for (rr, crow) in cm.iter_mut().enumerate().take(x.p) {
-                for (cc, cv) in crow.iter_mut().enumerate().take(y.p) {
-                    let (r, c) = (x.i0 + rr, y.i0 + cc);
-                    let mut acc = 0.0;
-                    for l in x.i0..x.i0 + x.p {
-                        acc += f[r + l * n] * s(l, c);
-                    }
-                    for l in y.i0..y.i0 + y.p {
-                        acc -= s(r, l) * f[l + c * n];
-                    }
-                    for l in x.i0 + x.p..y.i0 {
-                        acc += f[r + l * n] * s(l, c) - s(r, l) * f[l + c * n];
-                    }
-                    *cv = acc;
-                }
-            }
-            if x.p == 1 && y.p == 1 {
-                // s_ii x − x s_jj = c (s_ii ≠ s_jj: the separation test)
-                f[x.i0 + y.i0 * n] = cm[0][0] / (s(x.i0, x.i0) - s(y.i0, y.i0));
-                continue;
-            }
-            // S_ii X − X S_jj = C: unknowns X(rr, cc) at rr + cc·p; row (rr, cc), column
-            // (r2, c2): [cc = c2] S_ii(rr, r2) − [rr = r2] S_jj(c2, cc)
-            let dim = x.p * y.p;
-            let mut k = [[0.0f64; 4]; 4];
-            let mut rhs = [0.0f64; 4];
-            let mut scale: f64 = 0.0;
-            for cc in 0..y.p {
-                for rr in 0..x.p {
-                    let row = rr + cc * x.p;
-                    rhs[row] = cm[rr][cc];
-                    for c2 in 0..y.p {
-                        for r2 in 0..x.p {
-                            let mut v = 0.0;
-                            if cc == c2 {
-                                v += s(x.i0 + rr, x.i0 + r2);
-                            }
-                            if rr == r2 {
-                                v -= s(y.i0 + c2, y.i0 + cc);
-                            }
-                            k[row][r2 + c2 * x.p] = v;
-                            scale = scale.max(v.abs());
-                        }
-                    }
-                }
-            }
-            let Some(sol) = small_solve(dim, &mut k, &mut rhs, f64::EPSILON * scale) else {
-                return false;
+            let ok = match (x.p, y.p) {
+                (1, 1) => pair::<1, 1>(n, st, f, x.i0, y.i0),
+                (1, _) => pair::<1, 2>(n, st, f, x.i0, y.i0),
+                (_, 1) => pair::<2, 1>(n, st, f, x.i0, y.i0),
+                _ => pair::<2, 2>(n, st, f, x.i0, y.i0),
             };
-            for cc in 0..y.p {
-                for rr in 0..x.p {
-                    f[x.i0 + rr + (y.i0 + cc) * n] = sol[rr + cc * x.p];
-                }
+            if !ok {
+                return false;
             }
         }
     }
     f[..n * n].iter().all(|v| v.is_finite())
+}
+
+/// The block `F_ij` (rows `i0..i0 + P`, columns `j0..j0 + Q`) of the recurrence, from the
+/// blocks of `F` already computed: `C = F_ii S_ij − S_ij F_jj + Σ_{i<k<j} (F_ik S_kj − S_ik F_kj)`,
+/// then `S_ii X − X S_jj = C` (unknowns `X(rr, cc)` at `rr + cc·P`; Kronecker row `(rr, cc)`,
+/// column `(r2, c2)`: `[cc = c2] S_ii(rr, r2) − [rr = r2] S_jj(c2, cc)`). False if that system
+/// is singular to working precision.
+#[inline(always)]
+fn pair<const P: usize, const Q: usize>(
+    n: usize,
+    st: &[f64],
+    f: &mut [f64],
+    i0: usize,
+    j0: usize,
+) -> bool {
+    let s = |i: usize, j: usize| st[i + j * n];
+    let mut cm = [[0.0f64; 2]; 2];
+    for (rr, crow) in cm.iter_mut().enumerate().take(P) {
+        for (cc, cv) in crow.iter_mut().enumerate().take(Q) {
+            let (r, c) = (i0 + rr, j0 + cc);
+            let mut acc = 0.0;
+            for l in i0..i0 + P {
+                acc += f[r + l * n] * s(l, c);
+            }
+            for l in j0..j0 + Q {
+                acc -= s(r, l) * f[l + c * n];
+            }
+            for l in i0 + P..j0 {
+                acc += f[r + l * n] * s(l, c) - s(r, l) * f[l + c * n];
+            }
+            *cv = acc;
+        }
+    }
+    if P == 1 && Q == 1 {
+        // s_ii x − x s_jj = c (s_ii ≠ s_jj: the separation test)
+        f[i0 + j0 * n] = cm[0][0] / (s(i0, i0) - s(j0, j0));
+        return true;
+    }
+    let mut k = [[0.0f64; 4]; 4];
+    let mut rhs = [0.0f64; 4];
+    let mut scale: f64 = 0.0;
+    for cc in 0..Q {
+        for rr in 0..P {
+            let row = rr + cc * P;
+            rhs[row] = cm[rr][cc];
+            for c2 in 0..Q {
+                for r2 in 0..P {
+                    let mut v = 0.0;
+                    if cc == c2 {
+                        v += s(i0 + rr, i0 + r2);
+                    }
+                    if rr == r2 {
+                        v -= s(j0 + c2, j0 + cc);
+                    }
+                    k[row][r2 + c2 * P] = v;
+                    scale = scale.max(v.abs());
+                }
+            }
+        }
+    }
+    let Some(sol) = small_solve(P * Q, &mut k, &mut rhs, f64::EPSILON * scale) else {
+        return false;
+    };
+    for cc in 0..Q {
+        for rr in 0..P {
+            f[i0 + rr + (j0 + cc) * n] = sol[rr + cc * P];
+        }
+    }
+    true
 }
 
 #[cfg(test)]
