@@ -45,13 +45,22 @@ pub fn cholesky(n: usize, a: &mut [f64], tol: f64) -> bool {
 
 /// Solve `L Y = B` in place (forward substitution), `L` from [`cholesky`], `b` n x nrhs.
 pub fn chol_lsolve(n: usize, l: &[f64], b: &mut [f64], nrhs: usize) {
-    for c in 0..nrhs {
-        let x = &mut b[c * n..c * n + n];
-        for k in 0..n {
-            let v = x[k] / l[k + k * n];
+    crate::small_n!(n, lsolve, (n, l, b, nrhs))
+}
+
+/// [`chol_lsolve`]; `N` > 0 is `n` known at compile time (the loops unroll), `N` = 0 any `n`.
+fn lsolve<const N: usize>(n: usize, l: &[f64], b: &mut [f64], nrhs: usize) {
+    let n = if N > 0 { N } else { n };
+    if n == 0 {
+        return;
+    }
+    let l = &l[..n * n];
+    for x in b[..n * nrhs].chunks_exact_mut(n) {
+        for (k, lk) in l.chunks_exact(n).enumerate() {
+            let v = x[k] / lk[k];
             x[k] = v;
-            for i in (k + 1)..n {
-                x[i] -= l[i + k * n] * v;
+            for (xi, &li) in x[k + 1..].iter_mut().zip(&lk[k + 1..]) {
+                *xi -= li * v;
             }
         }
     }
@@ -59,14 +68,23 @@ pub fn chol_lsolve(n: usize, l: &[f64], b: &mut [f64], nrhs: usize) {
 
 /// Solve `Lᵀ Y = B` in place (back substitution).
 pub fn chol_ltsolve(n: usize, l: &[f64], b: &mut [f64], nrhs: usize) {
-    for c in 0..nrhs {
-        let x = &mut b[c * n..c * n + n];
-        for k in (0..n).rev() {
+    crate::small_n!(n, ltsolve, (n, l, b, nrhs))
+}
+
+/// [`chol_ltsolve`]; `N` as in [`lsolve`].
+fn ltsolve<const N: usize>(n: usize, l: &[f64], b: &mut [f64], nrhs: usize) {
+    let n = if N > 0 { N } else { n };
+    if n == 0 {
+        return;
+    }
+    let l = &l[..n * n];
+    for x in b[..n * nrhs].chunks_exact_mut(n) {
+        for (k, lk) in l.chunks_exact(n).enumerate().rev() {
             let mut v = x[k];
-            for i in (k + 1)..n {
-                v -= l[i + k * n] * x[i];
+            for (&li, &xi) in lk[k + 1..].iter().zip(&x[k + 1..]) {
+                v -= li * xi;
             }
-            x[k] = v / l[k + k * n];
+            x[k] = v / lk[k];
         }
     }
 }
