@@ -196,3 +196,26 @@ fn panda_sddre_warm_matches_cold() {
         duration: 3.0,
     });
 }
+
+/// The multi-scale UR10 of issue 13 (Q = diag(10 I, 0.01 I), R = I, F = Q, 1 ms hold): slow
+/// position and fast wrist modes, where the warm closed form's Schur-form exponential meets
+/// eigenvalues 1e3–1e4 apart.
+#[test]
+fn ur10_multiscale_sddre_warm_matches_cold() {
+    let mut qw = vec![10.0; 6];
+    qw.extend(vec![0.01; 6]);
+    run(&Case {
+        name: "ur10 multi-scale",
+        urdf: root().join("tests/data/dynamics-extra/ur10_robot.urdf"),
+        lock: vec![],
+        q_weights: qw.clone(),
+        r_weights: vec![1.0; 6],
+        f_weights: qw,
+        q0: vec![0.0, -1.5708, 1.5708, -1.5708, -1.5708, 0.0],
+        q_des: vec![0.6, -1.2, 1.2, -1.2, -1.0, 0.5],
+        horizon: 5.0,
+        hold: 0.001,
+        rk4_step: 0.001,
+        duration: 2.0,
+    });
+}
