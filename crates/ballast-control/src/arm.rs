@@ -192,6 +192,8 @@ impl Plant for ArmPlant {
     ) -> Result<(), ControlError> {
         self.split(x)?;
         let nv = self.nv;
+        crate::plant::check_mat("A", a, 2 * nv, 2 * nv)?;
+        crate::plant::check_mat("B", b, 2 * nv, nv)?;
         let (q, qd) = x.as_slice().split_at(nv);
         let minv = dynamics::mass_matrix_inverse(&self.model, &mut self.data, q)
             .map_err(|e| dyn_err(x, e))?;
@@ -203,14 +205,27 @@ impl Plant for ArmPlant {
         for i in 0..nv {
             self.cd[(i, i)] += damping[i];
         }
-        a.fill(0.0);
-        for i in 0..nv {
-            a[(i, nv + i)] = 1.0;
-        }
         ballast_linalg::mul(&mut self.prod, -1.0, &self.minv, false, &self.cd, 0.0);
-        a.view_mut((nv, nv), (nv, nv)).copy_from(&self.prod);
-        b.fill(0.0);
-        b.view_mut((nv, 0), (nv, nv)).copy_from(&self.minv);
+        // column-major fill: A = [[0, I], [0, −M⁻¹(C + D)]], B = [[0], [M⁻¹]]
+        let n = 2 * nv;
+        let av = a.as_mut_slice();
+        av.fill(0.0);
+        for (j, col) in av.chunks_exact_mut(n).enumerate() {
+            if j < nv {
+                continue;
+            }
+            let k = j - nv;
+            col[k] = 1.0;
+            col[nv..].copy_from_slice(&self.prod.as_slice()[k * nv..(k + 1) * nv]);
+        }
+        let bv = b.as_mut_slice();
+        bv.fill(0.0);
+        for (col, m) in bv
+            .chunks_exact_mut(n)
+            .zip(self.minv.as_slice().chunks_exact(nv))
+        {
+            col[nv..].copy_from_slice(m);
+        }
         Ok(())
     }
     fn gravity(&mut self, x: &DVector<f64>, g: &mut DVector<f64>) -> Result<(), ControlError> {
