@@ -286,7 +286,12 @@ impl DiscreteSdre {
         plant
             .sdc(x, &mut c.a, &mut c.b)
             .map_err(|e| e.with_time(t))?;
-        if c.a.iter().chain(c.b.iter()).any(|v| !v.is_finite()) {
+        if c.a
+            .as_slice()
+            .iter()
+            .chain(c.b.as_slice())
+            .any(|v| !v.is_finite())
+        {
             return Err(ControlError::NonFinite {
                 what: "A(x) or B(x)",
                 t: Some(t),

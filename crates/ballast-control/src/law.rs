@@ -306,7 +306,7 @@ impl Core {
     ) -> Result<(), ControlError> {
         check_vec("x", x, self.n)?;
         check_vec("u", u, self.m)?;
-        if x.iter().any(|v| !v.is_finite()) || !t.is_finite() {
+        if x.as_slice().iter().any(|v| !v.is_finite()) || !t.is_finite() {
             return Err(ControlError::NonFinite {
                 what: "x or t",
                 t: Some(t),
@@ -336,7 +336,13 @@ impl Core {
                 Some(t) => e.with_time(t),
                 None => e,
             })?;
-        if self.a.iter().chain(self.b.iter()).any(|v| !v.is_finite()) {
+        if self
+            .a
+            .as_slice()
+            .iter()
+            .chain(self.b.as_slice())
+            .any(|v| !v.is_finite())
+        {
             return Err(ControlError::NonFinite {
                 what: "A(x) or B(x)",
                 t,
@@ -417,7 +423,7 @@ impl Core {
         x: &DVector<f64>,
         u: &mut DVector<f64>,
     ) -> Result<(), ControlError> {
-        if u.iter().any(|v| !v.is_finite()) {
+        if u.as_slice().iter().any(|v| !v.is_finite()) {
             return Err(ControlError::NonFinite {
                 what: "u",
                 t: Some(t),

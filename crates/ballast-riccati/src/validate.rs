@@ -19,7 +19,8 @@ pub(crate) fn check_shape(
 }
 
 pub(crate) fn check_finite(name: &'static str, m: &DMatrix<f64>) -> Result<(), RiccatiError> {
-    if m.iter().all(|v| v.is_finite()) {
+    // over the column-major slice (nalgebra's element iterator costs several times more)
+    if m.as_slice().iter().all(|v| v.is_finite()) {
         Ok(())
     } else {
         Err(RiccatiError::NonFinite { matrix: name })

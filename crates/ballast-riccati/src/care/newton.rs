@@ -268,7 +268,7 @@ impl Care {
             }
             self.residual();
         }
-        if !self.sol.x.iter().all(|v| v.is_finite()) {
+        if !self.sol.x.as_slice().iter().all(|v| v.is_finite()) {
             return Err(RiccatiError::NoStabilizingSolution {
                 reason: "iteration diverged (non-finite solution)".into(),
             });

@@ -64,7 +64,7 @@ impl Care {
             None => self.load(a, b, q, r, s, 1.0)?,
         }
         let n = self.n;
-        if x0.nrows() == n && x0.ncols() == n && x0.iter().all(|v| v.is_finite()) {
+        if x0.nrows() == n && x0.ncols() == n && x0.as_slice().iter().all(|v| v.is_finite()) {
             self.sol.x.copy_from(x0);
             symmetrize(n, self.sol.x.as_mut_slice());
             self.residual();
@@ -271,7 +271,7 @@ impl Care {
         converged |= rel <= floor;
         if !converged
             || !(self.sol.rel_residual <= SUSPICIOUS_RESIDUAL)
-            || !self.sol.x.iter().all(|v| v.is_finite())
+            || !self.sol.x.as_slice().iter().all(|v| v.is_finite())
         {
             return None;
         }
