@@ -143,7 +143,8 @@ impl Sdre {
         } else {
             [1.0 + theta, -theta, 0.0]
         };
-        for (i, g) in self.guess.iter_mut().enumerate() {
+        let (k, kp, kq) = (k.as_slice(), kp.as_slice(), kq.as_slice());
+        for (i, g) in self.guess.as_mut_slice().iter_mut().enumerate() {
             *g = c[0] * k[i] + c[1] * kp[i] + c[2] * kq[i];
         }
         true
