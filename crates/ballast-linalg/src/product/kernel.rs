@@ -441,12 +441,17 @@ pub(super) unsafe fn gemm_impl<const F: bool>(
     c: *mut f64,
     ldc: usize,
 ) {
-    for j in 0..n {
-        let col = std::slice::from_raw_parts_mut(c.add(j * ldc), m);
-        if beta == 0.0 {
-            col.fill(0.0);
-        } else if beta != 1.0 {
-            col.iter_mut().for_each(|v| *v *= beta);
+    if beta == 0.0 && ldc == m {
+        // contiguous C: one fill (one memset call instead of one per column)
+        std::slice::from_raw_parts_mut(c, m * n).fill(0.0);
+    } else {
+        for j in 0..n {
+            let col = std::slice::from_raw_parts_mut(c.add(j * ldc), m);
+            if beta == 0.0 {
+                col.fill(0.0);
+            } else if beta != 1.0 {
+                col.iter_mut().for_each(|v| *v *= beta);
+            }
         }
     }
     if k == 0 || alpha == 0.0 {
