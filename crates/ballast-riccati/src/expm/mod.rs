@@ -105,7 +105,7 @@ impl Expm {
         {
             // out = U F Uᵀ
             mm(n, 1.0, u, &self.v, 0.0, &mut self.u);
-            transpose_into(n, u, &mut self.t);
+            ballast_linalg::transpose(n, n, u, &mut self.t);
             mm(n, 1.0, &self.u, &self.t, 0.0, self.out.as_mut_slice());
             return Ok(&self.out);
         }
@@ -321,11 +321,6 @@ fn combine(out: &mut [f64], k: [f64; 3], x: &[f64], y: &[f64], z: &[f64]) {
     for (((o, x), y), z) in out.iter_mut().zip(x).zip(y).zip(z) {
         *o = k[0] * x + k[1] * y + k[2] * z;
     }
-}
-
-/// `out = aᵀ` (n × n, column-major).
-fn transpose_into(n: usize, a: &[f64], out: &mut [f64]) {
-    ballast_linalg::transpose(n, n, a, out);
 }
 
 /// Allocating `exp(A)`.
